@@ -1,0 +1,40 @@
+"""dra_report: dynamic risk assessment of human-robot collaboration cells.
+
+The pipeline is a straight line: load (cell, scene) -> derive parameters -> kinematics ->
+geometry -> indicators -> exceedances -> render. The public entry points are imported lazily,
+so that ``import dra_report`` stays cheap (pinocchio is loaded only when a robot is).
+"""
+
+from __future__ import annotations
+
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+from dra_report._version import __version__
+
+if TYPE_CHECKING:
+    from dra_report.assessment import Assessment, assess
+    from dra_report.cell import Cell, load_cell
+    from dra_report.parameters import Parameters, derive_parameters
+    from dra_report.scene import Scene, load_scene, save_scene
+
+_EXPORTS = {
+    "load_cell": "dra_report.cell",
+    "Cell": "dra_report.cell",
+    "derive_parameters": "dra_report.parameters",
+    "Parameters": "dra_report.parameters",
+    "load_scene": "dra_report.scene",
+    "save_scene": "dra_report.scene",
+    "Scene": "dra_report.scene",
+    "assess": "dra_report.assessment",
+    "Assessment": "dra_report.assessment",
+}
+
+__all__ = ["__version__", *sorted(_EXPORTS)]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'dra_report' has no attribute '{name}'")
+    return getattr(import_module(module), name)

@@ -1,0 +1,417 @@
+"""The cell file: schema (version 1), loading, and every validation error with its YAML path.
+
+A cell file describes one human-robot collaboration cell: the robot (its URDF, frames,
+stopping time, reach, payload), the speed limits, the indicator settings, the thresholds and
+the report metadata. It is read with ``yaml.safe_load`` only and validated with pydantic
+models that reject unknown keys (the nearest valid key is suggested). Validation collects
+every problem before it reports.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from dra_report.errors import CellError, InputError, Problem, unknown_name_message
+from dra_report.resources import resolve_uri
+
+if TYPE_CHECKING:
+    from dra_report.robot import RobotModel
+
+SCHEMA_VERSION = 1
+INDICATORS = ("distance", "velocity", "phh")
+THRESHOLD_KEYS = (*INDICATORS, "total")
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class CellInfo(_Strict):
+    """``cell:``: identification and report metadata."""
+
+    id: str = Field(min_length=1)
+    name: str = Field(min_length=1)
+    description: str = ""
+    project: str = ""
+    assessor: str = ""
+    revision: str = "1"
+    status: str = "draft"
+
+
+class RobotSpec(_Strict):
+    """``robot:``: the robot and the properties the method needs."""
+
+    urdf: str = Field(min_length=1)
+    base_frame: str = Field(min_length=1)
+    tcp_frame: str = Field(min_length=1)
+    stopping_time_s: float = Field(gt=0)
+    reaction_time_s: float | None = Field(default=None, ge=0)
+    reach_m: float | None = Field(default=None, gt=0)
+    payload_kg: float = Field(default=0.0, ge=0)
+
+
+class LimitsSpec(_Strict):
+    """``limits:``: speed limits of the velocity indicator (m/s)."""
+
+    v_min_mps: float | None = Field(default=None, ge=0)
+    v_max_mps: float = Field(gt=0)
+
+
+class DistanceSpec(_Strict):
+    """``indicators.distance:``: parameters of r_D (paper Eq. 3)."""
+
+    epsilon: float = Field(default=0.01, gt=0, lt=1)
+    d_min_rule: Literal["stopping_time", "protective_separation"] = "stopping_time"
+    d_min_m: float | None = Field(default=None, ge=0)
+    d_reach_m: float | None = Field(default=None, gt=0)
+    alpha_per_m: float | None = Field(default=None, gt=0)
+
+
+class VelocitySpec(_Strict):
+    """``indicators.velocity:``: parameters of r_V (paper Eq. 8)."""
+
+    beta: float = Field(default=0.75, ge=0, le=1)
+    point: Literal["closest", "tcp"] = "closest"
+
+
+class PhhSpec(_Strict):
+    """``indicators.phh:``: parameters of r_PHH (paper Eq. 9)."""
+
+    saturation_deg: float = Field(default=90.0, gt=0, le=180)
+    c_deg: float | None = Field(default=None, gt=0)
+    epsilon: float = Field(default=0.01, gt=0, lt=1)
+    missing: Literal["worst_case", "ignore"] = "worst_case"
+
+
+class WeightsSpec(_Strict):
+    """``indicators.weights:``: weights of the total (paper Eq. 10)."""
+
+    distance: float = Field(default=1.0, ge=0)
+    velocity: float = Field(default=1.0, ge=0)
+    phh: float = Field(default=2.0, ge=0)
+
+    @model_validator(mode="after")
+    def _not_all_zero(self) -> WeightsSpec:
+        if self.distance + self.velocity + self.phh <= 0:
+            raise ValueError("at least one weight must be > 0, got all 0")
+        return self
+
+
+class IndicatorsSpec(_Strict):
+    """``indicators:``."""
+
+    distance: DistanceSpec = DistanceSpec()
+    velocity: VelocitySpec = VelocitySpec()
+    phh: PhhSpec = PhhSpec()
+    weights: WeightsSpec = WeightsSpec()
+    gate: Literal["paper", "none"] = "paper"
+
+
+class LevelSpec(_Strict):
+    """One indicator's thresholds (hazard values in [0, 1])."""
+
+    warning: float = Field(default=0.5, ge=0, le=1)
+    critical: float = Field(default=0.8, ge=0, le=1)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> LevelSpec:
+        if self.warning > self.critical:
+            raise ValueError(
+                f"warning must be <= critical, got warning {self.warning} > critical "
+                f"{self.critical}"
+            )
+        return self
+
+
+class ThresholdsSpec(_Strict):
+    """``thresholds:``: warning and critical levels per indicator and for the total."""
+
+    distance: LevelSpec = LevelSpec()
+    velocity: LevelSpec = LevelSpec()
+    phh: LevelSpec = LevelSpec()
+    total: LevelSpec = LevelSpec()
+
+
+class SeparationSpec(_Strict):
+    """``separation:``: ISO/TS 15066 protective separation distance terms (REFERENCE.md).
+
+    Used when ``indicators.distance.d_min_rule: protective_separation``.
+    """
+
+    human_speed_mps: float = Field(default=1.6, ge=0)
+    robot_speed_mps: float | None = Field(default=None, ge=0)
+    stopping_distance_m: float | None = Field(default=None, ge=0)
+    intrusion_distance_m: float = Field(default=0.0, ge=0)
+    sensor_uncertainty_m: float = Field(default=0.0, ge=0)
+    robot_uncertainty_m: float = Field(default=0.0, ge=0)
+
+
+class GeometrySpec(_Strict):
+    """``geometry:``: how the robot's surface is modelled for the separation distance."""
+
+    robot: Literal["capsules", "mesh"] = "capsules"
+    max_capsules_per_link: int = Field(default=3, ge=1, le=8)
+
+
+class AssessmentSpec(_Strict):
+    """``assessment:``: time handling of the pipeline (s)."""
+
+    merge_gap_s: float = Field(default=0.2, ge=0)
+    max_keypoint_gap_s: float = Field(default=0.25, ge=0)
+
+
+class CellSpec(_Strict):
+    """The whole cell file, schema version 1."""
+
+    schema_version: Literal[1]
+    cell: CellInfo
+    robot: RobotSpec
+    limits: LimitsSpec
+    indicators: IndicatorsSpec = IndicatorsSpec()
+    thresholds: ThresholdsSpec = ThresholdsSpec()
+    separation: SeparationSpec | None = None
+    geometry: GeometrySpec = GeometrySpec()
+    assessment: AssessmentSpec = AssessmentSpec()
+
+
+@dataclass(frozen=True)
+class Cell:
+    """A validated cell: the file's content plus the resolved robot model.
+
+    Attributes:
+        path: the cell file.
+        spec: the validated content.
+        raw: the mapping as read from YAML (keys the user set, for tracing sources).
+        urdf_path: the resolved URDF file.
+        robot: the kinematic model built from the URDF.
+    """
+
+    path: Path
+    spec: CellSpec
+    raw: dict[str, Any]
+    urdf_path: Path
+    robot: RobotModel
+
+    @property
+    def id(self) -> str:
+        """The cell's id (``cell.id``)."""
+        return self.spec.cell.id
+
+    def user_set(self, dotted: str) -> bool:
+        """Whether the cell file itself sets the key ``dotted`` (e.g. ``robot.reach_m``)."""
+        node: Any = self.raw
+        for part in dotted.split("."):
+            if not isinstance(node, dict) or part not in node:
+                return False
+            node = node[part]
+        return node is not None
+
+
+def read_yaml_mapping(path: Path, error: type[InputError] = CellError) -> dict[str, Any]:
+    """Read a YAML file that must hold a mapping, with ``yaml.safe_load`` only.
+
+    Raises:
+        InputError: (of class ``error``) missing file, YAML syntax error, not a mapping.
+    """
+    if not path.is_file():
+        raise error(path, [Problem("", "file not found")])
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise error(path, [Problem(where, f"not valid YAML: {problem}")]) from None
+    except UnicodeDecodeError as exc:
+        raise error(path, [Problem("", f"not a UTF-8 text file ({exc.reason})")]) from None
+    if not isinstance(data, dict):
+        raise error(path, [Problem("", f"must be a YAML mapping, got {type(data).__name__}")])
+    return data
+
+
+def _model_at(model: type[BaseModel], loc: tuple[Any, ...]) -> type[BaseModel] | None:
+    """The pydantic model class at ``loc`` inside ``model`` (for key suggestions)."""
+    current: type[BaseModel] | None = model
+    for part in loc:
+        if current is None or not isinstance(part, str) or part not in current.model_fields:
+            return None
+        annotation = current.model_fields[part].annotation
+        candidates = [annotation, *getattr(annotation, "__args__", ())]
+        current = next(
+            (c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)), None
+        )
+    return current
+
+
+def _describe(value: Any) -> str:
+    if isinstance(value, str):
+        return repr(value)
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    return repr(value)
+
+
+def pydantic_problems(exc: ValidationError, model: type[BaseModel]) -> list[Problem]:
+    """Turn pydantic's errors into problems with YAML paths and plain messages."""
+    problems = []
+    for err in exc.errors(include_url=False):
+        loc = tuple(err["loc"])
+        path = ".".join(str(p) for p in loc)
+        kind, ctx, got = err["type"], err.get("ctx", {}), err.get("input")
+        if kind == "extra_forbidden":
+            parent = _model_at(model, loc[:-1])
+            valid = sorted(parent.model_fields) if parent else []
+            msg = unknown_name_message("key", str(loc[-1]), valid)
+        elif kind == "missing":
+            msg = "required key is missing"
+        elif kind == "greater_than":
+            msg = f"must be > {ctx['gt']}, got {_describe(got)}"
+        elif kind == "greater_than_equal":
+            msg = f"must be >= {ctx['ge']}, got {_describe(got)}"
+        elif kind == "less_than":
+            msg = f"must be < {ctx['lt']}, got {_describe(got)}"
+        elif kind == "less_than_equal":
+            msg = f"must be <= {ctx['le']}, got {_describe(got)}"
+        elif kind in ("float_parsing", "float_type", "int_parsing", "int_type", "int_from_float"):
+            msg = f"must be a number, got {_describe(got)}"
+        elif kind in ("string_type",):
+            msg = f"must be a text, got {_describe(got)}"
+        elif kind == "string_too_short":
+            msg = "must not be empty"
+        elif kind == "literal_error":
+            msg = f"must be one of {ctx['expected']}, got {_describe(got)}"
+        elif kind == "model_type" or kind == "dict_type":
+            msg = f"must be a mapping of keys, got {_describe(got)}"
+        elif kind == "value_error":
+            msg = str(ctx.get("error", err["msg"]))
+        elif kind == "finite_number":
+            msg = f"must be a finite number, got {_describe(got)}"
+        else:
+            msg = f"{err['msg']}, got {_describe(got)}"
+        problems.append(Problem(path, msg))
+    return problems
+
+
+def _cross_checks(spec: CellSpec) -> list[Problem]:
+    """Checks between keys that a single field's constraint cannot express."""
+    problems = []
+    lim = spec.limits
+    v_min = lim.v_min_mps if lim.v_min_mps is not None else 0.25
+    if lim.v_max_mps <= v_min:
+        where = "limits.v_min_mps" if lim.v_min_mps is not None else "0.25 m/s (ISO 10218 default)"
+        problems.append(
+            Problem(
+                "limits.v_max_mps",
+                f"must be > V_min ({where} = {v_min}), got {lim.v_max_mps}",
+            )
+        )
+    dist = spec.indicators.distance
+    reach = dist.d_reach_m if dist.d_reach_m is not None else spec.robot.reach_m
+    if dist.d_min_m is not None and reach is not None and dist.d_min_m >= reach:
+        problems.append(
+            Problem(
+                "indicators.distance.d_min_m",
+                f"must be < d_reach ({reach} m), got {dist.d_min_m}",
+            )
+        )
+    if dist.d_min_rule == "protective_separation":
+        if dist.d_min_m is not None:
+            problems.append(
+                Problem(
+                    "indicators.distance.d_min_m",
+                    "conflicts with d_min_rule: protective_separation; give one of the two",
+                )
+            )
+        if spec.robot.reaction_time_s is None:
+            problems.append(
+                Problem(
+                    "robot.reaction_time_s",
+                    "required when indicators.distance.d_min_rule is protective_separation "
+                    "(the S_h and S_r terms of ISO/TS 15066)",
+                )
+            )
+    for key in ("v_min_mps", "v_max_mps"):
+        value = getattr(lim, key)
+        if value is not None and not math.isfinite(value):
+            problems.append(Problem(f"limits.{key}", f"must be finite, got {value}"))
+    return problems
+
+
+def _schema_problems(data: dict[str, Any]) -> tuple[CellSpec | None, list[Problem]]:
+    """Validate a cell mapping against the schema; every problem, never raising."""
+    version = data.get("schema_version")
+    if version is not None and version != SCHEMA_VERSION:
+        msg = f"unsupported version {version!r}; this dra_report reads version {SCHEMA_VERSION}"
+        return None, [Problem("schema_version", msg)]
+    try:
+        spec = CellSpec.model_validate(data)
+    except ValidationError as exc:
+        return None, pydantic_problems(exc, CellSpec)
+    return spec, _cross_checks(spec)
+
+
+def validate_mapping(data: dict[str, Any], source: Path) -> CellSpec:
+    """Validate a cell mapping (schema and cross-key checks), collecting every problem.
+
+    Raises:
+        CellError: with every problem found.
+    """
+    spec, problems = _schema_problems(data)
+    if problems or spec is None:
+        raise CellError(source, problems)
+    return spec
+
+
+def _load_robot(robot: RobotSpec, path: Path) -> tuple[Path, RobotModel]:
+    from dra_report.robot import RobotModel  # pinocchio is slow to import
+
+    urdf_path = resolve_uri(robot.urdf, path.parent, source=path, location="robot.urdf")
+    model = RobotModel.load(
+        urdf_path, base_frame=robot.base_frame, tcp_frame=robot.tcp_frame, source=path
+    )
+    return urdf_path, model
+
+
+def load_cell(path: str | Path) -> Cell:
+    """Load and validate a cell file, including its URDF and frame names.
+
+    The schema, the checks between keys and the robot (URDF file, frame names) are all
+    checked before anything is reported, so one run lists every problem.
+
+    Args:
+        path: the cell YAML file.
+
+    Returns:
+        The validated cell with its robot model.
+
+    Raises:
+        CellError: every problem in the file (YAML path, what was found, what is allowed);
+            a missing URDF or unknown frame names are reported with the valid names.
+    """
+    path = Path(path)
+    data = read_yaml_mapping(path)
+    spec, problems = _schema_problems(data)
+    robot_spec: RobotSpec | None = spec.robot if spec is not None else None
+    if robot_spec is None and isinstance(data.get("robot"), dict):
+        try:  # the rest of the file is broken: still check the robot section's URDF and frames
+            robot_spec = RobotSpec.model_validate(data["robot"])
+        except ValidationError:
+            robot_spec = None
+    loaded = None
+    if robot_spec is not None:
+        try:
+            loaded = _load_robot(robot_spec, path)
+        except InputError as exc:
+            problems = [*problems, *exc.problems]
+    if problems or spec is None or loaded is None:
+        raise CellError(path, problems)
+    urdf_path, robot = loaded
+    return Cell(path=path, spec=spec, raw=data, urdf_path=urdf_path, robot=robot)

@@ -1,0 +1,139 @@
+"""The ``dra-report`` command.
+
+Every input error is a :class:`dra_report.errors.DraError`; the command prints it without a
+traceback and exits with code 2. Subcommands only parse arguments, call the library and
+print; they compute nothing themselves.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from dra_report._version import __version__
+from dra_report.errors import DraError
+
+EXIT_OK = 0
+EXIT_INPUT = 2
+
+Handler = Callable[[argparse.Namespace], int]
+
+
+def _print_err(message: str) -> None:
+    print(f"dra-report: error: {message}", file=sys.stderr)
+
+
+# --------------------------------------------------------------------------- validate
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    """``dra-report validate CELL``."""
+    from dra_report.cell import load_cell
+
+    cell = load_cell(args.cell)
+    robot = cell.robot
+    print(
+        f"{args.cell}: valid cell '{cell.id}' ({cell.spec.cell.name}); robot "
+        f"{cell.urdf_path.name}, {len(robot.joint_names)} joints, base frame "
+        f"'{robot.base_frame}', TCP frame '{robot.tcp_frame}'"
+    )
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------- derive
+
+
+def _derive_json(cell: Any, params: Any) -> dict[str, Any]:
+    data = params.to_dict()
+    trace = data.pop("trace")
+    return {
+        "cell": {"id": cell.id, "name": cell.spec.cell.name, "file": str(cell.path)},
+        "parameters": data,
+        "trace": trace,
+    }
+
+
+def format_derivations(params: Any) -> str:
+    """Plain-text table of the derived parameters with formula, numbers and sources."""
+    lines = []
+    for d in params.trace:
+        lines.append(f"{d.symbol} = {d.value:.6g} {d.unit}".rstrip())
+        lines.append(f"    formula:   {d.formula}")
+        lines.append(f"    evaluated: {d.evaluated}")
+        for i in d.inputs:
+            lines.append(f"    input:     {i.symbol} = {i.value:.6g} {i.unit}  [{i.source}: {i.detail}]")
+        lines.append(f"    reference: {d.reference}")
+    return "\n".join(lines)
+
+
+def cmd_derive(args: argparse.Namespace) -> int:
+    """``dra-report derive CELL [--json]``."""
+    from dra_report.cell import load_cell
+    from dra_report.parameters import derive_parameters
+
+    cell = load_cell(args.cell)
+    params = derive_parameters(cell)
+    if args.json:
+        print(json.dumps(_derive_json(cell, params), indent=2))
+    else:
+        print(f"Derived parameters of cell {cell.id} ({args.cell})\n")
+        print(format_derivations(params))
+        print(
+            f"\nweights (w_D, w_V, w_PHH) = {params.weights}; gate: {params.gate}; velocity "
+            f"point: {params.velocity_point}; missing head orientation: {params.phh_missing}"
+        )
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------- parser
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``dra-report`` with every subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="dra-report",
+        description="Dynamic risk assessment of human-robot collaboration cells: derive the "
+        "method's parameters from a cell file, assess recorded scenes and write hazard reports.",
+    )
+    parser.add_argument("--version", action="version", version=f"dra_report {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    p = sub.add_parser("validate", help="check a cell file and report every problem in it",
+                       description="Check a cell file (schema, URDF, frame names). Exit code 0 "
+                       "when valid, 2 with every problem listed.")
+    p.add_argument("cell", type=Path, metavar="CELL", help="cell YAML file")
+    p.set_defaults(handler=cmd_validate)
+
+    p = sub.add_parser("derive", help="print the derived parameters with formulas and sources",
+                       description="Derive reach, d_reach, d_min, alpha, k_V and c from a cell "
+                       "file and print each with its formula, inputs and their sources.")
+    p.add_argument("cell", type=Path, metavar="CELL", help="cell YAML file")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.set_defaults(handler=cmd_derive)
+
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``dra-report`` console command."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    handler: Handler = args.handler
+    try:
+        return handler(args)
+    except DraError as exc:
+        _print_err(str(exc))
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        _print_err("interrupted")
+        return 130
+    except BrokenPipeError:
+        return EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,356 @@
+"""Derivation of the method's parameters from a cell, each value with its trace.
+
+The rules are METHOD.md section 3. Every derived value carries the formula, the formula with
+the numbers put in, the inputs, and where each input came from (the cell file and its key, the
+URDF, a default of dra_report, or a standard), so that a reviewer can trace every number of a
+report back to its inputs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING, Any, Literal
+
+from dra_report.errors import DerivationError
+from dra_report.indicators import V_MIN_ISO10218_MPS
+
+if TYPE_CHECKING:
+    from dra_report.cell import Cell
+
+SourceKind = Literal["cell file", "URDF", "default", "standard", "derived"]
+
+#: Default human approach speed when it is not monitored (ISO 13855), m/s.
+HUMAN_SPEED_ISO13855_MPS = 1.6
+
+
+@dataclass(frozen=True)
+class TraceInput:
+    """One input of a derivation.
+
+    Attributes:
+        symbol: the symbol in the formula (``T_stop``).
+        value: its value, in ``unit``.
+        unit: SI unit (``s``, ``m``, ``m/s``, ``deg``, ``1``).
+        source: cell file, URDF, default, standard or derived.
+        detail: the cell key, URDF element, standard clause or derivation it came from.
+    """
+
+    symbol: str
+    value: float
+    unit: str
+    source: SourceKind
+    detail: str
+
+
+@dataclass(frozen=True)
+class Derivation:
+    """How one parameter was obtained.
+
+    Attributes:
+        name: the attribute of :class:`Parameters` (``d_min_m``).
+        symbol: the symbol used in reports (``d_min``).
+        value: the value, in ``unit``.
+        unit: SI unit.
+        formula: the rule in symbols (``d_min = V_max * T_stop``).
+        evaluated: the rule with the numbers put in.
+        inputs: every input with its source.
+        reference: the paper equation, METHOD.md section or standard behind the rule.
+    """
+
+    name: str
+    symbol: str
+    value: float
+    unit: str
+    formula: str
+    evaluated: str
+    inputs: tuple[TraceInput, ...]
+    reference: str
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """The method's parameters for one cell (SI units; angles in degrees where named ``_deg``).
+
+    Attributes:
+        reach_m: robot reach R (m).
+        d_reach_m: distance beyond which r_D = 0 (m).
+        d_min_m: minimum safe distance, r_D = 1 at and below (m).
+        alpha_per_m: steepness of r_D (1/m).
+        k_v: scale of the velocity-magnitude term, 1 / (V_max - V_min)^2 (s^2/m^2).
+        c_deg: steepness of r_PHH (deg).
+        v_min_mps: V_min (m/s).
+        v_max_mps: V_max (m/s).
+        beta: weight of the magnitude term in r_V.
+        saturation_deg: PHH_sat, angle from which r_PHH = 1 (deg).
+        weights: (w_D, w_V, w_PHH) of the total.
+        gate: ``paper`` (R_total = 0 unless v >= V_min and d < d_reach) or ``none``.
+        velocity_point: ``closest`` (robot point closest to the person) or ``tcp``.
+        phh_missing: ``worst_case`` (r_PHH = 1 when the head is unknown) or ``ignore``.
+        trace: one :class:`Derivation` per value above, in that order.
+    """
+
+    reach_m: float
+    d_reach_m: float
+    d_min_m: float
+    alpha_per_m: float
+    k_v: float
+    c_deg: float
+    v_min_mps: float
+    v_max_mps: float
+    beta: float
+    saturation_deg: float
+    weights: tuple[float, float, float]
+    gate: str
+    velocity_point: str
+    phh_missing: str
+    trace: tuple[Derivation, ...] = field(repr=False)
+
+    def derivation(self, name: str) -> Derivation:
+        """The derivation of the parameter ``name`` (an attribute name such as ``d_min_m``)."""
+        for d in self.trace:
+            if d.name == name:
+                return d
+        raise KeyError(name)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form (for JSON, manifests and templates)."""
+        return asdict(self)
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.6g}"
+
+
+class _Tracer:
+    """Collects inputs with their sources while the rules are applied."""
+
+    def __init__(self, cell: Cell):
+        self.cell = cell
+        self.derivations: list[Derivation] = []
+
+    def cell_or_default(
+        self, key: str, symbol: str, value: float, unit: str, *, default_kind: SourceKind = "default",
+        default_detail: str = "dra_report default",
+    ) -> TraceInput:
+        if self.cell.user_set(key):
+            return TraceInput(symbol, float(value), unit, "cell file", key)
+        return TraceInput(symbol, float(value), unit, default_kind, f"{default_detail} ({key})")
+
+    def add(self, d: Derivation) -> float:
+        self.derivations.append(d)
+        return d.value
+
+
+def derive_parameters(cell: Cell) -> Parameters:
+    """Derive reach, d_reach, d_min, alpha, k_V and c from a cell (METHOD.md section 3).
+
+    Args:
+        cell: a loaded cell (see :func:`dra_report.load_cell`).
+
+    Returns:
+        The frozen parameters with one derivation per value.
+
+    Raises:
+        DerivationError: a rule cannot hold (``d_min >= d_reach``, ``V_max <= V_min``, an
+            epsilon outside (0, 1)); the message names the inputs and their sources.
+    """
+    spec = cell.spec
+    tr = _Tracer(cell)
+    ind = spec.indicators
+
+    # Speed limits.
+    v_max_in = TraceInput("V_max", spec.limits.v_max_mps, "m/s", "cell file", "limits.v_max_mps")
+    v_min_value = (
+        spec.limits.v_min_mps if spec.limits.v_min_mps is not None else V_MIN_ISO10218_MPS
+    )
+    v_min_in = tr.cell_or_default(
+        "limits.v_min_mps", "V_min", v_min_value, "m/s", default_kind="standard",
+        default_detail="ISO 10218-1 reduced speed 250 mm/s",
+    )
+    tr.add(Derivation("v_min_mps", "V_min", v_min_in.value, "m/s", "V_min", _fmt(v_min_in.value),
+                      (v_min_in,), "paper Eq. 5; ISO 10218-1"))
+    tr.add(Derivation("v_max_mps", "V_max", v_max_in.value, "m/s", "V_max", _fmt(v_max_in.value),
+                      (v_max_in,), "paper Eq. 5; ISO/TS 15066"))
+    if v_max_in.value <= v_min_in.value:
+        raise DerivationError(
+            f"V_max ({_fmt(v_max_in.value)} m/s, {v_max_in.detail}) must be > V_min "
+            f"({_fmt(v_min_in.value)} m/s, {v_min_in.detail})"
+        )
+
+    # Reach R.
+    if spec.robot.reach_m is not None:
+        reach_in = TraceInput("R", spec.robot.reach_m, "m", "cell file", "robot.reach_m")
+        reach = tr.add(Derivation("reach_m", "R", reach_in.value, "m", "R (given)",
+                                  f"R = {_fmt(reach_in.value)} m", (reach_in,), "METHOD.md 3"))
+    else:
+        r = cell.robot.reach()
+        reach_in = TraceInput(
+            "R", r.value_m, "m", "URDF",
+            f"{cell.urdf_path.name}: max over joint limits of |p({spec.robot.tcp_frame}) - "
+            f"o({r.from_joint})|",
+        )
+        reach = tr.add(Derivation(
+            "reach_m", "R", r.value_m, "m",
+            f"R = max_q |p_{spec.robot.tcp_frame}(q) - o_{r.from_joint}(q)|, q within the joint "
+            "limits",
+            f"R = {_fmt(r.value_m)} m ({r.method})", (reach_in,), "METHOD.md 3",
+        ))
+
+    # d_reach.
+    if ind.distance.d_reach_m is not None:
+        d_reach_in = TraceInput("d_reach", ind.distance.d_reach_m, "m", "cell file",
+                                "indicators.distance.d_reach_m")
+        d_reach = tr.add(Derivation("d_reach_m", "d_reach", d_reach_in.value, "m",
+                                    "d_reach (given)", f"d_reach = {_fmt(d_reach_in.value)} m",
+                                    (d_reach_in,), "paper Eq. 3"))
+    else:
+        r_in = TraceInput("R", reach, "m", "derived", "reach R")
+        d_reach = tr.add(Derivation("d_reach_m", "d_reach", reach, "m", "d_reach = R",
+                                    f"d_reach = {_fmt(reach)} m", (r_in,), "paper Eq. 3; METHOD.md 3"))
+
+    # d_min.
+    t_stop_in = TraceInput("T_stop", spec.robot.stopping_time_s, "s", "cell file",
+                           "robot.stopping_time_s")
+    if ind.distance.d_min_m is not None:
+        d_in = TraceInput("d_min", ind.distance.d_min_m, "m", "cell file", "indicators.distance.d_min_m")
+        d_min = tr.add(Derivation("d_min_m", "d_min", d_in.value, "m", "d_min (given)",
+                                  f"d_min = {_fmt(d_in.value)} m", (d_in,), "paper Eq. 4"))
+    elif ind.distance.d_min_rule == "protective_separation":
+        d_min = tr.add(_protective_separation(cell, tr, v_max_in, t_stop_in))
+    else:
+        v_ref = TraceInput("v_ref", v_max_in.value, "m/s", "cell file", "limits.v_max_mps (v_ref = V_max)")
+        value = v_ref.value * t_stop_in.value
+        d_min = tr.add(Derivation(
+            "d_min_m", "d_min", value, "m", "d_min = v_ref * T_stop, v_ref = V_max",
+            f"d_min = {_fmt(v_ref.value)} m/s * {_fmt(t_stop_in.value)} s = {_fmt(value)} m",
+            (v_ref, t_stop_in), "paper Eq. 4 at equality; METHOD.md 3",
+        ))
+    if d_min >= d_reach:
+        d_min_d = tr.derivations[-1]
+        inputs = ", ".join(f"{i.symbol} = {_fmt(i.value)} {i.unit} ({i.source}: {i.detail})"
+                           for i in d_min_d.inputs)
+        raise DerivationError(
+            f"d_min ({_fmt(d_min)} m, from {inputs}) must be < d_reach ({_fmt(d_reach)} m); "
+            "lower the stopping time or V_max, or set indicators.distance.d_reach_m"
+        )
+
+    # alpha.
+    eps_in = tr.cell_or_default("indicators.distance.epsilon", "epsilon", ind.distance.epsilon, "1")
+    if ind.distance.alpha_per_m is not None:
+        a_in = TraceInput("alpha", ind.distance.alpha_per_m, "1/m", "cell file",
+                          "indicators.distance.alpha_per_m")
+        alpha = tr.add(Derivation("alpha_per_m", "alpha", a_in.value, "1/m", "alpha (given)",
+                                  f"alpha = {_fmt(a_in.value)} 1/m; r_D(d_reach^-) = "
+                                  f"{_fmt(math.exp(-a_in.value * (d_reach - d_min)))}",
+                                  (a_in,), "paper Eq. 3"))
+    else:
+        if not 0 < eps_in.value < 1:
+            raise DerivationError(f"epsilon ({eps_in.detail}) must be in (0, 1), got {eps_in.value}")
+        alpha = math.log(1 / eps_in.value) / (d_reach - d_min)
+        tr.add(Derivation(
+            "alpha_per_m", "alpha", alpha, "1/m",
+            "alpha = ln(1/epsilon) / (d_reach - d_min), so that r_D(d_reach) = epsilon",
+            f"alpha = ln(1/{_fmt(eps_in.value)}) / ({_fmt(d_reach)} m - {_fmt(d_min)} m) = "
+            f"{_fmt(alpha)} 1/m",
+            (eps_in, TraceInput("d_reach", d_reach, "m", "derived", "d_reach"),
+             TraceInput("d_min", d_min, "m", "derived", "d_min")),
+            "paper Eq. 3 solved at d_reach; METHOD.md 3",
+        ))
+
+    # k_V.
+    k_v = 1.0 / (v_max_in.value - v_min_in.value) ** 2
+    tr.add(Derivation(
+        "k_v", "k_V", k_v, "s^2/m^2", "k_V = 1 / (V_max - V_min)^2",
+        f"k_V = 1 / ({_fmt(v_max_in.value)} - {_fmt(v_min_in.value)})^2 = {_fmt(k_v)} s^2/m^2",
+        (v_max_in, v_min_in), "paper Eq. 5",
+    ))
+
+    # c.
+    sat_in = tr.cell_or_default("indicators.phh.saturation_deg", "PHH_sat", ind.phh.saturation_deg,
+                                "deg")
+    if ind.phh.c_deg is not None:
+        c_in = TraceInput("c", ind.phh.c_deg, "deg", "cell file", "indicators.phh.c_deg")
+        c_deg = tr.add(Derivation("c_deg", "c", c_in.value, "deg", "c (given)",
+                                  f"c = {_fmt(c_in.value)} deg", (c_in,), "paper Eq. 9"))
+    else:
+        eps_p = tr.cell_or_default("indicators.phh.epsilon", "epsilon_PHH", ind.phh.epsilon, "1")
+        c_deg = sat_in.value / math.sqrt(math.log(1 / eps_p.value))
+        tr.add(Derivation(
+            "c_deg", "c", c_deg, "deg",
+            "c = PHH_sat / sqrt(ln(1/epsilon_PHH)), so that r_PHH(PHH_sat) = 1 - epsilon_PHH",
+            f"c = {_fmt(sat_in.value)} deg / sqrt(ln(1/{_fmt(eps_p.value)})) = {_fmt(c_deg)} deg",
+            (sat_in, eps_p), "paper Eq. 9 solved at PHH_sat; METHOD.md 3",
+        ))
+
+    beta_in = tr.cell_or_default("indicators.velocity.beta", "beta", ind.velocity.beta, "1",
+                                 default_detail="paper's initial estimate 3/4")
+    tr.add(Derivation("beta", "beta", beta_in.value, "1", "beta", _fmt(beta_in.value), (beta_in,),
+                      "paper Eq. 8"))
+    tr.add(Derivation("saturation_deg", "PHH_sat", sat_in.value, "deg", "PHH_sat",
+                      _fmt(sat_in.value), (sat_in,), "METHOD.md 2"))
+    w = ind.weights
+    return Parameters(
+        reach_m=reach,
+        d_reach_m=d_reach,
+        d_min_m=d_min,
+        alpha_per_m=alpha,
+        k_v=k_v,
+        c_deg=c_deg,
+        v_min_mps=v_min_in.value,
+        v_max_mps=v_max_in.value,
+        beta=beta_in.value,
+        saturation_deg=sat_in.value,
+        weights=(w.distance, w.velocity, w.phh),
+        gate=ind.gate,
+        velocity_point=ind.velocity.point,
+        phh_missing=ind.phh.missing,
+        trace=tuple(tr.derivations),
+    )
+
+
+def _protective_separation(
+    cell: Cell, tr: _Tracer, v_max_in: TraceInput, t_stop_in: TraceInput
+) -> Derivation:
+    """d_min as the ISO/TS 15066 protective separation distance S_p (REFERENCE.md).
+
+    ``S_p = S_h + S_r + S_s + C + Z_d + Z_r`` with ``S_h = v_h (T_r + T_s)``,
+    ``S_r = v_r T_r`` and ``S_s = v_r T_s / 2`` (constant deceleration) unless the stopping
+    distance is given.
+    """
+    from dra_report.cell import SeparationSpec
+
+    sep = cell.spec.separation or SeparationSpec()
+    t_r = cell.spec.robot.reaction_time_s
+    assert t_r is not None  # the cell's cross-checks require it for this rule
+    t_r_in = TraceInput("T_r", t_r, "s", "cell file", "robot.reaction_time_s")
+    v_h_in = tr.cell_or_default("separation.human_speed_mps", "v_h", sep.human_speed_mps, "m/s",
+                                default_kind="standard", default_detail="ISO 13855 1.6 m/s")
+    if sep.robot_speed_mps is not None:
+        v_r_in = TraceInput("v_r", sep.robot_speed_mps, "m/s", "cell file", "separation.robot_speed_mps")
+    else:
+        v_r_in = TraceInput("v_r", v_max_in.value, "m/s", "cell file", "limits.v_max_mps (v_r = V_max)")
+    s_h = v_h_in.value * (t_r + t_stop_in.value)
+    s_r = v_r_in.value * t_r
+    if sep.stopping_distance_m is not None:
+        s_s_in = TraceInput("S_s", sep.stopping_distance_m, "m", "cell file",
+                            "separation.stopping_distance_m")
+        s_s, s_s_text = s_s_in.value, f"S_s = {_fmt(s_s_in.value)} m (given)"
+        extra: tuple[TraceInput, ...] = (s_s_in,)
+    else:
+        s_s = v_r_in.value * t_stop_in.value / 2
+        s_s_text = f"S_s = v_r T_s / 2 = {_fmt(s_s)} m"
+        extra = ()
+    c_in = tr.cell_or_default("separation.intrusion_distance_m", "C", sep.intrusion_distance_m, "m")
+    z_d_in = tr.cell_or_default("separation.sensor_uncertainty_m", "Z_d", sep.sensor_uncertainty_m, "m")
+    z_r_in = tr.cell_or_default("separation.robot_uncertainty_m", "Z_r", sep.robot_uncertainty_m, "m")
+    value = s_h + s_r + s_s + c_in.value + z_d_in.value + z_r_in.value
+    return Derivation(
+        "d_min_m", "d_min", value, "m",
+        "d_min = S_p = v_h (T_r + T_s) + v_r T_r + S_s + C + Z_d + Z_r",
+        f"S_h = {_fmt(s_h)} m, S_r = {_fmt(s_r)} m, {s_s_text}, C = {_fmt(c_in.value)} m, "
+        f"Z_d = {_fmt(z_d_in.value)} m, Z_r = {_fmt(z_r_in.value)} m; d_min = {_fmt(value)} m",
+        (v_h_in, t_r_in, TraceInput("T_s", t_stop_in.value, "s", "cell file", t_stop_in.detail),
+         v_r_in, *extra, c_in, z_d_in, z_r_in),
+        "ISO/TS 15066 speed and separation monitoring (REFERENCE.md); METHOD.md 3",
+    )

@@ -1,0 +1,816 @@
+"""URDF -> kinematic model, batched forward kinematics and link point velocities.
+
+Pinocchio reads the URDF; it supplies the joint placements, axes, limits and the parent
+structure, nothing more. The kinematics of a whole recording are then computed at once with
+stacked numpy arrays along the chain (a Python loop of pinocchio calls over frames would be
+orders of magnitude too slow for recordings of 10^5 frames and more).
+
+Conventions:
+
+- Every pose and velocity is expressed in the cell's ``base_frame`` (``robot.base_frame``),
+  which must be fixed to the world. Units are SI: m, rad, m/s, rad/s.
+- ``q`` holds one column per actuated joint, in :attr:`RobotModel.joint_names` order (the
+  model order). A continuous joint's column is its angle in rad (pinocchio itself stores it as
+  cosine and sine).
+- A rotation ``R`` of shape ``(..., 3, 3)`` maps coordinates in a frame to coordinates in
+  ``base_frame``; ``p`` of shape ``(..., 3)`` is that frame's origin in ``base_frame``.
+
+Supported joints: revolute, continuous and prismatic, with any number of fixed joints in
+between (pinocchio folds fixed joints into frames).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from dra_report.errors import DerivationError, FrameNotFound, InputError, Problem
+from dra_report.resources import package_dirs as default_package_dirs
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.intp]
+JointKind = Literal["revolute", "continuous", "prismatic"]
+
+#: Random configurations drawn for the reach search (seeded, so the reach is reproducible).
+REACH_SAMPLES = 4096
+#: Best samples refined by the coordinate search.
+REACH_CANDIDATES = 8
+#: Seed of the reach search.
+REACH_SEED = 20250101
+
+
+def _readonly(array: np.ndarray) -> np.ndarray:
+    array.setflags(write=False)
+    return array
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Cross product over the last axis (faster than ``np.cross`` for large stacks)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
+def _rotate(rotation: FloatArray, constant: FloatArray) -> FloatArray:
+    """``rotation @ constant`` for a stack ``(N, 3, 3)`` and one ``(3, 3)`` or ``(3,)``.
+
+    Reshaping the stack to ``(3N, 3)`` turns the product into one BLAS call.
+    """
+    n = rotation.shape[0]
+    product = rotation.reshape(3 * n, 3) @ constant
+    return product.reshape((n, 3, 3) if constant.ndim == 2 else (n, 3))
+
+
+def _skew(axis: FloatArray) -> FloatArray:
+    x, y, z = axis
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+@dataclass(frozen=True, eq=False)
+class _Joint:
+    """One actuated joint: its placement in the parent joint's frame and its motion.
+
+    Attributes:
+        name: URDF joint name.
+        kind: revolute, continuous or prismatic.
+        parent: index of the parent joint in the model's joint list, -1 for the root (world).
+        rotation_joint_to_parent: rotation of the joint frame (at q = 0) in the parent frame.
+        translation_joint_in_parent_m: origin of the joint frame (at q = 0) in the parent frame.
+        axis_in_joint: unit axis of rotation or translation, in the joint frame.
+    """
+
+    name: str
+    kind: JointKind
+    parent: int
+    rotation_joint_to_parent: FloatArray
+    translation_joint_in_parent_m: FloatArray
+    axis_in_joint: FloatArray
+    skew_axis: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class _Frame:
+    """A pinocchio frame: rigidly attached to a joint (index + 1; 0 = the root/world)."""
+
+    name: str
+    slot: int
+    rotation_frame_to_joint: FloatArray
+    translation_frame_in_joint_m: FloatArray
+
+    @property
+    def identity_rotation(self) -> bool:
+        return bool(np.array_equal(self.rotation_frame_to_joint, np.eye(3)))
+
+
+@dataclass(frozen=True)
+class Reach:
+    """The robot's reach, derived from the URDF (METHOD.md section 3).
+
+    Attributes:
+        value_m: the largest distance in m from the first moving joint's origin to the TCP
+            over the joint limits.
+        from_joint: name of the first moving joint on the chain from the base to the TCP.
+        configuration_rad: the joint configuration (rad, or m for prismatic joints, one value
+            per joint of :attr:`RobotModel.joint_names`) at which that distance is reached.
+        method: one line describing the search, for the report.
+    """
+
+    value_m: float
+    from_joint: str
+    configuration_rad: FloatArray
+    method: str
+
+
+@dataclass(frozen=True, eq=False)
+class Kinematics:
+    """Joint frames of a whole recording, computed once and shared by the queries below.
+
+    Slot 0 of the joint axis is the root (the world, constant); slot ``k + 1`` is joint ``k``
+    of :attr:`RobotModel.joint_names`.
+
+    Attributes:
+        model: the robot model the kinematics belong to.
+        rotation_joint_to_base: ``(N, J + 1, 3, 3)`` rotation of every joint frame.
+        origin_joint_in_base_m: ``(N, J + 1, 3)`` origin of every joint frame, in m.
+        angular_velocity_joint_in_base_rad_s: ``(N, J + 1, 3)`` angular velocity of the body
+            carried by every joint, in rad/s; None when no joint velocities were given.
+        linear_velocity_joint_origin_in_base_m_s: ``(N, J + 1, 3)`` linear velocity of every
+            joint frame's origin, in m/s; None when no joint velocities were given.
+    """
+
+    model: RobotModel
+    rotation_joint_to_base: FloatArray
+    origin_joint_in_base_m: FloatArray
+    angular_velocity_joint_in_base_rad_s: FloatArray | None
+    linear_velocity_joint_origin_in_base_m_s: FloatArray | None
+
+    @property
+    def n_frames(self) -> int:
+        """Number of recording frames N."""
+        return int(self.origin_joint_in_base_m.shape[0])
+
+    def frame_pose(self, frame: _Frame) -> tuple[FloatArray, FloatArray]:
+        """Pose ``(R (N,3,3), p (N,3) in m)`` of one model frame in base_frame."""
+        rotation_joint = self.rotation_joint_to_base[:, frame.slot]
+        origin = self.origin_joint_in_base_m[:, frame.slot]
+        if frame.identity_rotation:
+            rotation = rotation_joint.copy()
+        else:
+            rotation = _rotate(rotation_joint, frame.rotation_frame_to_joint)
+        position = origin + _rotate(rotation_joint, frame.translation_frame_in_joint_m)
+        return rotation, position
+
+    def link_poses(self) -> tuple[FloatArray, FloatArray]:
+        """Every link's frame in base_frame.
+
+        Returns:
+            ``R`` of shape ``(N, L, 3, 3)`` and ``p`` of shape ``(N, L, 3)`` in m, with the
+            links in :attr:`RobotModel.link_names` order. Read-only.
+        """
+        links = self.model._links
+        n = self.n_frames
+        rotations = np.empty((n, len(links), 3, 3))
+        positions = np.empty((n, len(links), 3))
+        for index, link in enumerate(links):
+            rotations[:, index], positions[:, index] = self.frame_pose(link)
+        return _readonly(rotations), _readonly(positions)
+
+    def tcp_pose(self) -> tuple[FloatArray, FloatArray]:
+        """TCP frame in base_frame: ``R (N, 3, 3)`` and ``p (N, 3)`` in m. Read-only."""
+        rotation, position = self.frame_pose(self.model._tcp)
+        return _readonly(rotation), _readonly(position)
+
+    def _velocities(self) -> tuple[FloatArray, FloatArray]:
+        if (
+            self.angular_velocity_joint_in_base_rad_s is None
+            or self.linear_velocity_joint_origin_in_base_m_s is None
+        ):
+            raise ValueError("these kinematics were computed without joint velocities qd")
+        return (
+            self.angular_velocity_joint_in_base_rad_s,
+            self.linear_velocity_joint_origin_in_base_m_s,
+        )
+
+    def point_velocities(
+        self, link_index: npt.ArrayLike, points_in_base_m: npt.ArrayLike
+    ) -> FloatArray:
+        """Linear velocity of a point rigidly attached to a link, for every frame at once.
+
+        ``v_p = v_link + w_link x (p - o_link)`` (METHOD.md section 1).
+
+        Args:
+            link_index: ``(N,)`` index into :attr:`RobotModel.link_names`, one per frame.
+            points_in_base_m: ``(N, 3)`` the point in base_frame at that frame, in m.
+
+        Returns:
+            ``(N, 3)`` linear velocity of the point in base_frame, in m/s. Read-only.
+        """
+        angular, linear = self._velocities()
+        n = self.n_frames
+        index = np.asarray(link_index, dtype=np.intp).reshape(-1)
+        points = np.asarray(points_in_base_m, dtype=np.float64).reshape(-1, 3)
+        if index.shape[0] != n or points.shape[0] != n:
+            raise ValueError(
+                f"link_index ({index.shape[0]}) and points_in_base_m ({points.shape[0]}) "
+                f"need one entry per frame ({n})"
+            )
+        n_links = len(self.model.link_names)
+        if index.size and (index.min() < 0 or index.max() >= n_links):
+            raise ValueError(f"link_index must lie in [0, {n_links - 1}]")
+        slot = self.model._link_slots[index]
+        rows = np.arange(n)
+        lever = points - self.origin_joint_in_base_m[rows, slot]
+        return _readonly(linear[rows, slot] + _cross(angular[rows, slot], lever))
+
+    def tcp_velocity(self) -> tuple[FloatArray, FloatArray]:
+        """TCP twist in base_frame.
+
+        Returns:
+            ``v (N, 3)`` linear velocity of the TCP frame's origin in m/s and ``w (N, 3)`` its
+            angular velocity in rad/s, both in base_frame. Read-only.
+        """
+        angular, linear = self._velocities()
+        tcp = self.model._tcp
+        _, position = self.frame_pose(tcp)
+        lever = position - self.origin_joint_in_base_m[:, tcp.slot]
+        omega = angular[:, tcp.slot]
+        return _readonly(linear[:, tcp.slot] + _cross(omega, lever)), _readonly(omega.copy())
+
+
+@dataclass(frozen=True, eq=False)
+class RobotModel:
+    """Kinematic model of one robot, read from its URDF.
+
+    Attributes:
+        urdf_path: the URDF file read.
+        base_frame: the frame every result is expressed in (fixed to the world).
+        tcp_frame: the tool centre point frame.
+        joint_names: actuated joints, in model order (the column order of ``q``).
+        joint_kinds: ``revolute``, ``continuous`` or ``prismatic`` per joint.
+        lower_limits_rad: lower position limit per joint, in rad (m for prismatic joints);
+            -inf for continuous joints. Read-only.
+        upper_limits_rad: upper position limit per joint, in rad (m for prismatic joints);
+            +inf for continuous joints. Read-only.
+        velocity_limits_rad_s: velocity limit per joint, in rad/s (m/s for prismatic
+            joints); +inf where the URDF gives none. Read-only.
+        link_names: every link of the model (pinocchio BODY frames, in model order), the ones
+            fixed to the world (such as ``base_link``) included; the index of a name here is
+            the link index used by :meth:`link_poses` and :meth:`point_velocities`.
+        package_dirs: folders used to resolve ``package://`` URIs of the meshes.
+    """
+
+    urdf_path: Path
+    base_frame: str
+    tcp_frame: str
+    joint_names: tuple[str, ...]
+    joint_kinds: tuple[JointKind, ...]
+    lower_limits_rad: FloatArray
+    upper_limits_rad: FloatArray
+    velocity_limits_rad_s: FloatArray
+    link_names: tuple[str, ...]
+    package_dirs: tuple[Path, ...] = field(repr=False)
+    _pin_model: Any = field(repr=False)
+    _joints: tuple[_Joint, ...] = field(repr=False)
+    _links: tuple[_Frame, ...] = field(repr=False)
+    _link_slots: IntArray = field(repr=False)
+    _tcp: _Frame = field(repr=False)
+    _rotation_world_to_base: FloatArray = field(repr=False)
+    _origin_world_in_base_m: FloatArray = field(repr=False)
+
+    # ------------------------------------------------------------------ loading
+
+    @classmethod
+    def load(
+        cls,
+        urdf_path: str | Path,
+        *,
+        base_frame: str,
+        tcp_frame: str,
+        source: str | Path | None = None,
+        package_dirs: Sequence[str | Path] | None = None,
+    ) -> RobotModel:
+        """Read a URDF and prepare its kinematics.
+
+        Args:
+            urdf_path: the URDF file (already resolved, see
+                :func:`dra_report.resources.resolve_uri`).
+            base_frame: frame all results are expressed in; must be fixed to the world.
+            tcp_frame: the tool centre point frame.
+            source: the cell file the names come from, for error messages.
+            package_dirs: folders for ``package://`` URIs; defaults to
+                :func:`dra_report.resources.package_dirs`.
+
+        Returns:
+            The model.
+
+        Raises:
+            InputError: the URDF cannot be read or holds a joint type other than revolute,
+                continuous, prismatic or fixed, or base_frame moves with a joint.
+            FrameNotFound: base_frame or tcp_frame is not a frame of the URDF (the message
+                lists the valid names).
+        """
+        path = Path(urdf_path)
+        dirs = tuple(Path(d) for d in package_dirs) if package_dirs is not None else None
+        if dirs is None:
+            dirs = default_package_dirs()
+        urdf_location = "robot.urdf" if source is not None else ""
+        error_source = source if source is not None else path
+        if not path.is_file():
+            raise InputError(
+                error_source, [Problem(urdf_location, f"URDF file not found: '{path}'")]
+            )
+        try:
+            model = pin.buildModelFromUrdf(str(path))
+        except Exception as error:  # pinocchio raises ValueError/RuntimeError for bad files
+            raise InputError(
+                error_source,
+                [Problem(urdf_location, f"cannot read URDF file '{path}': {error}")],
+            ) from error
+
+        names = _unique_frame_names(model)
+        base_id = _find_frame(model, base_frame, names, source, "robot.base_frame")
+        tcp_id = _find_frame(model, tcp_frame, names, source, "robot.tcp_frame")
+        base = model.frames[base_id]
+        if base.parentJoint != 0:
+            raise InputError(
+                source,
+                [
+                    Problem(
+                        "robot.base_frame",
+                        f"frame '{base_frame}' moves with joint "
+                        f"'{model.names[base.parentJoint]}'; base_frame must be fixed to the "
+                        "world (a link before the first moving joint, such as the base link)",
+                    )
+                ],
+            )
+
+        joints = _read_joints(model, path, error_source)
+        lower, upper, velocity = _read_limits(model, joints)
+        base_placement = model.frames[base_id].placement
+        rotation_base_to_world = np.array(base_placement.rotation, dtype=np.float64)
+        origin_base_in_world = np.array(base_placement.translation, dtype=np.float64)
+        links = tuple(
+            _frame_of(model, i)
+            for i, frame in enumerate(model.frames)
+            if frame.type == pin.FrameType.BODY
+        )
+        return cls(
+            urdf_path=path,
+            base_frame=base_frame,
+            tcp_frame=tcp_frame,
+            joint_names=tuple(j.name for j in joints),
+            joint_kinds=tuple(j.kind for j in joints),
+            lower_limits_rad=_readonly(lower),
+            upper_limits_rad=_readonly(upper),
+            velocity_limits_rad_s=_readonly(velocity),
+            link_names=tuple(link.name for link in links),
+            package_dirs=dirs,
+            _pin_model=model,
+            _joints=joints,
+            _links=links,
+            _link_slots=_readonly(np.array([link.slot for link in links], dtype=np.intp)),
+            _tcp=_frame_of(model, tcp_id),
+            _rotation_world_to_base=_readonly(rotation_base_to_world.T.copy()),
+            _origin_world_in_base_m=_readonly(-rotation_base_to_world.T @ origin_base_in_world),
+        )
+
+    # ------------------------------------------------------------------ names
+
+    @property
+    def n_joints(self) -> int:
+        """Number of actuated joints (columns of ``q``)."""
+        return len(self._joints)
+
+    @property
+    def pinocchio_model(self) -> Any:
+        """The underlying ``pinocchio.Model`` (read it, do not change it)."""
+        return self._pin_model
+
+    @property
+    def continuous_joints(self) -> FloatArray:
+        """Boolean mask over :attr:`joint_names`: True for continuous joints (angles wrap)."""
+        return np.array([kind == "continuous" for kind in self.joint_kinds], dtype=bool)
+
+    def frame_names(self) -> list[str]:
+        """Names of every frame of the model (links, joints, fixed joints), in model order."""
+        return _unique_frame_names(self._pin_model)
+
+    def link_index(self, name: str) -> int:
+        """Index of a link in :attr:`link_names`.
+
+        Raises:
+            FrameNotFound: no link of that name (lists the link names).
+        """
+        try:
+            return self.link_names.index(name)
+        except ValueError:
+            raise FrameNotFound(None, "", name, self.link_names, what="link") from None
+
+    def collision_model(self) -> Any:
+        """The URDF's collision geometry as a ``pinocchio.GeometryModel`` (meshes loaded).
+
+        Raises:
+            InputError: pinocchio was built without collision support, or a mesh is missing.
+        """
+        if not pin.WITH_COLLISION:
+            raise InputError(
+                self.urdf_path, ["this pinocchio build has no collision support (coal)"]
+            )
+        try:
+            return pin.buildGeomFromUrdf(
+                self._pin_model,
+                str(self.urdf_path),
+                pin.GeometryType.COLLISION,
+                package_dirs=[str(d) for d in self.package_dirs],
+            )
+        except Exception as error:
+            raise InputError(
+                self.urdf_path, [f"cannot load the collision geometry: {error}"]
+            ) from error
+
+    # ------------------------------------------------------------------ kinematics
+
+    def _as_q(self, q: npt.ArrayLike, what: str = "q") -> FloatArray:
+        array = np.asarray(q, dtype=np.float64)
+        if array.ndim == 1:
+            array = array.reshape(1, -1)
+        if array.ndim != 2 or array.shape[1] != self.n_joints:
+            raise ValueError(
+                f"{what} must have shape (N, {self.n_joints}) with columns "
+                f"{', '.join(self.joint_names)}; got {np.shape(q)}"
+            )
+        return array
+
+    def kinematics(self, q: npt.ArrayLike, qd: npt.ArrayLike | None = None) -> Kinematics:
+        """Joint frames (and, with ``qd``, their velocities) for every frame of a recording.
+
+        Args:
+            q: ``(N, J)`` joint positions in rad (m for prismatic joints); a ``(J,)`` vector is
+                one frame.
+            qd: ``(N, J)`` joint velocities in rad/s (m/s), or None.
+
+        Returns:
+            The kinematics, to query with :meth:`Kinematics.link_poses`,
+            :meth:`Kinematics.point_velocities` and friends without recomputing.
+        """
+        positions = self._as_q(q)
+        velocities = None if qd is None else self._as_q(qd, "qd")
+        if velocities is not None and velocities.shape != positions.shape:
+            raise ValueError(f"qd has shape {velocities.shape}, q has {positions.shape}")
+        n = positions.shape[0]
+        slots = self.n_joints + 1
+        rotation = np.empty((n, slots, 3, 3))
+        origin = np.empty((n, slots, 3))
+        rotation[:, 0] = self._rotation_world_to_base
+        origin[:, 0] = self._origin_world_in_base_m
+        angular = linear = None
+        if velocities is not None:
+            angular = np.empty((n, slots, 3))
+            linear = np.empty((n, slots, 3))
+            angular[:, 0] = 0.0
+            linear[:, 0] = 0.0
+        for k, joint in enumerate(self._joints):
+            parent = joint.parent + 1
+            rotation_parent = rotation[:, parent]
+            placed = _rotate(rotation_parent, joint.rotation_joint_to_parent)
+            joint_origin = origin[:, parent] + _rotate(
+                rotation_parent, joint.translation_joint_in_parent_m
+            )
+            axis = _rotate(placed, joint.axis_in_joint)  # joint axis in base_frame, (N, 3)
+            value = positions[:, k]
+            if joint.kind == "prismatic":
+                rotation[:, k + 1] = placed
+                origin[:, k + 1] = joint_origin + axis * value[:, None]
+            else:
+                # Rodrigues: placed @ exp(theta [a]x) = c B + s B[a]x + (1 - c) (B a) a^T
+                cos = np.cos(value)[:, None, None]
+                sin = np.sin(value)[:, None, None]
+                rotation[:, k + 1] = (
+                    cos * placed
+                    + sin * _rotate(placed, joint.skew_axis)
+                    + (1.0 - cos) * axis[:, :, None] * joint.axis_in_joint[None, None, :]
+                )
+                origin[:, k + 1] = joint_origin
+            if velocities is not None and angular is not None and linear is not None:
+                rate = velocities[:, k : k + 1]
+                lever = origin[:, k + 1] - origin[:, parent]
+                carried = linear[:, parent] + _cross(angular[:, parent], lever)
+                if joint.kind == "prismatic":
+                    angular[:, k + 1] = angular[:, parent]
+                    linear[:, k + 1] = carried + axis * rate
+                else:
+                    angular[:, k + 1] = angular[:, parent] + axis * rate
+                    linear[:, k + 1] = carried
+        for array in (rotation, origin, angular, linear):
+            if array is not None:
+                _readonly(array)
+        return Kinematics(self, rotation, origin, angular, linear)
+
+    def link_poses(self, q: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Every link's frame in base_frame.
+
+        Args:
+            q: ``(N, J)`` joint positions in rad (m for prismatic joints).
+
+        Returns:
+            ``R (N, L, 3, 3)`` and ``p (N, L, 3)`` in m, links in :attr:`link_names` order.
+        """
+        return self.kinematics(q).link_poses()
+
+    def tcp_pose(self, q: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """TCP frame in base_frame: ``R (N, 3, 3)`` and ``p (N, 3)`` in m.
+
+        Args:
+            q: ``(N, J)`` joint positions in rad (m for prismatic joints).
+        """
+        return self.kinematics(q).tcp_pose()
+
+    def point_velocities(
+        self,
+        q: npt.ArrayLike,
+        qd: npt.ArrayLike,
+        link_index: npt.ArrayLike,
+        points_in_base_m: npt.ArrayLike,
+    ) -> FloatArray:
+        """Linear velocity in base_frame (m/s) of a point rigidly attached to a link.
+
+        ``v_p = v_link + w_link x (p - o_link)``, for every frame at once.
+
+        Args:
+            q: ``(N, J)`` joint positions in rad (m for prismatic joints).
+            qd: ``(N, J)`` joint velocities in rad/s (m/s for prismatic joints).
+            link_index: ``(N,)`` index into :attr:`link_names`, one per frame.
+            points_in_base_m: ``(N, 3)`` the point in base_frame at that frame, in m.
+
+        Returns:
+            ``(N, 3)`` velocities in m/s.
+        """
+        return self.kinematics(q, qd).point_velocities(link_index, points_in_base_m)
+
+    def tcp_velocity(self, q: npt.ArrayLike, qd: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """TCP linear velocity ``v (N, 3)`` in m/s and angular velocity ``w (N, 3)`` in rad/s.
+
+        Both are in base_frame; ``v`` is the velocity of the TCP frame's origin.
+
+        Args:
+            q: ``(N, J)`` joint positions in rad (m for prismatic joints).
+            qd: ``(N, J)`` joint velocities in rad/s (m/s for prismatic joints).
+        """
+        return self.kinematics(q, qd).tcp_velocity()
+
+    # ------------------------------------------------------------------ reach
+
+    def _tcp_chain(self) -> list[int]:
+        """Indices of the joints that move the TCP, from the root outwards."""
+        chain: list[int] = []
+        k = self._tcp.slot - 1
+        while k >= 0:
+            chain.append(k)
+            k = self._joints[k].parent
+        return chain[::-1]
+
+    def _search_bounds(self) -> tuple[FloatArray, FloatArray]:
+        lower = self.lower_limits_rad.copy()
+        upper = self.upper_limits_rad.copy()
+        for k, joint in enumerate(self._joints):
+            if joint.kind == "prismatic":
+                if not (math.isfinite(lower[k]) and math.isfinite(upper[k])):
+                    raise DerivationError(
+                        f"the reach cannot be derived: prismatic joint '{joint.name}' has no "
+                        "finite limits in the URDF; set robot.reach_m in the cell file"
+                    )
+                continue
+            # continuous joints (and revolute joints without limits) turn over one full circle
+            if not math.isfinite(lower[k]) or not math.isfinite(upper[k]):
+                lower[k], upper[k] = -math.pi, math.pi
+        return lower, upper
+
+    def _reach_distances(self, q: FloatArray, first_slot: int) -> FloatArray:
+        kinematics = self.kinematics(q)
+        _, tcp = kinematics.frame_pose(self._tcp)
+        return np.asarray(
+            np.linalg.norm(tcp - kinematics.origin_joint_in_base_m[:, first_slot], axis=1)
+        )
+
+    @cached_property
+    def _reach(self) -> Reach:
+        chain = self._tcp_chain()
+        if not chain:
+            raise DerivationError(
+                f"the reach cannot be derived: tcp_frame '{self.tcp_frame}' is not moved by "
+                "any joint; set robot.reach_m in the cell file"
+            )
+        first = chain[0]
+        lower, upper = self._search_bounds()
+        rng = np.random.default_rng(REACH_SEED)
+        # joints off the chain do not move the TCP: keep them at 0 (clipped into the limits)
+        rest = np.clip(np.zeros(self.n_joints), lower, upper)
+        samples = np.tile(rest, (REACH_SAMPLES + 1, 1))
+        samples[1:, chain] = rng.uniform(lower[chain], upper[chain], (REACH_SAMPLES, len(chain)))
+        distances = self._reach_distances(samples, first + 1)
+        best = np.argsort(distances)[::-1][:REACH_CANDIDATES]
+        candidates = samples[best].copy()
+        values = distances[best].copy()
+        # coordinate (pattern) search: try +-step on every chain joint, keep the best
+        # improvement, halve the step of a candidate that cannot improve
+        step = np.tile(0.125 * (upper - lower), (len(candidates), 1))
+        n_dirs = 2 * len(chain)
+        for _ in range(2000):
+            if float(step[:, chain].max()) < 1e-10:
+                break
+            trials = np.repeat(candidates[:, None, :], n_dirs, axis=1)
+            for d, k in enumerate(chain):
+                trials[:, 2 * d, k] += step[:, k]
+                trials[:, 2 * d + 1, k] -= step[:, k]
+            trials = np.clip(trials, lower, upper)
+            trial_values = self._reach_distances(trials.reshape(-1, self.n_joints), first + 1)
+            trial_values = trial_values.reshape(len(candidates), n_dirs)
+            pick = trial_values.argmax(axis=1)
+            gain = trial_values[np.arange(len(candidates)), pick] - values
+            improved = gain > 1e-15
+            candidates[improved] = trials[improved, pick[improved]]
+            values[improved] = trial_values[improved, pick[improved]]
+            step[~improved] *= 0.5
+        winner = int(values.argmax())
+        configuration = candidates[winner].copy()
+        value = float(self._reach_distances(configuration[None, :], first + 1)[0])
+        method = (
+            f"largest distance from the origin of joint '{self._joints[first].name}' to "
+            f"'{self.tcp_frame}' over the URDF joint limits: {REACH_SAMPLES} seeded random "
+            f"configurations, best {REACH_CANDIDATES} refined by coordinate search "
+            "(continuous joints over [-pi, pi])"
+        )
+        return Reach(
+            value_m=value,
+            from_joint=self._joints[first].name,
+            configuration_rad=_readonly(configuration),
+            method=method,
+        )
+
+    def reach(self) -> Reach:
+        """The reach derived from the URDF (computed once per model, deterministic).
+
+        Returns:
+            The largest distance from the first moving joint's origin to the TCP over the
+            joint limits, with the configuration that reaches it.
+
+        Raises:
+            DerivationError: the TCP is not moved by any joint, or a prismatic joint on the
+                chain has no finite limits.
+        """
+        return self._reach
+
+
+# ---------------------------------------------------------------------- helpers
+
+
+def _unique_frame_names(model: Any) -> list[str]:
+    names: list[str] = []
+    seen: set[str] = set()
+    for frame in model.frames:
+        if frame.name not in seen:
+            seen.add(frame.name)
+            names.append(frame.name)
+    return names
+
+
+def _find_frame(
+    model: Any, name: str, valid: list[str], source: str | Path | None, location: str
+) -> int:
+    """Frame id of ``name``, a link (BODY frame) first when a joint has the same name."""
+    matches = [i for i, frame in enumerate(model.frames) if frame.name == name]
+    if not matches:
+        raise FrameNotFound(source, location, name, valid)
+    bodies = [i for i in matches if model.frames[i].type == pin.FrameType.BODY]
+    return (bodies or matches)[0]
+
+
+def _frame_of(model: Any, frame_id: int) -> _Frame:
+    frame = model.frames[frame_id]
+    return _Frame(
+        name=frame.name,
+        slot=int(frame.parentJoint),
+        rotation_frame_to_joint=_readonly(np.array(frame.placement.rotation, dtype=np.float64)),
+        translation_frame_in_joint_m=_readonly(
+            np.array(frame.placement.translation, dtype=np.float64)
+        ),
+    )
+
+
+def _read_joints(model: Any, path: Path, source: str | Path | None) -> tuple[_Joint, ...]:
+    joints: list[_Joint] = []
+    problems: list[Problem] = []
+    neutral = pin.neutral(model)
+    for joint_id in range(1, model.njoints):
+        jmodel = model.joints[joint_id]
+        name = model.names[joint_id]
+        kind: JointKind | None = None
+        axis = np.zeros(3)
+        if jmodel.nv == 1:
+            data = jmodel.createData()
+            jmodel.calc(data, neutral)
+            subspace = np.array(data.S, dtype=np.float64).reshape(6)
+            linear, angular = subspace[:3], subspace[3:]
+            if np.linalg.norm(linear) < 1e-12 < np.linalg.norm(angular):
+                kind = "revolute" if jmodel.nq == 1 else "continuous"
+                axis = angular / np.linalg.norm(angular)
+            elif np.linalg.norm(angular) < 1e-12 < np.linalg.norm(linear) and jmodel.nq == 1:
+                kind = "prismatic"
+                axis = linear / np.linalg.norm(linear)
+        if kind is None:
+            problems.append(
+                Problem(
+                    "",
+                    f"joint '{name}' ({jmodel.shortname()}) is not supported; dra_report "
+                    "supports revolute, continuous, prismatic and fixed joints",
+                )
+            )
+            continue
+        placement = model.jointPlacements[joint_id]
+        joints.append(
+            _Joint(
+                name=name,
+                kind=kind,
+                parent=int(model.parents[joint_id]) - 1,
+                rotation_joint_to_parent=_readonly(np.array(placement.rotation, dtype=np.float64)),
+                translation_joint_in_parent_m=_readonly(
+                    np.array(placement.translation, dtype=np.float64)
+                ),
+                axis_in_joint=_readonly(axis),
+                skew_axis=_readonly(_skew(axis)),
+            )
+        )
+    if problems:
+        raise InputError(source, [Problem(p.location, f"{path}: {p.message}") for p in problems])
+    return tuple(joints)
+
+
+def _read_limits(model: Any, joints: Sequence[_Joint]) -> tuple[FloatArray, FloatArray, FloatArray]:
+    n = len(joints)
+    lower = np.full(n, -np.inf)
+    upper = np.full(n, np.inf)
+    velocity = np.full(n, np.inf)
+    for k, joint in enumerate(joints):
+        jmodel = model.joints[k + 1]
+        velocity[k] = float(model.velocityLimit[jmodel.idx_v])
+        if joint.kind != "continuous":  # pinocchio's limits of a continuous joint bound cos/sin
+            lower[k] = float(model.lowerPositionLimit[jmodel.idx_q])
+            upper[k] = float(model.upperPositionLimit[jmodel.idx_q])
+    return lower, upper, velocity
+
+
+def joint_velocities_central_difference(
+    t_s: npt.ArrayLike,
+    q: npt.ArrayLike,
+    *,
+    unwrap: npt.ArrayLike | None = None,
+) -> FloatArray:
+    """Joint velocities from joint positions, for recordings without them.
+
+    Second-order central differences on the (possibly uneven) time grid, one-sided
+    second-order differences at the two ends (first-order when there are only two samples);
+    exact for trajectories quadratic in time.
+
+    Args:
+        t_s: ``(N,)`` strictly increasing sample times in s.
+        q: ``(N, J)`` joint positions in rad (m for prismatic joints).
+        unwrap: optional ``(J,)`` boolean mask of columns whose angles wrap at +-pi
+            (continuous joints, see :attr:`RobotModel.continuous_joints`); they are
+            unwrapped before differencing.
+
+    Returns:
+        ``(N, J)`` joint velocities in rad/s (m/s for prismatic joints). Read-only.
+
+    Raises:
+        ValueError: fewer than two samples, times not strictly increasing, or shapes that
+            do not match.
+    """
+    times = np.asarray(t_s, dtype=np.float64).reshape(-1)
+    positions = np.asarray(q, dtype=np.float64)
+    if positions.ndim == 1:
+        positions = positions[:, None]
+    if positions.ndim != 2 or positions.shape[0] != times.shape[0]:
+        raise ValueError(f"q must have shape ({times.shape[0]}, J); got {np.shape(q)}")
+    if times.shape[0] < 2:
+        raise ValueError("joint velocities need at least two samples")
+    if not np.all(np.diff(times) > 0):
+        raise ValueError("sample times t_s must be strictly increasing")
+    if unwrap is not None:
+        mask = np.asarray(unwrap, dtype=bool).reshape(-1)
+        if mask.shape[0] != positions.shape[1]:
+            raise ValueError(f"unwrap needs one entry per column ({positions.shape[1]})")
+        if mask.any():
+            positions = positions.copy()
+            positions[:, mask] = np.unwrap(positions[:, mask], axis=0)
+    edge_order = 2 if times.shape[0] >= 3 else 1
+    return _readonly(np.asarray(np.gradient(positions, times, axis=0, edge_order=edge_order)))

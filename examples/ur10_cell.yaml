@@ -1,0 +1,46 @@
+# dra_report cell file, schema version 1: a UR10 (CB3) handing parts to an operator.
+# Every value below is traced into the report; keys left out take the defaults the report names.
+schema_version: 1
+
+cell:
+  id: CELL-UR10-A
+  name: UR10 handover cell
+  description: >-
+    UR10 on a fixed pedestal hands machined parts to an operator standing at the
+    front of the table; the operator also loads blanks into a fixture beside the robot.
+  project: Example integration project
+  assessor: Example Integrator GmbH
+  revision: "1"
+  status: draft
+
+robot:
+  # The UR10 model shipped by the example-robot-data package; a path relative to this file
+  # works too.
+  urdf: package://example-robot-data/robots/ur_description/urdf/ur10_robot.urdf
+  base_frame: base          # scene positions are given in this frame (z up)
+  tcp_frame: tool0
+  # Worst-case Stop Category 0 time at full extension, 10 kg, TCP speed limit 1.0 m/s
+  # (UR10 CB3 manual, stopping time table).
+  stopping_time_s: 0.45
+  # reach_m: 1.30           # datasheet value; left out, the reach is derived from the URDF
+  payload_kg: 10
+
+limits:
+  v_min_mps: 0.25           # ISO 10218-1 reduced speed
+  v_max_mps: 1.0            # TCP speed limit set in the safety configuration
+
+indicators:
+  distance: {epsilon: 0.01}             # r_D(d_reach) = epsilon
+  velocity: {beta: 0.75, point: closest}
+  phh: {saturation_deg: 90}
+  weights: {distance: 1, velocity: 1, phh: 2}
+  gate: paper
+
+thresholds:
+  total: {warning: 0.5, critical: 0.8}
+  distance: {warning: 0.5, critical: 0.8}
+  velocity: {warning: 0.5, critical: 0.8}
+  phh: {warning: 0.5, critical: 0.8}
+
+geometry:
+  robot: capsules
