@@ -249,6 +249,10 @@ def _model_at(model: type[BaseModel], loc: tuple[Any, ...]) -> type[BaseModel] |
     return current
 
 
+def _num(x: Any) -> str:
+    return f"{x:g}" if isinstance(x, float) else str(x)
+
+
 def _describe(value: Any) -> str:
     if isinstance(value, str):
         return repr(value)
@@ -273,13 +277,13 @@ def pydantic_problems(exc: ValidationError, model: type[BaseModel]) -> list[Prob
         elif kind == "missing":
             msg = "required key is missing"
         elif kind == "greater_than":
-            msg = f"must be > {ctx['gt']}, got {_describe(got)}"
+            msg = f"must be > {_num(ctx['gt'])}, got {_describe(got)}"
         elif kind == "greater_than_equal":
-            msg = f"must be >= {ctx['ge']}, got {_describe(got)}"
+            msg = f"must be >= {_num(ctx['ge'])}, got {_describe(got)}"
         elif kind == "less_than":
-            msg = f"must be < {ctx['lt']}, got {_describe(got)}"
+            msg = f"must be < {_num(ctx['lt'])}, got {_describe(got)}"
         elif kind == "less_than_equal":
-            msg = f"must be <= {ctx['le']}, got {_describe(got)}"
+            msg = f"must be <= {_num(ctx['le'])}, got {_describe(got)}"
         elif kind in ("float_parsing", "float_type", "int_parsing", "int_type", "int_from_float"):
             msg = f"must be a number, got {_describe(got)}"
         elif kind in ("string_type",):
@@ -370,13 +374,11 @@ def validate_mapping(data: dict[str, Any], source: Path) -> CellSpec:
     return spec
 
 
-def _load_robot(robot: RobotSpec, path: Path) -> tuple[Path, RobotModel]:
+def _load_robot(urdf: str, base_frame: str, tcp_frame: str, path: Path) -> tuple[Path, RobotModel]:
     from dra_report.robot import RobotModel  # pinocchio is slow to import
 
-    urdf_path = resolve_uri(robot.urdf, path.parent, source=path, location="robot.urdf")
-    model = RobotModel.load(
-        urdf_path, base_frame=robot.base_frame, tcp_frame=robot.tcp_frame, source=path
-    )
+    urdf_path = resolve_uri(urdf, path.parent, source=path, location="robot.urdf")
+    model = RobotModel.load(urdf_path, base_frame=base_frame, tcp_frame=tcp_frame, source=path)
     return urdf_path, model
 
 
@@ -399,16 +401,14 @@ def load_cell(path: str | Path) -> Cell:
     path = Path(path)
     data = read_yaml_mapping(path)
     spec, problems = _schema_problems(data)
-    robot_spec: RobotSpec | None = spec.robot if spec is not None else None
-    if robot_spec is None and isinstance(data.get("robot"), dict):
-        try:  # the rest of the file is broken: still check the robot section's URDF and frames
-            robot_spec = RobotSpec.model_validate(data["robot"])
-        except ValidationError:
-            robot_spec = None
+    # The URDF and frames are checked even when other keys are broken, so one run lists all.
+    robot_raw = data.get("robot")
+    robot: dict[str, Any] = robot_raw if isinstance(robot_raw, dict) else {}
+    urdf, base, tcp = (robot.get(k) for k in ("urdf", "base_frame", "tcp_frame"))
     loaded = None
-    if robot_spec is not None:
+    if isinstance(urdf, str) and isinstance(base, str) and isinstance(tcp, str) and urdf:
         try:
-            loaded = _load_robot(robot_spec, path)
+            loaded = _load_robot(urdf, base, tcp, path)
         except InputError as exc:
             problems = [*problems, *exc.problems]
     if problems or spec is None or loaded is None:

@@ -53,22 +53,62 @@ def _readonly(array: np.ndarray) -> np.ndarray:
 
 
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Cross product over the last axis (faster than ``np.cross`` for large stacks)."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    """Cross product over the first axis of ``(3, ...)`` arrays."""
+    return np.stack(
+        (
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        )
+    )
+
+
+def _compose(rotation: FloatArray, constant: FloatArray) -> FloatArray:
+    """``rotation @ constant`` for a stack ``(3, 3, N)`` and one ``(3, 3)`` rotation."""
+    # matmul treats (3, 3, N) as three (3, N) row blocks: out[i] = constant.T @ rotation[i]
+    return np.matmul(constant.T, rotation)
+
+
+def _apply(rotation: FloatArray, vector: FloatArray) -> FloatArray:
+    """``rotation @ vector`` for a stack ``(3, 3, N)`` and one ``(3,)`` vector: ``(3, N)``."""
+    out = np.zeros(rotation.shape[::2])
+    for j in range(3):
+        if vector[j] != 0.0:
+            out += rotation[:, j] * vector[j]
     return out
 
 
-def _rotate(rotation: FloatArray, constant: FloatArray) -> FloatArray:
-    """``rotation @ constant`` for a stack ``(N, 3, 3)`` and one ``(3, 3)`` or ``(3,)``.
+def _turn(placed: FloatArray, joint: _Joint, axis: FloatArray, angle_rad: FloatArray) -> FloatArray:
+    """``placed @ exp(angle [a]x)`` for a stack ``(3, 3, N)`` of joint frames at zero angle.
 
-    Reshaping the stack to ``(3N, 3)`` turns the product into one BLAS call.
+    Args:
+        placed: rotation of the joint frame at zero angle, ``(3, 3, N)``.
+        joint: the joint (its axis ``a`` in the joint frame).
+        axis: ``placed @ a``, the joint axis in base_frame, ``(3, N)``.
+        angle_rad: ``(N,)`` joint angle.
     """
-    n = rotation.shape[0]
-    product = rotation.reshape(3 * n, 3) @ constant
-    return product.reshape((n, 3, 3) if constant.ndim == 2 else (n, 3))
+    cos = np.cos(angle_rad)
+    sin = np.sin(angle_rad)
+    if joint.aligned_axis >= 0:
+        # rotating about a frame axis only mixes the two other columns
+        i, j = _OTHER_AXES[joint.aligned_axis]
+        if joint.aligned_sign < 0:
+            sin = -sin
+        out = np.empty((3, 3, angle_rad.shape[0]))
+        out[:, joint.aligned_axis] = placed[:, joint.aligned_axis]
+        out[:, i] = cos * placed[:, i] + sin * placed[:, j]
+        out[:, j] = cos * placed[:, j] - sin * placed[:, i]
+        return out
+    # Rodrigues: B exp(theta [a]x) = c B + s B [a]x + (1 - c) (B a) a^T
+    return (
+        cos * placed
+        + sin * _compose(placed, joint.skew_axis)
+        + (1.0 - cos) * axis[:, None, :] * joint.axis_in_joint[None, :, None]
+    )
+
+
+#: For a rotation about frame axis k, the columns (i, j) with (i, j, k) cyclic.
+_OTHER_AXES = {0: (1, 2), 1: (2, 0), 2: (0, 1)}
 
 
 def _skew(axis: FloatArray) -> FloatArray:
@@ -87,6 +127,9 @@ class _Joint:
         rotation_joint_to_parent: rotation of the joint frame (at q = 0) in the parent frame.
         translation_joint_in_parent_m: origin of the joint frame (at q = 0) in the parent frame.
         axis_in_joint: unit axis of rotation or translation, in the joint frame.
+        skew_axis: the cross-product matrix of ``axis_in_joint``.
+        aligned_axis: 0, 1 or 2 when the axis is +-x, +-y or +-z of the joint frame, else -1.
+        aligned_sign: the sign of that axis (+1 or -1).
     """
 
     name: str
@@ -96,11 +139,25 @@ class _Joint:
     translation_joint_in_parent_m: FloatArray
     axis_in_joint: FloatArray
     skew_axis: FloatArray
+    aligned_axis: int
+    aligned_sign: float
+
+    @property
+    def identity_rotation(self) -> bool:
+        """Whether the joint frame is not rotated against its parent (saves a product)."""
+        return bool(np.array_equal(self.rotation_joint_to_parent, np.eye(3)))
 
 
 @dataclass(frozen=True, eq=False)
 class _Frame:
-    """A pinocchio frame: rigidly attached to a joint (index + 1; 0 = the root/world)."""
+    """A pinocchio frame (link, joint or fixed-joint frame), rigidly attached to one joint.
+
+    Attributes:
+        name: frame name.
+        slot: the joint carrying it, as a :class:`Kinematics` slot (joint index + 1; 0 = world).
+        rotation_frame_to_joint: rotation of the frame in the joint frame.
+        translation_frame_in_joint_m: origin of the frame in the joint frame, in m.
+    """
 
     name: str
     slot: int
@@ -109,10 +166,11 @@ class _Frame:
 
     @property
     def identity_rotation(self) -> bool:
+        """Whether the frame is not rotated against its joint (saves a product)."""
         return bool(np.array_equal(self.rotation_frame_to_joint, np.eye(3)))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Reach:
     """The robot's reach, derived from the URDF (METHOD.md section 3).
 
@@ -135,71 +193,76 @@ class Reach:
 class Kinematics:
     """Joint frames of a whole recording, computed once and shared by the queries below.
 
-    Slot 0 of the joint axis is the root (the world, constant); slot ``k + 1`` is joint ``k``
-    of :attr:`RobotModel.joint_names`.
+    The arrays keep the recording frame on the last axis (one contiguous row of N values per
+    component), which makes the batched products fast; the query methods return the usual
+    frame-first layout. Slot 0 is the root (the world, constant: its arrays have a last axis of
+    length 1, which broadcasts); slot ``k + 1`` is joint ``k`` of
+    :attr:`RobotModel.joint_names`. All arrays are read-only.
 
     Attributes:
         model: the robot model the kinematics belong to.
-        rotation_joint_to_base: ``(N, J + 1, 3, 3)`` rotation of every joint frame.
-        origin_joint_in_base_m: ``(N, J + 1, 3)`` origin of every joint frame, in m.
-        angular_velocity_joint_in_base_rad_s: ``(N, J + 1, 3)`` angular velocity of the body
-            carried by every joint, in rad/s; None when no joint velocities were given.
-        linear_velocity_joint_origin_in_base_m_s: ``(N, J + 1, 3)`` linear velocity of every
-            joint frame's origin, in m/s; None when no joint velocities were given.
+        rotation_joint_to_base: ``J + 1`` arrays ``(3, 3, N)``: rotation of every joint frame.
+        origin_joint_in_base_m: ``J + 1`` arrays ``(3, N)``: origin of every joint frame, in m.
+        angular_velocity_in_base_rad_s: ``J + 1`` arrays ``(3, N)``: angular velocity of the
+            body carried by every joint, in rad/s; None when no joint velocities were given.
+        linear_velocity_origin_in_base_m_s: ``J + 1`` arrays ``(3, N)``: linear velocity of
+            every joint frame's origin, in m/s; None when no joint velocities were given.
+        n_frames: number of recording frames N.
     """
 
     model: RobotModel
-    rotation_joint_to_base: FloatArray
-    origin_joint_in_base_m: FloatArray
-    angular_velocity_joint_in_base_rad_s: FloatArray | None
-    linear_velocity_joint_origin_in_base_m_s: FloatArray | None
+    rotation_joint_to_base: tuple[FloatArray, ...]
+    origin_joint_in_base_m: tuple[FloatArray, ...]
+    angular_velocity_in_base_rad_s: tuple[FloatArray, ...] | None
+    linear_velocity_origin_in_base_m_s: tuple[FloatArray, ...] | None
+    n_frames: int
 
-    @property
-    def n_frames(self) -> int:
-        """Number of recording frames N."""
-        return int(self.origin_joint_in_base_m.shape[0])
-
-    def frame_pose(self, frame: _Frame) -> tuple[FloatArray, FloatArray]:
-        """Pose ``(R (N,3,3), p (N,3) in m)`` of one model frame in base_frame."""
-        rotation_joint = self.rotation_joint_to_base[:, frame.slot]
-        origin = self.origin_joint_in_base_m[:, frame.slot]
+    def _frame_pose(self, frame: _Frame) -> tuple[FloatArray, FloatArray]:
+        """Pose of one model frame, recording frame last: ``(3, 3, N)`` and ``(3, N)`` in m."""
+        rotation_joint = self.rotation_joint_to_base[frame.slot]
+        origin = self.origin_joint_in_base_m[frame.slot]
         if frame.identity_rotation:
-            rotation = rotation_joint.copy()
+            rotation = rotation_joint
         else:
-            rotation = _rotate(rotation_joint, frame.rotation_frame_to_joint)
-        position = origin + _rotate(rotation_joint, frame.translation_frame_in_joint_m)
-        return rotation, position
+            rotation = _compose(rotation_joint, frame.rotation_frame_to_joint)
+        position = origin + _apply(rotation_joint, frame.translation_frame_in_joint_m)
+        return (
+            np.broadcast_to(rotation, (3, 3, self.n_frames)),
+            np.broadcast_to(position, (3, self.n_frames)),
+        )
 
     def link_poses(self) -> tuple[FloatArray, FloatArray]:
         """Every link's frame in base_frame.
 
         Returns:
             ``R`` of shape ``(N, L, 3, 3)`` and ``p`` of shape ``(N, L, 3)`` in m, with the
-            links in :attr:`RobotModel.link_names` order. Read-only.
+            links in :attr:`RobotModel.link_names` order. Read-only (views of arrays stored
+            recording frame last).
         """
         links = self.model._links
-        n = self.n_frames
-        rotations = np.empty((n, len(links), 3, 3))
-        positions = np.empty((n, len(links), 3))
+        rotations = np.empty((len(links), 3, 3, self.n_frames))
+        positions = np.empty((len(links), 3, self.n_frames))
         for index, link in enumerate(links):
-            rotations[:, index], positions[:, index] = self.frame_pose(link)
-        return _readonly(rotations), _readonly(positions)
+            rotations[index], positions[index] = self._frame_pose(link)
+        _readonly(rotations)
+        _readonly(positions)
+        return np.moveaxis(rotations, -1, 0), np.moveaxis(positions, -1, 0)
 
     def tcp_pose(self) -> tuple[FloatArray, FloatArray]:
         """TCP frame in base_frame: ``R (N, 3, 3)`` and ``p (N, 3)`` in m. Read-only."""
-        rotation, position = self.frame_pose(self.model._tcp)
-        return _readonly(rotation), _readonly(position)
+        rotation, position = self._frame_pose(self.model._tcp)
+        return (
+            _readonly(np.ascontiguousarray(np.moveaxis(rotation, -1, 0))),
+            _readonly(np.ascontiguousarray(position.T)),
+        )
 
-    def _velocities(self) -> tuple[FloatArray, FloatArray]:
+    def _velocities(self) -> tuple[tuple[FloatArray, ...], tuple[FloatArray, ...]]:
         if (
-            self.angular_velocity_joint_in_base_rad_s is None
-            or self.linear_velocity_joint_origin_in_base_m_s is None
+            self.angular_velocity_in_base_rad_s is None
+            or self.linear_velocity_origin_in_base_m_s is None
         ):
             raise ValueError("these kinematics were computed without joint velocities qd")
-        return (
-            self.angular_velocity_joint_in_base_rad_s,
-            self.linear_velocity_joint_origin_in_base_m_s,
-        )
+        return self.angular_velocity_in_base_rad_s, self.linear_velocity_origin_in_base_m_s
 
     def point_velocities(
         self, link_index: npt.ArrayLike, points_in_base_m: npt.ArrayLike
@@ -228,9 +291,15 @@ class Kinematics:
         if index.size and (index.min() < 0 or index.max() >= n_links):
             raise ValueError(f"link_index must lie in [0, {n_links - 1}]")
         slot = self.model._link_slots[index]
-        rows = np.arange(n)
-        lever = points - self.origin_joint_in_base_m[rows, slot]
-        return _readonly(linear[rows, slot] + _cross(angular[rows, slot], lever))
+        lever = points.T.copy()  # (3, N)
+        velocity = np.empty((3, n))
+        for s in np.unique(slot):
+            rows = slot == s
+            origin = np.broadcast_to(self.origin_joint_in_base_m[s], (3, n))[:, rows]
+            omega = np.broadcast_to(angular[s], (3, n))[:, rows]
+            carried = np.broadcast_to(linear[s], (3, n))[:, rows]
+            velocity[:, rows] = carried + _cross(omega, lever[:, rows] - origin)
+        return _readonly(np.ascontiguousarray(velocity.T))
 
     def tcp_velocity(self) -> tuple[FloatArray, FloatArray]:
         """TCP twist in base_frame.
@@ -241,10 +310,14 @@ class Kinematics:
         """
         angular, linear = self._velocities()
         tcp = self.model._tcp
-        _, position = self.frame_pose(tcp)
-        lever = position - self.origin_joint_in_base_m[:, tcp.slot]
-        omega = angular[:, tcp.slot]
-        return _readonly(linear[:, tcp.slot] + _cross(omega, lever)), _readonly(omega.copy())
+        _, position = self._frame_pose(tcp)
+        lever = position - self.origin_joint_in_base_m[tcp.slot]
+        omega = np.broadcast_to(angular[tcp.slot], (3, self.n_frames))
+        velocity = linear[tcp.slot] + _cross(omega, lever)
+        return (
+            _readonly(np.ascontiguousarray(velocity.T)),
+            _readonly(np.ascontiguousarray(omega.T)),
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -354,7 +427,7 @@ class RobotModel:
                 ],
             )
 
-        joints = _read_joints(model, path, error_source)
+        joints = _read_joints(model, path, error_source, urdf_location)
         lower, upper, velocity = _read_limits(model, joints)
         base_placement = model.frames[base_id].placement
         rotation_base_to_world = np.array(base_placement.rotation, dtype=np.float64)
@@ -468,53 +541,56 @@ class RobotModel:
         if velocities is not None and velocities.shape != positions.shape:
             raise ValueError(f"qd has shape {velocities.shape}, q has {positions.shape}")
         n = positions.shape[0]
-        slots = self.n_joints + 1
-        rotation = np.empty((n, slots, 3, 3))
-        origin = np.empty((n, slots, 3))
-        rotation[:, 0] = self._rotation_world_to_base
-        origin[:, 0] = self._origin_world_in_base_m
-        angular = linear = None
-        if velocities is not None:
-            angular = np.empty((n, slots, 3))
-            linear = np.empty((n, slots, 3))
-            angular[:, 0] = 0.0
-            linear[:, 0] = 0.0
+        rotation: list[FloatArray] = [self._rotation_world_to_base[:, :, None]]
+        origin: list[FloatArray] = [self._origin_world_in_base_m[:, None]]
+        angular: list[FloatArray] = [np.zeros((3, 1))]
+        linear: list[FloatArray] = [np.zeros((3, 1))]
         for k, joint in enumerate(self._joints):
             parent = joint.parent + 1
-            rotation_parent = rotation[:, parent]
-            placed = _rotate(rotation_parent, joint.rotation_joint_to_parent)
-            joint_origin = origin[:, parent] + _rotate(
+            # a parent fixed to the world keeps a last axis of 1: the products stay small
+            rotation_parent = rotation[parent]
+            placed = (
+                rotation_parent
+                if joint.identity_rotation
+                else _compose(rotation_parent, joint.rotation_joint_to_parent)
+            )
+            joint_origin = origin[parent] + _apply(
                 rotation_parent, joint.translation_joint_in_parent_m
             )
-            axis = _rotate(placed, joint.axis_in_joint)  # joint axis in base_frame, (N, 3)
             value = positions[:, k]
-            if joint.kind == "prismatic":
-                rotation[:, k + 1] = placed
-                origin[:, k + 1] = joint_origin + axis * value[:, None]
+            if joint.aligned_axis >= 0:
+                axis = placed[:, joint.aligned_axis]  # the joint axis in base_frame, (3, N)
+                if joint.aligned_sign < 0:
+                    axis = -axis
             else:
-                # Rodrigues: placed @ exp(theta [a]x) = c B + s B[a]x + (1 - c) (B a) a^T
-                cos = np.cos(value)[:, None, None]
-                sin = np.sin(value)[:, None, None]
-                rotation[:, k + 1] = (
-                    cos * placed
-                    + sin * _rotate(placed, joint.skew_axis)
-                    + (1.0 - cos) * axis[:, :, None] * joint.axis_in_joint[None, None, :]
-                )
-                origin[:, k + 1] = joint_origin
-            if velocities is not None and angular is not None and linear is not None:
-                rate = velocities[:, k : k + 1]
-                lever = origin[:, k + 1] - origin[:, parent]
-                carried = linear[:, parent] + _cross(angular[:, parent], lever)
+                axis = _apply(placed, joint.axis_in_joint)
+            if joint.kind == "prismatic":
+                rotation.append(np.broadcast_to(placed, (3, 3, n)))
+                origin.append(joint_origin + axis * value)
+            else:
+                rotation.append(_turn(placed, joint, axis, value))
+                origin.append(joint_origin)
+            if velocities is not None:
+                rate = velocities[:, k]
+                lever = origin[k + 1] - origin[parent]
+                carried = linear[parent] + _cross(angular[parent], lever)
                 if joint.kind == "prismatic":
-                    angular[:, k + 1] = angular[:, parent]
-                    linear[:, k + 1] = carried + axis * rate
+                    angular.append(np.broadcast_to(angular[parent], (3, n)))
+                    linear.append(carried + axis * rate)
                 else:
-                    angular[:, k + 1] = angular[:, parent] + axis * rate
-                    linear[:, k + 1] = carried
-        for array in (rotation, origin, angular, linear):
-            if array is not None:
+                    angular.append(angular[parent] + axis * rate)
+                    linear.append(carried)
+        for array in (*rotation, *origin, *angular, *linear):
+            if array.flags.writeable:
                 _readonly(array)
-        return Kinematics(self, rotation, origin, angular, linear)
+        return Kinematics(
+            model=self,
+            rotation_joint_to_base=tuple(rotation),
+            origin_joint_in_base_m=tuple(origin),
+            angular_velocity_in_base_rad_s=tuple(angular) if velocities is not None else None,
+            linear_velocity_origin_in_base_m_s=tuple(linear) if velocities is not None else None,
+            n_frames=n,
+        )
 
     def link_poses(self, q: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Every link's frame in base_frame.
@@ -597,10 +673,9 @@ class RobotModel:
 
     def _reach_distances(self, q: FloatArray, first_slot: int) -> FloatArray:
         kinematics = self.kinematics(q)
-        _, tcp = kinematics.frame_pose(self._tcp)
-        return np.asarray(
-            np.linalg.norm(tcp - kinematics.origin_joint_in_base_m[:, first_slot], axis=1)
-        )
+        _, tcp = kinematics._frame_pose(self._tcp)
+        offset = tcp - kinematics.origin_joint_in_base_m[first_slot]
+        return np.asarray(np.sqrt(np.sum(offset * offset, axis=0)))
 
     @cached_property
     def _reach(self) -> Reach:
@@ -707,7 +782,9 @@ def _frame_of(model: Any, frame_id: int) -> _Frame:
     )
 
 
-def _read_joints(model: Any, path: Path, source: str | Path | None) -> tuple[_Joint, ...]:
+def _read_joints(
+    model: Any, path: Path, source: str | Path | None, location: str
+) -> tuple[_Joint, ...]:
     joints: list[_Joint] = []
     problems: list[Problem] = []
     neutral = pin.neutral(model)
@@ -730,13 +807,15 @@ def _read_joints(model: Any, path: Path, source: str | Path | None) -> tuple[_Jo
         if kind is None:
             problems.append(
                 Problem(
-                    "",
-                    f"joint '{name}' ({jmodel.shortname()}) is not supported; dra_report "
+                    location,
+                    f"{path}: joint '{name}' ({jmodel.shortname()}) is not supported; dra_report "
                     "supports revolute, continuous, prismatic and fixed joints",
                 )
             )
             continue
         placement = model.jointPlacements[joint_id]
+        unit = np.flatnonzero(np.abs(np.abs(axis) - 1.0) < 1e-15)
+        aligned = int(unit[0]) if unit.size == 1 and np.count_nonzero(axis) == 1 else -1
         joints.append(
             _Joint(
                 name=name,
@@ -748,10 +827,12 @@ def _read_joints(model: Any, path: Path, source: str | Path | None) -> tuple[_Jo
                 ),
                 axis_in_joint=_readonly(axis),
                 skew_axis=_readonly(_skew(axis)),
+                aligned_axis=aligned,
+                aligned_sign=float(np.sign(axis[aligned])) if aligned >= 0 else 1.0,
             )
         )
     if problems:
-        raise InputError(source, [Problem(p.location, f"{path}: {p.message}") for p in problems])
+        raise InputError(source, problems)
     return tuple(joints)
 
 
@@ -812,5 +893,5 @@ def joint_velocities_central_difference(
         if mask.any():
             positions = positions.copy()
             positions[:, mask] = np.unwrap(positions[:, mask], axis=0)
-    edge_order = 2 if times.shape[0] >= 3 else 1
+    edge_order: Literal[1, 2] = 2 if times.shape[0] >= 3 else 1
     return _readonly(np.asarray(np.gradient(positions, times, axis=0, edge_order=edge_order)))

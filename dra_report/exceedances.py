@@ -1,0 +1,134 @@
+"""Threshold exceedances of a hazard timeline (METHOD.md section 4).
+
+An exceedance is a maximal run of frames whose value is at or above a threshold. Runs closer
+than ``merge_gap_s`` are merged; nothing is dropped for being short. A frame stands for the
+interval up to the next frame, so a run from frame i to frame j lasts from ``t[i]`` to
+``t[j + 1]`` (the last frame of a recording lasts one median sample interval). NaN values
+(no person, undeterminable indicator) are below every threshold, and the report shows the
+data coverage next to the exceedances.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+
+#: Column names of the exceedance table, in order.
+COLUMNS = (
+    "indicator",
+    "level",
+    "threshold",
+    "start_s",
+    "end_s",
+    "duration_s",
+    "peak",
+    "peak_t",
+    "person",
+    "body_part",
+    "link",
+    "r_distance_at_peak",
+    "r_velocity_at_peak",
+    "r_phh_at_peak",
+    "r_total_at_peak",
+)
+
+
+def frame_end_times(t_s: NDArray[np.float64]) -> NDArray[np.float64]:
+    """End of the interval each frame stands for: the next frame's time, and for the last
+    frame its time plus the median sample interval."""
+    t_s = np.asarray(t_s, dtype=np.float64)
+    if t_s.size == 0:
+        return t_s.copy()
+    dt = float(np.median(np.diff(t_s))) if t_s.size > 1 else 0.0
+    return np.append(t_s[1:], t_s[-1] + dt)
+
+
+def runs_at_or_above(
+    t_s: NDArray[np.float64], values: NDArray[np.float64], threshold: float, merge_gap_s: float
+) -> list[tuple[int, int]]:
+    """Index ranges ``[first, last]`` of maximal runs with ``values >= threshold``.
+
+    Runs whose gap (start of a run minus end of the previous run) is below ``merge_gap_s``
+    are merged into one.
+    """
+    above = np.asarray(values >= threshold)  # NaN compares False
+    if not above.any():
+        return []
+    edges = np.diff(np.concatenate(([0], above.astype(np.int8), [0])))
+    starts = np.flatnonzero(edges == 1)
+    lasts = np.flatnonzero(edges == -1) - 1
+    ends = frame_end_times(t_s)
+    merged: list[tuple[int, int]] = [(int(starts[0]), int(lasts[0]))]
+    for s, e in zip(starts[1:], lasts[1:], strict=True):
+        if t_s[s] - ends[merged[-1][1]] < merge_gap_s:
+            merged[-1] = (merged[-1][0], int(e))
+        else:
+            merged.append((int(s), int(e)))
+    return merged
+
+
+def find_exceedances(
+    timeline: pd.DataFrame,
+    thresholds: Mapping[str, Mapping[str, float]],
+    *,
+    merge_gap_s: float = 0.2,
+    indicators: Sequence[str] = ("distance", "velocity", "phh", "total"),
+) -> pd.DataFrame:
+    """All threshold exceedances of a timeline.
+
+    Args:
+        timeline: one row per frame with ``t`` and ``r_<indicator>`` columns, and the
+            per-indicator attribution columns ``person_<indicator>``, plus
+            ``closest_body_part`` and ``closest_link`` (see :mod:`dra_report.assessment`).
+        thresholds: ``{indicator: {"warning": w, "critical": c}}``.
+        merge_gap_s: runs closer than this (s) are merged.
+        indicators: which indicators to scan.
+
+    Returns:
+        One row per exceedance with the columns of :data:`COLUMNS`, sorted by start time,
+        indicator and level.
+    """
+    t = timeline["t"].to_numpy(dtype=np.float64)
+    ends = frame_end_times(t)
+    rows = []
+    for indicator in indicators:
+        values = timeline[f"r_{indicator}"].to_numpy(dtype=np.float64)
+        person_col = f"person_{indicator}"
+        persons = timeline[person_col] if person_col in timeline else timeline["person"]
+        for level in ("warning", "critical"):
+            threshold = float(thresholds[indicator][level])
+            for first, last in runs_at_or_above(t, values, threshold, merge_gap_s):
+                segment = values[first : last + 1]
+                peak_i = first + int(np.nanargmax(segment))
+                row = timeline.iloc[peak_i]
+                rows.append(
+                    {
+                        "indicator": indicator,
+                        "level": level,
+                        "threshold": threshold,
+                        "start_s": float(t[first]),
+                        "end_s": float(ends[last]),
+                        "duration_s": float(ends[last] - t[first]),
+                        "peak": float(values[peak_i]),
+                        "peak_t": float(t[peak_i]),
+                        "person": persons.iloc[peak_i],
+                        "body_part": row["closest_body_part"],
+                        "link": row["closest_link"],
+                        "r_distance_at_peak": float(row["r_distance"]),
+                        "r_velocity_at_peak": float(row["r_velocity"]),
+                        "r_phh_at_peak": float(row["r_phh"]),
+                        "r_total_at_peak": float(row["r_total"]),
+                    }
+                )
+    table = pd.DataFrame(rows, columns=list(COLUMNS))
+    if len(table):
+        order = {name: i for i, name in enumerate(indicators)}
+        table = table.sort_values(
+            ["start_s", "indicator", "level"],
+            key=lambda c: c.map(order) if c.name == "indicator" else c,
+            kind="stable",
+        ).reset_index(drop=True)
+    return table

@@ -1,0 +1,66 @@
+"""The dra-report command: exit codes, messages without tracebacks, derive output."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from dra_report.cli import main
+from tests.conftest import EXAMPLE_CELL
+
+
+def run(capsys, *args):
+    code = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_validate_ok(capsys):
+    code, out, _ = run(capsys, "validate", EXAMPLE_CELL)
+    assert code == 0 and "valid cell 'CELL-UR10-A'" in out
+
+
+def test_validate_lists_every_problem(capsys, write_cell):
+    path = write_cell({"robot": {"stopping_time_s": -0.1, "tcp_frame": "tool1"}, "limits": {"v_max_mps": 0}})
+    code, out, err = run(capsys, "validate", path)
+    assert code == 2
+    assert "3 problems" in err
+    assert "robot.stopping_time_s: must be > 0, got -0.1" in err
+    assert "robot.tcp_frame: unknown frame 'tool1' (did you mean 'tool0'?)" in err
+    assert "Traceback" not in err
+
+
+def test_derive_table(capsys):
+    code, out, _ = run(capsys, "derive", EXAMPLE_CELL)
+    assert code == 0
+    assert "d_min = 0.45 m" in out
+    assert "c = 41.9392 deg" in out
+    assert "alpha = ln(1/epsilon) / (d_reach - d_min)" in out
+    assert "R = 1.34" in out
+
+
+def test_derive_json(capsys):
+    code, out, _ = run(capsys, "derive", EXAMPLE_CELL, "--json")
+    data = json.loads(out)
+    assert code == 0 and data["parameters"]["d_min_m"] == pytest.approx(0.45)
+    assert {t["name"] for t in data["trace"]} >= {"reach_m", "alpha_per_m", "c_deg", "k_v"}
+
+
+def test_derive_impossible_is_exit_2(capsys, write_cell):
+    code, _, err = run(capsys, "derive", write_cell({"robot": {"stopping_time_s": 3}}))
+    assert code == 2 and "must be < d_reach" in err
+
+
+def test_missing_cell_file(capsys, tmp_path):
+    code, _, err = run(capsys, "validate", tmp_path / "none.yaml")
+    assert code == 2 and "none.yaml: file not found" in err
+
+
+def test_console_script_help_and_version():
+    for args in (["--help"], ["--version"], ["validate", "--help"], ["derive", "--help"]):
+        proc = subprocess.run(
+            [sys.executable, "-m", "dra_report.cli", *args], capture_output=True, text=True, check=False
+        )
+        assert proc.returncode == 0, proc.stderr
+        assert proc.stdout.strip()

@@ -1,0 +1,128 @@
+"""Parameter derivation against hand-computed values (METHOD.md section 3)."""
+
+import math
+
+import pytest
+
+from dra_report.cell import load_cell
+from dra_report.errors import DerivationError
+from dra_report.parameters import derive_parameters
+
+
+@pytest.fixture(scope="module")
+def example_params(example_cell):
+    return derive_parameters(example_cell)
+
+
+def test_example_cell_hand_computed(example_params):
+    p = example_params
+    # reach: UR10 URDF, stretched arm from the shoulder_pan origin to tool0 (METHOD.md: ~1.34 m)
+    assert 1.33 < p.reach_m < 1.36
+    assert p.d_reach_m == p.reach_m
+    assert p.d_min_m == pytest.approx(1.0 * 0.45)
+    assert p.alpha_per_m == pytest.approx(math.log(100) / (p.reach_m - 0.45))
+    assert p.k_v == pytest.approx(1 / 0.75**2)
+    assert p.c_deg == pytest.approx(41.9392, abs=1e-4)
+    assert p.weights == (1, 1, 2) and p.gate == "paper"
+
+
+def test_reach_derivation_reproducible(example_cell):
+    reach = example_cell.robot.reach()
+    # upper arm + forearm + wrist lengths bound it from above; the stretched arm nearly attains
+    a2, a3, d4, d5, d6 = 0.612, 0.5723, 0.163941, 0.1157, 0.0922
+    assert reach.value_m < a2 + a3 + d4 + d5 + d6
+    assert reach.value_m > a2 + a3
+    assert reach.from_joint == "shoulder_pan_joint"
+
+
+def test_trace_names_sources(example_params):
+    d_min = example_params.derivation("d_min_m")
+    assert d_min.formula == "d_min = v_ref * T_stop, v_ref = V_max"
+    sources = {i.symbol: (i.source, i.detail) for i in d_min.inputs}
+    assert sources["T_stop"] == ("cell file", "robot.stopping_time_s")
+    reach = example_params.derivation("reach_m")
+    assert reach.inputs[0].source == "URDF"
+    c = example_params.derivation("c_deg")
+    assert {i.source for i in c.inputs} == {"cell file", "default"}
+    names = [d.name for d in example_params.trace]
+    for required in ("reach_m", "d_reach_m", "d_min_m", "alpha_per_m", "k_v", "c_deg"):
+        assert required in names
+
+
+def test_reach_from_cell(write_cell):
+    p = derive_parameters(load_cell(write_cell({"robot": {"reach_m": 1.3}})))
+    assert p.reach_m == 1.3 and p.derivation("reach_m").inputs[0].source == "cell file"
+    assert p.alpha_per_m == pytest.approx(math.log(100) / 0.85)
+
+
+def test_overrides(write_cell):
+    p = derive_parameters(
+        load_cell(
+            write_cell(
+                {
+                    "indicators": {
+                        "distance": {"d_min_m": 0.3, "d_reach_m": 1.0, "alpha_per_m": 3.0},
+                        "phh": {"c_deg": 30},
+                    }
+                }
+            )
+        )
+    )
+    assert (p.d_min_m, p.d_reach_m, p.alpha_per_m, p.c_deg) == (0.3, 1.0, 3.0, 30)
+
+
+def test_epsilon_changes_alpha(write_cell):
+    p = derive_parameters(
+        load_cell(write_cell({"robot": {"reach_m": 1.3}, "indicators": {"distance": {"epsilon": 0.05}}}))
+    )
+    assert p.alpha_per_m == pytest.approx(math.log(20) / 0.85)
+
+
+def test_default_v_min_is_the_standard(write_cell):
+    p = derive_parameters(load_cell(write_cell({"limits": {"v_min_mps": "DELETE"}})))
+    v_min = p.derivation("v_min_mps").inputs[0]
+    assert p.v_min_mps == 0.25 and v_min.source == "standard" and "ISO 10218" in v_min.detail
+
+
+def test_protective_separation(write_cell):
+    cell = load_cell(
+        write_cell(
+            {
+                "robot": {"reaction_time_s": 0.1, "reach_m": 1.3},
+                "indicators": {"distance": {"d_min_rule": "protective_separation"}},
+                "separation": {"intrusion_distance_m": 0.05, "sensor_uncertainty_m": 0.02},
+            }
+        )
+    )
+    p = derive_parameters(cell)
+    # S_h = 1.6 (0.1 + 0.45) = 0.88; S_r = 1.0 * 0.1 = 0.1; S_s = 1.0 * 0.45 / 2 = 0.225
+    assert p.d_min_m == pytest.approx(0.88 + 0.1 + 0.225 + 0.05 + 0.02)
+    assert "S_p" in p.derivation("d_min_m").formula
+    v_h = next(i for i in p.derivation("d_min_m").inputs if i.symbol == "v_h")
+    assert v_h.source == "standard" and "ISO 13855" in v_h.detail
+
+
+def test_protective_separation_given_stopping_distance(write_cell):
+    cell = load_cell(
+        write_cell(
+            {
+                "robot": {"reaction_time_s": 0.0, "reach_m": 1.3},
+                "indicators": {"distance": {"d_min_rule": "protective_separation"}},
+                "separation": {"human_speed_mps": 0.0, "stopping_distance_m": 0.3},
+            }
+        )
+    )
+    assert derive_parameters(cell).d_min_m == pytest.approx(0.3)
+
+
+def test_d_min_beyond_reach_names_inputs(write_cell):
+    cell = load_cell(write_cell({"robot": {"stopping_time_s": 2.0}}))
+    with pytest.raises(DerivationError) as info:
+        derive_parameters(cell)
+    msg = str(info.value)
+    assert "d_min (2 m" in msg and "robot.stopping_time_s" in msg and "d_reach" in msg
+
+
+def test_parameters_are_frozen(example_params):
+    with pytest.raises(AttributeError):
+        example_params.d_min_m = 0.1
