@@ -413,5 +413,5 @@ def load_cell(path: str | Path) -> Cell:
             problems = [*problems, *exc.problems]
     if problems or spec is None or loaded is None:
         raise CellError(path, problems)
-    urdf_path, robot = loaded
-    return Cell(path=path, spec=spec, raw=data, urdf_path=urdf_path, robot=robot)
+    urdf_path, model = loaded
+    return Cell(path=path, spec=spec, raw=data, urdf_path=urdf_path, robot=model)
