@@ -65,7 +65,9 @@ def format_derivations(params: Any) -> str:
         lines.append(f"    formula:   {d.formula}")
         lines.append(f"    evaluated: {d.evaluated}")
         for i in d.inputs:
-            lines.append(f"    input:     {i.symbol} = {i.value:.6g} {i.unit}  [{i.source}: {i.detail}]")
+            lines.append(
+                f"    input:     {i.symbol} = {i.value:.6g} {i.unit}  [{i.source}: {i.detail}]"
+            )
         lines.append(f"    reference: {d.reference}")
     return "\n".join(lines)
 
@@ -102,15 +104,21 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"dra_report {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
-    p = sub.add_parser("validate", help="check a cell file and report every problem in it",
-                       description="Check a cell file (schema, URDF, frame names). Exit code 0 "
-                       "when valid, 2 with every problem listed.")
+    p = sub.add_parser(
+        "validate",
+        help="check a cell file and report every problem in it",
+        description="Check a cell file (schema, URDF, frame names). Exit code 0 "
+        "when valid, 2 with every problem listed.",
+    )
     p.add_argument("cell", type=Path, metavar="CELL", help="cell YAML file")
     p.set_defaults(handler=cmd_validate)
 
-    p = sub.add_parser("derive", help="print the derived parameters with formulas and sources",
-                       description="Derive reach, d_reach, d_min, alpha, k_V and c from a cell "
-                       "file and print each with its formula, inputs and their sources.")
+    p = sub.add_parser(
+        "derive",
+        help="print the derived parameters with formulas and sources",
+        description="Derive reach, d_reach, d_min, alpha, k_V and c from a cell "
+        "file and print each with its formula, inputs and their sources.",
+    )
     p.add_argument("cell", type=Path, metavar="CELL", help="cell YAML file")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(handler=cmd_derive)

@@ -38,7 +38,8 @@ COLUMNS = (
 
 def frame_end_times(t_s: NDArray[np.float64]) -> NDArray[np.float64]:
     """End of the interval each frame stands for: the next frame's time, and for the last
-    frame its time plus the median sample interval."""
+    frame its time plus the median sample interval.
+    """
     t_s = np.asarray(t_s, dtype=np.float64)
     if t_s.size == 0:
         return t_s.copy()

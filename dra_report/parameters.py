@@ -130,7 +130,13 @@ class _Tracer:
         self.derivations: list[Derivation] = []
 
     def cell_or_default(
-        self, key: str, symbol: str, value: float, unit: str, *, default_kind: SourceKind = "default",
+        self,
+        key: str,
+        symbol: str,
+        value: float,
+        unit: str,
+        *,
+        default_kind: SourceKind = "default",
         default_detail: str = "dra_report default",
     ) -> TraceInput:
         if self.cell.user_set(key):
@@ -161,17 +167,39 @@ def derive_parameters(cell: Cell) -> Parameters:
 
     # Speed limits.
     v_max_in = TraceInput("V_max", spec.limits.v_max_mps, "m/s", "cell file", "limits.v_max_mps")
-    v_min_value = (
-        spec.limits.v_min_mps if spec.limits.v_min_mps is not None else V_MIN_ISO10218_MPS
-    )
+    v_min_value = spec.limits.v_min_mps if spec.limits.v_min_mps is not None else V_MIN_ISO10218_MPS
     v_min_in = tr.cell_or_default(
-        "limits.v_min_mps", "V_min", v_min_value, "m/s", default_kind="standard",
+        "limits.v_min_mps",
+        "V_min",
+        v_min_value,
+        "m/s",
+        default_kind="standard",
         default_detail="ISO 10218-1 reduced speed 250 mm/s",
     )
-    tr.add(Derivation("v_min_mps", "V_min", v_min_in.value, "m/s", "V_min", _fmt(v_min_in.value),
-                      (v_min_in,), "paper Eq. 5; ISO 10218-1"))
-    tr.add(Derivation("v_max_mps", "V_max", v_max_in.value, "m/s", "V_max", _fmt(v_max_in.value),
-                      (v_max_in,), "paper Eq. 5; ISO/TS 15066"))
+    tr.add(
+        Derivation(
+            "v_min_mps",
+            "V_min",
+            v_min_in.value,
+            "m/s",
+            "V_min",
+            _fmt(v_min_in.value),
+            (v_min_in,),
+            "paper Eq. 5; ISO 10218-1",
+        )
+    )
+    tr.add(
+        Derivation(
+            "v_max_mps",
+            "V_max",
+            v_max_in.value,
+            "m/s",
+            "V_max",
+            _fmt(v_max_in.value),
+            (v_max_in,),
+            "paper Eq. 5; ISO/TS 15066",
+        )
+    )
     if v_max_in.value <= v_min_in.value:
         raise DerivationError(
             f"V_max ({_fmt(v_max_in.value)} m/s, {v_max_in.detail}) must be > V_min "
@@ -181,55 +209,119 @@ def derive_parameters(cell: Cell) -> Parameters:
     # Reach R.
     if spec.robot.reach_m is not None:
         reach_in = TraceInput("R", spec.robot.reach_m, "m", "cell file", "robot.reach_m")
-        reach = tr.add(Derivation("reach_m", "R", reach_in.value, "m", "R (given)",
-                                  f"R = {_fmt(reach_in.value)} m", (reach_in,), "METHOD.md 3"))
+        reach = tr.add(
+            Derivation(
+                "reach_m",
+                "R",
+                reach_in.value,
+                "m",
+                "R (given)",
+                f"R = {_fmt(reach_in.value)} m",
+                (reach_in,),
+                "METHOD.md 3",
+            )
+        )
     else:
         r = cell.robot.reach()
         reach_in = TraceInput(
-            "R", r.value_m, "m", "URDF",
+            "R",
+            r.value_m,
+            "m",
+            "URDF",
             f"{cell.urdf_path.name}: max over joint limits of |p({spec.robot.tcp_frame}) - "
             f"o({r.from_joint})|",
         )
-        reach = tr.add(Derivation(
-            "reach_m", "R", r.value_m, "m",
-            f"R = max_q |p_{spec.robot.tcp_frame}(q) - o_{r.from_joint}(q)|, q within the joint "
-            "limits",
-            f"R = {_fmt(r.value_m)} m ({r.method})", (reach_in,), "METHOD.md 3",
-        ))
+        reach = tr.add(
+            Derivation(
+                "reach_m",
+                "R",
+                r.value_m,
+                "m",
+                f"R = max_q |p_{spec.robot.tcp_frame}(q) - o_{r.from_joint}(q)|, q within the joint "
+                "limits",
+                f"R = {_fmt(r.value_m)} m ({r.method})",
+                (reach_in,),
+                "METHOD.md 3",
+            )
+        )
 
     # d_reach.
     if ind.distance.d_reach_m is not None:
-        d_reach_in = TraceInput("d_reach", ind.distance.d_reach_m, "m", "cell file",
-                                "indicators.distance.d_reach_m")
-        d_reach = tr.add(Derivation("d_reach_m", "d_reach", d_reach_in.value, "m",
-                                    "d_reach (given)", f"d_reach = {_fmt(d_reach_in.value)} m",
-                                    (d_reach_in,), "paper Eq. 3"))
+        d_reach_in = TraceInput(
+            "d_reach", ind.distance.d_reach_m, "m", "cell file", "indicators.distance.d_reach_m"
+        )
+        d_reach = tr.add(
+            Derivation(
+                "d_reach_m",
+                "d_reach",
+                d_reach_in.value,
+                "m",
+                "d_reach (given)",
+                f"d_reach = {_fmt(d_reach_in.value)} m",
+                (d_reach_in,),
+                "paper Eq. 3",
+            )
+        )
     else:
         r_in = TraceInput("R", reach, "m", "derived", "reach R")
-        d_reach = tr.add(Derivation("d_reach_m", "d_reach", reach, "m", "d_reach = R",
-                                    f"d_reach = {_fmt(reach)} m", (r_in,), "paper Eq. 3; METHOD.md 3"))
+        d_reach = tr.add(
+            Derivation(
+                "d_reach_m",
+                "d_reach",
+                reach,
+                "m",
+                "d_reach = R",
+                f"d_reach = {_fmt(reach)} m",
+                (r_in,),
+                "paper Eq. 3; METHOD.md 3",
+            )
+        )
 
     # d_min.
-    t_stop_in = TraceInput("T_stop", spec.robot.stopping_time_s, "s", "cell file",
-                           "robot.stopping_time_s")
+    t_stop_in = TraceInput(
+        "T_stop", spec.robot.stopping_time_s, "s", "cell file", "robot.stopping_time_s"
+    )
     if ind.distance.d_min_m is not None:
-        d_in = TraceInput("d_min", ind.distance.d_min_m, "m", "cell file", "indicators.distance.d_min_m")
-        d_min = tr.add(Derivation("d_min_m", "d_min", d_in.value, "m", "d_min (given)",
-                                  f"d_min = {_fmt(d_in.value)} m", (d_in,), "paper Eq. 4"))
+        d_in = TraceInput(
+            "d_min", ind.distance.d_min_m, "m", "cell file", "indicators.distance.d_min_m"
+        )
+        d_min = tr.add(
+            Derivation(
+                "d_min_m",
+                "d_min",
+                d_in.value,
+                "m",
+                "d_min (given)",
+                f"d_min = {_fmt(d_in.value)} m",
+                (d_in,),
+                "paper Eq. 4",
+            )
+        )
     elif ind.distance.d_min_rule == "protective_separation":
         d_min = tr.add(_protective_separation(cell, tr, v_max_in, t_stop_in))
     else:
-        v_ref = TraceInput("v_ref", v_max_in.value, "m/s", "cell file", "limits.v_max_mps (v_ref = V_max)")
+        v_ref = TraceInput(
+            "v_ref", v_max_in.value, "m/s", "cell file", "limits.v_max_mps (v_ref = V_max)"
+        )
         value = v_ref.value * t_stop_in.value
-        d_min = tr.add(Derivation(
-            "d_min_m", "d_min", value, "m", "d_min = v_ref * T_stop, v_ref = V_max",
-            f"d_min = {_fmt(v_ref.value)} m/s * {_fmt(t_stop_in.value)} s = {_fmt(value)} m",
-            (v_ref, t_stop_in), "paper Eq. 4 at equality; METHOD.md 3",
-        ))
+        d_min = tr.add(
+            Derivation(
+                "d_min_m",
+                "d_min",
+                value,
+                "m",
+                "d_min = v_ref * T_stop, v_ref = V_max",
+                f"d_min = {_fmt(v_ref.value)} m/s * {_fmt(t_stop_in.value)} s = {_fmt(value)} m",
+                (v_ref, t_stop_in),
+                "paper Eq. 4 at equality; METHOD.md 3",
+            )
+        )
     if d_min >= d_reach:
         d_min_d = tr.derivations[-1]
-        inputs = ", ".join(f"{i.symbol} = {_fmt(i.value)} {i.unit} ({i.source}: {i.detail})"
-                           for i in d_min_d.inputs)
+        inputs = ", ".join(
+            f"{i.symbol} = {_fmt(i.value)} {i.unit} ({i.source}: {i.detail})"
+            for i in d_min_d.inputs
+        )
         raise DerivationError(
             f"d_min ({_fmt(d_min)} m, from {inputs}) must be < d_reach ({_fmt(d_reach)} m); "
             "lower the stopping time or V_max, or set indicators.distance.d_reach_m"
@@ -238,57 +330,126 @@ def derive_parameters(cell: Cell) -> Parameters:
     # alpha.
     eps_in = tr.cell_or_default("indicators.distance.epsilon", "epsilon", ind.distance.epsilon, "1")
     if ind.distance.alpha_per_m is not None:
-        a_in = TraceInput("alpha", ind.distance.alpha_per_m, "1/m", "cell file",
-                          "indicators.distance.alpha_per_m")
-        alpha = tr.add(Derivation("alpha_per_m", "alpha", a_in.value, "1/m", "alpha (given)",
-                                  f"alpha = {_fmt(a_in.value)} 1/m; r_D(d_reach^-) = "
-                                  f"{_fmt(math.exp(-a_in.value * (d_reach - d_min)))}",
-                                  (a_in,), "paper Eq. 3"))
+        a_in = TraceInput(
+            "alpha", ind.distance.alpha_per_m, "1/m", "cell file", "indicators.distance.alpha_per_m"
+        )
+        alpha = tr.add(
+            Derivation(
+                "alpha_per_m",
+                "alpha",
+                a_in.value,
+                "1/m",
+                "alpha (given)",
+                f"alpha = {_fmt(a_in.value)} 1/m; r_D(d_reach^-) = "
+                f"{_fmt(math.exp(-a_in.value * (d_reach - d_min)))}",
+                (a_in,),
+                "paper Eq. 3",
+            )
+        )
     else:
         if not 0 < eps_in.value < 1:
-            raise DerivationError(f"epsilon ({eps_in.detail}) must be in (0, 1), got {eps_in.value}")
+            raise DerivationError(
+                f"epsilon ({eps_in.detail}) must be in (0, 1), got {eps_in.value}"
+            )
         alpha = math.log(1 / eps_in.value) / (d_reach - d_min)
-        tr.add(Derivation(
-            "alpha_per_m", "alpha", alpha, "1/m",
-            "alpha = ln(1/epsilon) / (d_reach - d_min), so that r_D(d_reach) = epsilon",
-            f"alpha = ln(1/{_fmt(eps_in.value)}) / ({_fmt(d_reach)} m - {_fmt(d_min)} m) = "
-            f"{_fmt(alpha)} 1/m",
-            (eps_in, TraceInput("d_reach", d_reach, "m", "derived", "d_reach"),
-             TraceInput("d_min", d_min, "m", "derived", "d_min")),
-            "paper Eq. 3 solved at d_reach; METHOD.md 3",
-        ))
+        tr.add(
+            Derivation(
+                "alpha_per_m",
+                "alpha",
+                alpha,
+                "1/m",
+                "alpha = ln(1/epsilon) / (d_reach - d_min), so that r_D(d_reach) = epsilon",
+                f"alpha = ln(1/{_fmt(eps_in.value)}) / ({_fmt(d_reach)} m - {_fmt(d_min)} m) = "
+                f"{_fmt(alpha)} 1/m",
+                (
+                    eps_in,
+                    TraceInput("d_reach", d_reach, "m", "derived", "d_reach"),
+                    TraceInput("d_min", d_min, "m", "derived", "d_min"),
+                ),
+                "paper Eq. 3 solved at d_reach; METHOD.md 3",
+            )
+        )
 
     # k_V.
     k_v = 1.0 / (v_max_in.value - v_min_in.value) ** 2
-    tr.add(Derivation(
-        "k_v", "k_V", k_v, "s^2/m^2", "k_V = 1 / (V_max - V_min)^2",
-        f"k_V = 1 / ({_fmt(v_max_in.value)} - {_fmt(v_min_in.value)})^2 = {_fmt(k_v)} s^2/m^2",
-        (v_max_in, v_min_in), "paper Eq. 5",
-    ))
+    tr.add(
+        Derivation(
+            "k_v",
+            "k_V",
+            k_v,
+            "s^2/m^2",
+            "k_V = 1 / (V_max - V_min)^2",
+            f"k_V = 1 / ({_fmt(v_max_in.value)} - {_fmt(v_min_in.value)})^2 = {_fmt(k_v)} s^2/m^2",
+            (v_max_in, v_min_in),
+            "paper Eq. 5",
+        )
+    )
 
     # c.
-    sat_in = tr.cell_or_default("indicators.phh.saturation_deg", "PHH_sat", ind.phh.saturation_deg,
-                                "deg")
+    sat_in = tr.cell_or_default(
+        "indicators.phh.saturation_deg", "PHH_sat", ind.phh.saturation_deg, "deg"
+    )
     if ind.phh.c_deg is not None:
         c_in = TraceInput("c", ind.phh.c_deg, "deg", "cell file", "indicators.phh.c_deg")
-        c_deg = tr.add(Derivation("c_deg", "c", c_in.value, "deg", "c (given)",
-                                  f"c = {_fmt(c_in.value)} deg", (c_in,), "paper Eq. 9"))
+        c_deg = tr.add(
+            Derivation(
+                "c_deg",
+                "c",
+                c_in.value,
+                "deg",
+                "c (given)",
+                f"c = {_fmt(c_in.value)} deg",
+                (c_in,),
+                "paper Eq. 9",
+            )
+        )
     else:
         eps_p = tr.cell_or_default("indicators.phh.epsilon", "epsilon_PHH", ind.phh.epsilon, "1")
         c_deg = sat_in.value / math.sqrt(math.log(1 / eps_p.value))
-        tr.add(Derivation(
-            "c_deg", "c", c_deg, "deg",
-            "c = PHH_sat / sqrt(ln(1/epsilon_PHH)), so that r_PHH(PHH_sat) = 1 - epsilon_PHH",
-            f"c = {_fmt(sat_in.value)} deg / sqrt(ln(1/{_fmt(eps_p.value)})) = {_fmt(c_deg)} deg",
-            (sat_in, eps_p), "paper Eq. 9 solved at PHH_sat; METHOD.md 3",
-        ))
+        tr.add(
+            Derivation(
+                "c_deg",
+                "c",
+                c_deg,
+                "deg",
+                "c = PHH_sat / sqrt(ln(1/epsilon_PHH)), so that r_PHH(PHH_sat) = 1 - epsilon_PHH",
+                f"c = {_fmt(sat_in.value)} deg / sqrt(ln(1/{_fmt(eps_p.value)})) = {_fmt(c_deg)} deg",
+                (sat_in, eps_p),
+                "paper Eq. 9 solved at PHH_sat; METHOD.md 3",
+            )
+        )
 
-    beta_in = tr.cell_or_default("indicators.velocity.beta", "beta", ind.velocity.beta, "1",
-                                 default_detail="paper's initial estimate 3/4")
-    tr.add(Derivation("beta", "beta", beta_in.value, "1", "beta", _fmt(beta_in.value), (beta_in,),
-                      "paper Eq. 8"))
-    tr.add(Derivation("saturation_deg", "PHH_sat", sat_in.value, "deg", "PHH_sat",
-                      _fmt(sat_in.value), (sat_in,), "METHOD.md 2"))
+    beta_in = tr.cell_or_default(
+        "indicators.velocity.beta",
+        "beta",
+        ind.velocity.beta,
+        "1",
+        default_detail="paper's initial estimate 3/4",
+    )
+    tr.add(
+        Derivation(
+            "beta",
+            "beta",
+            beta_in.value,
+            "1",
+            "beta",
+            _fmt(beta_in.value),
+            (beta_in,),
+            "paper Eq. 8",
+        )
+    )
+    tr.add(
+        Derivation(
+            "saturation_deg",
+            "PHH_sat",
+            sat_in.value,
+            "deg",
+            "PHH_sat",
+            _fmt(sat_in.value),
+            (sat_in,),
+            "METHOD.md 2",
+        )
+    )
     w = ind.weights
     return Parameters(
         reach_m=reach,
@@ -324,17 +485,28 @@ def _protective_separation(
     t_r = cell.spec.robot.reaction_time_s
     assert t_r is not None  # the cell's cross-checks require it for this rule
     t_r_in = TraceInput("T_r", t_r, "s", "cell file", "robot.reaction_time_s")
-    v_h_in = tr.cell_or_default("separation.human_speed_mps", "v_h", sep.human_speed_mps, "m/s",
-                                default_kind="standard", default_detail="ISO 13855 1.6 m/s")
+    v_h_in = tr.cell_or_default(
+        "separation.human_speed_mps",
+        "v_h",
+        sep.human_speed_mps,
+        "m/s",
+        default_kind="standard",
+        default_detail="ISO 13855 1.6 m/s",
+    )
     if sep.robot_speed_mps is not None:
-        v_r_in = TraceInput("v_r", sep.robot_speed_mps, "m/s", "cell file", "separation.robot_speed_mps")
+        v_r_in = TraceInput(
+            "v_r", sep.robot_speed_mps, "m/s", "cell file", "separation.robot_speed_mps"
+        )
     else:
-        v_r_in = TraceInput("v_r", v_max_in.value, "m/s", "cell file", "limits.v_max_mps (v_r = V_max)")
+        v_r_in = TraceInput(
+            "v_r", v_max_in.value, "m/s", "cell file", "limits.v_max_mps (v_r = V_max)"
+        )
     s_h = v_h_in.value * (t_r + t_stop_in.value)
     s_r = v_r_in.value * t_r
     if sep.stopping_distance_m is not None:
-        s_s_in = TraceInput("S_s", sep.stopping_distance_m, "m", "cell file",
-                            "separation.stopping_distance_m")
+        s_s_in = TraceInput(
+            "S_s", sep.stopping_distance_m, "m", "cell file", "separation.stopping_distance_m"
+        )
         s_s, s_s_text = s_s_in.value, f"S_s = {_fmt(s_s_in.value)} m (given)"
         extra: tuple[TraceInput, ...] = (s_s_in,)
     else:
@@ -342,15 +514,30 @@ def _protective_separation(
         s_s_text = f"S_s = v_r T_s / 2 = {_fmt(s_s)} m"
         extra = ()
     c_in = tr.cell_or_default("separation.intrusion_distance_m", "C", sep.intrusion_distance_m, "m")
-    z_d_in = tr.cell_or_default("separation.sensor_uncertainty_m", "Z_d", sep.sensor_uncertainty_m, "m")
-    z_r_in = tr.cell_or_default("separation.robot_uncertainty_m", "Z_r", sep.robot_uncertainty_m, "m")
+    z_d_in = tr.cell_or_default(
+        "separation.sensor_uncertainty_m", "Z_d", sep.sensor_uncertainty_m, "m"
+    )
+    z_r_in = tr.cell_or_default(
+        "separation.robot_uncertainty_m", "Z_r", sep.robot_uncertainty_m, "m"
+    )
     value = s_h + s_r + s_s + c_in.value + z_d_in.value + z_r_in.value
     return Derivation(
-        "d_min_m", "d_min", value, "m",
+        "d_min_m",
+        "d_min",
+        value,
+        "m",
         "d_min = S_p = v_h (T_r + T_s) + v_r T_r + S_s + C + Z_d + Z_r",
         f"S_h = {_fmt(s_h)} m, S_r = {_fmt(s_r)} m, {s_s_text}, C = {_fmt(c_in.value)} m, "
         f"Z_d = {_fmt(z_d_in.value)} m, Z_r = {_fmt(z_r_in.value)} m; d_min = {_fmt(value)} m",
-        (v_h_in, t_r_in, TraceInput("T_s", t_stop_in.value, "s", "cell file", t_stop_in.detail),
-         v_r_in, *extra, c_in, z_d_in, z_r_in),
+        (
+            v_h_in,
+            t_r_in,
+            TraceInput("T_s", t_stop_in.value, "s", "cell file", t_stop_in.detail),
+            v_r_in,
+            *extra,
+            c_in,
+            z_d_in,
+            z_r_in,
+        ),
         "ISO/TS 15066 speed and separation monitoring (REFERENCE.md); METHOD.md 3",
     )

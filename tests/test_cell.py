@@ -51,8 +51,9 @@ def test_d_min_not_below_d_reach(write_cell):
 def test_unknown_key_suggests_nearest(write_cell):
     _, probs = problems_of(write_cell({"robot": {"stoping_time_s": 0.3}}))
     assert any(
-        p.startswith("robot.stoping_time_s: unknown key 'stoping_time_s' (did you mean "
-                     "'stopping_time_s'?)")
+        p.startswith(
+            "robot.stoping_time_s: unknown key 'stoping_time_s' (did you mean 'stopping_time_s'?)"
+        )
         for p in probs
     )
 
@@ -85,7 +86,9 @@ def test_every_problem_collected(write_cell):
 
 def test_missing_urdf(write_cell):
     _, probs = problems_of(write_cell({"robot": {"urdf": "robots/missing.urdf"}}))
-    assert len(probs) == 1 and probs[0].startswith("robot.urdf: file not found: 'robots/missing.urdf'")
+    assert len(probs) == 1 and probs[0].startswith(
+        "robot.urdf: file not found: 'robots/missing.urdf'"
+    )
 
 
 def test_missing_package(write_cell):
@@ -107,7 +110,9 @@ def test_missing_required_key(write_cell):
 
 def test_thresholds_ordered(write_cell):
     _, probs = problems_of(write_cell({"thresholds": {"total": {"warning": 0.9, "critical": 0.8}}}))
-    assert probs == ["thresholds.total: warning must be <= critical, got warning 0.9 > critical 0.8"]
+    assert probs == [
+        "thresholds.total: warning must be <= critical, got warning 0.9 > critical 0.8"
+    ]
 
 
 def test_not_yaml(write_cell):

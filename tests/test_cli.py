@@ -22,7 +22,9 @@ def test_validate_ok(capsys):
 
 
 def test_validate_lists_every_problem(capsys, write_cell):
-    path = write_cell({"robot": {"stopping_time_s": -0.1, "tcp_frame": "tool1"}, "limits": {"v_max_mps": 0}})
+    path = write_cell(
+        {"robot": {"stopping_time_s": -0.1, "tcp_frame": "tool1"}, "limits": {"v_max_mps": 0}}
+    )
     code, out, err = run(capsys, "validate", path)
     assert code == 2
     assert "3 problems" in err
@@ -60,7 +62,10 @@ def test_missing_cell_file(capsys, tmp_path):
 def test_console_script_help_and_version():
     for args in (["--help"], ["--version"], ["validate", "--help"], ["derive", "--help"]):
         proc = subprocess.run(
-            [sys.executable, "-m", "dra_report.cli", *args], capture_output=True, text=True, check=False
+            [sys.executable, "-m", "dra_report.cli", *args],
+            capture_output=True,
+            text=True,
+            check=False,
         )
         assert proc.returncode == 0, proc.stderr
         assert proc.stdout.strip()

@@ -111,7 +111,13 @@ class TestVelocity:
 class TestPhh:
     def test_hand_computed(self):
         a = np.array([0.0, 30.0, 89.999, 90.0, 180.0, -30.0])
-        expected = [0, 1 - math.exp(-((30 / C_DEG) ** 2)), 1 - math.exp(-((89.999 / C_DEG) ** 2)), 1, 1]
+        expected = [
+            0,
+            1 - math.exp(-((30 / C_DEG) ** 2)),
+            1 - math.exp(-((89.999 / C_DEG) ** 2)),
+            1,
+            1,
+        ]
         expected.append(expected[1])
         np.testing.assert_allclose(phh_hazard(a, c_deg=C_DEG), expected)
 

@@ -73,7 +73,9 @@ def test_overrides(write_cell):
 
 def test_epsilon_changes_alpha(write_cell):
     p = derive_parameters(
-        load_cell(write_cell({"robot": {"reach_m": 1.3}, "indicators": {"distance": {"epsilon": 0.05}}}))
+        load_cell(
+            write_cell({"robot": {"reach_m": 1.3}, "indicators": {"distance": {"epsilon": 0.05}}})
+        )
     )
     assert p.alpha_per_m == pytest.approx(math.log(20) / 0.85)
 

@@ -35,8 +35,7 @@ def test_changelog_has_unreleased_section():
 @pytest.mark.slow
 def test_wheel_contains_templates_catalog_and_skeletons(tmp_path):
     subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q",
-         "-w", str(tmp_path), str(REPO)],
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(REPO)],
         check=True,
     )
     wheel = next(tmp_path.glob("dra_report-*.whl"))

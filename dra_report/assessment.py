@@ -1,0 +1,539 @@
+"""The assessment pipeline: cell + scene -> per-frame hazard timeline + exceedances.
+
+A straight line (METHOD.md sections 1, 2 and 4): derive the parameters, align the people on
+the robot sample times, batched forward kinematics, the closest (body part, robot link) pair
+per person and frame, the scene quantities (separation distance, speed of the closest robot
+point, worst-case direction, head yaw deviation), the indicators, the frame value as the
+maximum over persons, and the threshold exceedances. Long recordings are processed in chunks
+of frames so that memory stays bounded.
+
+Timeline columns (one row per robot sample):
+
+========================  ==========================================================
+``t``                     analysis time (s): robot ``t`` + robot time offset
+``r_distance``            r_D, maximum over persons
+``r_velocity``            r_V, maximum over persons
+``r_phh``                 r_PHH, maximum over persons
+``r_total``               R_total, maximum over persons
+``distance_m``            d_H of the person behind ``r_distance`` (the smallest d_H)
+``speed_mps``             speed of the robot point behind ``r_velocity``
+``cos_theta``             cosine between that velocity and the worst-case direction
+``phh_deg``               head yaw deviation of the person behind ``r_phh``
+``person``                the person behind ``r_total``
+``person_distance`` ...   the person behind each indicator
+``closest_body_part``     limb (or ``head``) of the closest pair of ``person_distance``
+``closest_region``        its ISO/TS 15066 body region
+``closest_link``          robot link of the closest pair
+``data_quality``          ``ok`` or ``+``-joined flags (see :data:`QUALITY_FLAGS`)
+========================  ==========================================================
+
+Because r_D falls with d_H, r_PHH rises with PHH and r_V rises with speed and cos theta, each
+raw column is exactly the input of its indicator column, so every number is traceable.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pandas as pd
+
+from dra_report import indicators as ind
+from dra_report.exceedances import find_exceedances
+from dra_report.parameters import Parameters, derive_parameters
+
+if TYPE_CHECKING:
+    from dra_report.cell import Cell
+    from dra_report.geometry import CapsuleSet
+    from dra_report.robot import Kinematics
+    from dra_report.scene import GapInterval, Scene
+    from dra_report.skeletons import Skeleton
+
+#: Data-quality flags, bit value -> name. A frame's ``data_quality`` joins the names set.
+QUALITY_FLAGS = {
+    1: "no_person",  # no keypoint of any person known: every indicator is NaN
+    2: "incomplete_skeleton",  # some keypoints of the attributed person unknown
+    4: "head_unknown",  # head direction unknown: r_PHH = 1 (worst case) or dropped
+    8: "direction_undefined",  # robot and body axes meet: cos theta = 1 (worst case)
+}
+HEAD_PART = "head"
+INDICATORS = ("distance", "velocity", "phh", "total")
+DEFAULT_CHUNK_FRAMES = 50_000
+
+
+@dataclass(frozen=True)
+class Assessment:
+    """The result of assessing one scene in one cell.
+
+    Attributes:
+        cell: the cell.
+        scene: the scene.
+        parameters: the derived parameters used.
+        skeleton: the skeleton of the scene.
+        timeline: one row per robot sample (columns: module docstring).
+        exceedances: threshold exceedances (columns: :data:`dra_report.exceedances.COLUMNS`).
+        per_person: with several persons, one row per (frame, person); None with one person
+            (the timeline is that person's).
+        coverage: share of frames in which each person is complete, and ``"any"``: share of
+            frames with at least one complete person.
+        gaps: keypoint and head gaps beyond the interpolation tolerance.
+        geometry: how the robot surface was modelled (mode, capsule count, fit key).
+    """
+
+    cell: Cell
+    scene: Scene
+    parameters: Parameters
+    skeleton: Skeleton
+    timeline: pd.DataFrame
+    exceedances: pd.DataFrame
+    per_person: pd.DataFrame | None
+    coverage: dict[str, float]
+    gaps: tuple[GapInterval, ...]
+    geometry: dict[str, Any] = field(default_factory=dict)
+
+    def summary(self) -> pd.DataFrame:
+        """Key figures per indicator: max, mean, time at or above each threshold (s)."""
+        t = self.timeline["t"].to_numpy()
+        from dra_report.exceedances import frame_end_times
+
+        dt = frame_end_times(t) - t
+        rows = []
+        thresholds = self.cell.spec.thresholds
+        for name in INDICATORS:
+            r = self.timeline[f"r_{name}"].to_numpy()
+            level = getattr(thresholds, name)
+            valid = ~np.isnan(r)
+            rows.append(
+                {
+                    "indicator": name,
+                    "max": float(np.nanmax(r)) if valid.any() else np.nan,
+                    "mean": float(np.nanmean(r)) if valid.any() else np.nan,
+                    "time_warning_s": float(dt[r >= level.warning].sum()),
+                    "time_critical_s": float(dt[r >= level.critical].sum()),
+                    "warning": level.warning,
+                    "critical": level.critical,
+                }
+            )
+        return pd.DataFrame(rows)
+
+
+# --------------------------------------------------------------------------- scene quantities
+
+
+def head_yaw_deviation_deg(
+    forward: np.ndarray, head_m: np.ndarray, tcp_m: np.ndarray
+) -> np.ndarray:
+    """PHH: angle (deg, [0, 180]) between the horizontal projections (x-y plane, z up) of the
+    head's forward vector and of the vector from the head to the TCP (METHOD.md section 1).
+
+    NaN where either projection has no length or an input is NaN.
+    """
+    ref = tcp_m[..., :2] - head_m[..., :2]
+    fwd = forward[..., :2]
+    cross = fwd[..., 0] * ref[..., 1] - fwd[..., 1] * ref[..., 0]
+    dot = np.einsum("...i,...i->...", fwd, ref)
+    with np.errstate(invalid="ignore"):
+        angle = np.degrees(np.abs(np.arctan2(cross, dot)))
+    degenerate = (np.hypot(*np.moveaxis(fwd, -1, 0)) < 1e-9) | (
+        np.hypot(*np.moveaxis(ref, -1, 0)) < 1e-9
+    )
+    return np.where(degenerate, np.nan, angle)
+
+
+def cosine(v: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """cos(theta) = v . d / (|v| |d|) per row; NaN where either vector has no length."""
+    nv = np.linalg.norm(v, axis=-1)
+    nd = np.linalg.norm(direction, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = np.einsum("...i,...i->...", v, direction) / (nv * nd)
+    return np.where((nv > 0) & (nd > 0), np.clip(c, -1.0, 1.0), np.nan)
+
+
+@dataclass(frozen=True)
+class _HumanBody:
+    """Human capsules of a skeleton: limbs plus the head sphere (last)."""
+
+    from_index: np.ndarray
+    to_index: np.ndarray
+    radius_m: np.ndarray
+    names: tuple[str, ...]
+    regions: tuple[str, ...]
+
+    @classmethod
+    def of(cls, skeleton: Skeleton) -> _HumanBody:
+        return cls(
+            from_index=np.append(skeleton.from_index, skeleton.head_index),
+            to_index=np.append(skeleton.to_index, skeleton.head_index),
+            radius_m=np.append(skeleton.radius_m, skeleton.head_radius_m),
+            names=(*skeleton.limb_names, HEAD_PART),
+            regions=(*skeleton.regions, skeleton.head_region),
+        )
+
+
+@dataclass(frozen=True)
+class _PersonFrames:
+    """Scene quantities and indicators of one person over one chunk of frames."""
+
+    distance_m: np.ndarray
+    human_index: np.ndarray
+    robot_index: np.ndarray
+    speed_mps: np.ndarray
+    cos_theta: np.ndarray
+    phh_deg: np.ndarray
+    r: dict[str, np.ndarray]
+    quality: np.ndarray
+
+
+class _RobotSurface:
+    """The robot's surface for the separation distance: capsules, or meshes via coal."""
+
+    def __init__(self, cell: Cell):
+        from dra_report.geometry import fit_robot_capsules
+
+        spec = cell.spec.geometry
+        fit = fit_robot_capsules(
+            cell.urdf_path,
+            cell.robot.package_dirs,
+            max_capsules=spec.max_capsules_per_link,
+        )
+        self.mode = spec.robot
+        self.capsules: CapsuleSet = fit.capsules
+        self.robot = cell.robot
+        owner_link = np.asarray(
+            [cell.robot.link_index(name) for name in fit.capsules.owner_names], dtype=np.int64
+        )
+        self.capsule_link = owner_link[fit.capsules.owner]
+        self.mesh: Any = None
+        if self.mode == "mesh":
+            from dra_report.geometry import MeshDistance
+
+            self.mesh = MeshDistance(cell.robot.collision_model(), self.robot.link_names)
+        self.info = {
+            "mode": self.mode,
+            "capsules": len(fit.capsules),
+            "capsule_fit_key": fit.key,
+            "urdf_sha256": fit.urdf_sha256,
+            "mesh_sha256": dict(fit.mesh_sha256),
+        }
+
+    def closest(self, kin: Kinematics, ha: np.ndarray, hb: np.ndarray, hr: np.ndarray) -> Any:
+        from dra_report.geometry import min_capsule_distance
+
+        rot, pos = kin.link_poses()
+        ra, rb = self.capsules.posed(rot, pos, self.robot.link_names)
+        if self.mode == "mesh":
+            return self.mesh.min_distance(
+                ha, hb, hr, rot, pos, capsule_bounds=(ra, rb, self.capsules.radius_m)
+            )
+        return min_capsule_distance(ha, hb, hr, ra, rb, self.capsules.radius_m)
+
+    def link_of(self, robot_index: np.ndarray) -> np.ndarray:
+        """Robot link index (into ``robot.link_names``) of each closest robot element."""
+        table = self.mesh.geometry_link_index if self.mode == "mesh" else self.capsule_link
+        return np.where(robot_index >= 0, table[np.maximum(robot_index, 0)], -1)
+
+
+def _person_frames(
+    params: Parameters,
+    body: _HumanBody,
+    skeleton: Skeleton,
+    surface: _RobotSurface,
+    kin: Kinematics,
+    keypoints_m: np.ndarray,
+    head_wxyz: np.ndarray | None,
+    detected: np.ndarray,
+    complete: np.ndarray,
+) -> _PersonFrames:
+    """Scene quantities (METHOD.md 1) and indicators (METHOD.md 2) of one person."""
+    from dra_report.skeletons import head_forward
+
+    kp = np.asarray(keypoints_m, dtype=np.float64)
+    pair = surface.closest(kin, kp[:, body.from_index], kp[:, body.to_index], body.radius_m)
+    distance = np.maximum(pair.distance_m, 0.0)  # penetration counts as contact
+    quality = np.zeros(len(distance), dtype=np.int64)
+    quality[~detected] |= 1
+    quality[detected & ~complete] |= 2
+
+    _, tcp_m = kin.tcp_pose()
+    if params.velocity_point == "tcp":
+        v = kin.tcp_velocity()[0]
+        direction = pair.human_point_m - tcp_m
+    else:
+        link = surface.link_of(pair.robot_index)
+        points = np.where(np.isnan(pair.robot_point_m), 0.0, pair.robot_point_m)
+        v = kin.point_velocities(np.maximum(link, 0), points)
+        v = np.where((link >= 0)[:, None], v, np.nan)
+        direction = pair.direction
+    speed = np.linalg.norm(v, axis=1)
+    cos_theta = cosine(v, direction)
+    # Moving, but the direction to the person is undefined (axes meet): worst case, flagged.
+    undefined = detected & (speed > 0) & np.isnan(cos_theta) & ~np.isnan(speed)
+    cos_theta = np.where(undefined, 1.0, cos_theta)
+    quality[undefined] |= 8
+
+    head_m = kp[:, skeleton.head_index]
+    forward = head_forward(skeleton, kp, head_wxyz)
+    phh = head_yaw_deviation_deg(forward, head_m, tcp_m)
+
+    r_d = ind.distance_hazard(
+        distance, d_min=params.d_min_m, d_reach=params.d_reach_m, alpha=params.alpha_per_m
+    )
+    r_v = ind.velocity_hazard(
+        speed, cos_theta, v_min=params.v_min_mps, v_max=params.v_max_mps, beta=params.beta
+    )
+    r_v = np.where(detected, r_v, np.nan)
+    r_p = ind.phh_hazard(phh, c_deg=params.c_deg, saturation_deg=params.saturation_deg)
+    head_unknown = detected & np.isnan(phh)
+    quality[head_unknown] |= 4
+    if params.phh_missing == "worst_case":
+        r_p = np.where(head_unknown, 1.0, r_p)
+    gate = (
+        ind.gate_paper(speed, distance, v_min=params.v_min_mps, d_reach=params.d_reach_m)
+        if params.gate == "paper"
+        else None
+    )
+    total = ind.total_hazard(
+        r_d,
+        r_v,
+        r_p,
+        weights=params.weights,
+        gate=gate,
+        drop_missing_phh=params.phh_missing == "ignore",
+    )
+    return _PersonFrames(
+        distance_m=distance,
+        human_index=pair.human_index,
+        robot_index=pair.robot_index,
+        speed_mps=speed,
+        cos_theta=cos_theta,
+        phh_deg=phh,
+        r={"distance": r_d, "velocity": r_v, "phh": r_p, "total": total},
+        quality=quality,
+    )
+
+
+def _argmax_persons(values: np.ndarray) -> np.ndarray:
+    """Index of the person with the largest value per frame (NaN never wins; all NaN -> 0)."""
+    filled = np.where(np.isnan(values), -np.inf, values)
+    return np.argmax(filled, axis=0)
+
+
+def _quality_labels(codes: np.ndarray) -> pd.Categorical:
+    labels = {}
+    for code in np.unique(codes):
+        names = [name for bit, name in QUALITY_FLAGS.items() if code & bit]
+        labels[int(code)] = "+".join(names) if names else "ok"
+    uniq = sorted(labels)
+    cats = [labels[c] for c in uniq]
+    return pd.Categorical.from_codes(np.searchsorted(uniq, codes), categories=cats)
+
+
+def assess(
+    cell: Cell,
+    scene: Scene,
+    *,
+    parameters: Parameters | None = None,
+    chunk_frames: int = DEFAULT_CHUNK_FRAMES,
+    progress: Callable[[int, int], None] | None = None,
+) -> Assessment:
+    """Assess one scene in one cell.
+
+    Args:
+        cell: a loaded cell (:func:`dra_report.load_cell`).
+        scene: a loaded scene (:func:`dra_report.load_scene`).
+        parameters: derived parameters (default: derived from the cell).
+        chunk_frames: frames processed at once (bounds the memory).
+        progress: called as ``progress(frames_done, frames_total)`` after each chunk.
+
+    Returns:
+        The timeline, the exceedances and what they were computed from.
+
+    Raises:
+        SceneError: the scene's joints do not match the URDF, or its skeleton is unknown.
+    """
+    from dra_report.robot import joint_velocities_central_difference
+    from dra_report.scene import (
+        align_humans,
+        check_joint_names,
+        human_tracks,
+        load_scene_skeleton,
+        merge_gaps,
+    )
+
+    params = parameters if parameters is not None else derive_parameters(cell)
+    robot = cell.robot
+    skeleton = load_scene_skeleton(scene)
+    order = check_joint_names(scene, robot.joint_names, urdf=cell.urdf_path.name)
+    q = scene.robot.q_rad[:, order]
+    if scene.robot.qd_rad_s is not None:
+        qd = scene.robot.qd_rad_s[:, order]
+    else:
+        qd = joint_velocities_central_difference(scene.robot.t_s, q, unwrap=robot.continuous_joints)
+    n = len(q)
+    surface = _RobotSurface(cell)
+    body = _HumanBody.of(skeleton)
+    tracks = human_tracks(scene, skeleton)
+    persons = tracks.persons
+    n_p = len(persons)
+    max_gap = cell.spec.assessment.max_keypoint_gap_s
+
+    # (P, N) per-person arrays, filled chunk by chunk.
+    per: dict[str, np.ndarray] = {
+        key: np.full((n_p, n), np.nan)
+        for key in (
+            "distance_m",
+            "speed_mps",
+            "cos_theta",
+            "phh_deg",
+            *(f"r_{i}" for i in INDICATORS),
+        )
+    }
+    human_idx = np.full((n_p, n), -1, dtype=np.int64)
+    link_idx = np.full((n_p, n), -1, dtype=np.int64)
+    quality = np.zeros((n_p, n), dtype=np.int64)
+    complete_all = np.zeros((n_p, n), dtype=bool)
+    t = np.empty(n)
+    gaps: list[GapInterval] = []
+    step = max(1, int(chunk_frames))
+    for start in range(0, n, step):
+        stop = min(n, start + step)
+        aligned = align_humans(
+            scene, skeleton, max_gap_s=max_gap, start=start, stop=stop, tracks=tracks
+        )
+        t[start:stop] = aligned.t_s
+        gaps.extend(aligned.gaps)
+        kin = robot.kinematics(q[start:stop], qd[start:stop])
+        for k in range(n_p):
+            pf = _person_frames(
+                params,
+                body,
+                skeleton,
+                surface,
+                kin,
+                aligned.keypoints_m[k],
+                aligned.head_wxyz[k] if aligned.head_wxyz is not None else None,
+                aligned.detected[k],
+                aligned.complete[k],
+            )
+            sl = (k, slice(start, stop))
+            per["distance_m"][sl] = pf.distance_m
+            per["speed_mps"][sl] = pf.speed_mps
+            per["cos_theta"][sl] = pf.cos_theta
+            per["phh_deg"][sl] = pf.phh_deg
+            for name in INDICATORS:
+                per[f"r_{name}"][sl] = pf.r[name]
+            human_idx[sl] = pf.human_index
+            link_idx[sl] = surface.link_of(pf.robot_index)
+            quality[sl] = pf.quality
+            complete_all[sl] = aligned.complete[k]
+        if progress is not None:
+            progress(stop, n)
+    if n_p == 0:  # nobody in the scene: every frame flagged, every indicator unknown
+        t = scene.robot.t_s + scene.meta.time_offset_s.robot
+
+    timeline, frame_person = _frame_values(
+        t, per, human_idx, link_idx, quality, persons, body, robot.link_names
+    )
+    per_person = _per_person_table(t, per, persons) if n_p > 1 else None
+    thresholds = {name: getattr(cell.spec.thresholds, name).model_dump() for name in INDICATORS}
+    exceedances = find_exceedances(
+        timeline, thresholds, merge_gap_s=cell.spec.assessment.merge_gap_s
+    )
+    coverage = {p: float(complete_all[k].mean()) if n else 0.0 for k, p in enumerate(persons)}
+    coverage["any"] = float(complete_all.any(axis=0).mean()) if n and n_p else 0.0
+    return Assessment(
+        cell=cell,
+        scene=scene,
+        parameters=params,
+        skeleton=skeleton,
+        timeline=timeline,
+        exceedances=exceedances,
+        per_person=per_person,
+        coverage=coverage,
+        gaps=tuple(merge_gaps(gaps)),
+        geometry=surface.info,
+    )
+
+
+def _frame_values(
+    t: np.ndarray,
+    per: dict[str, np.ndarray],
+    human_idx: np.ndarray,
+    link_idx: np.ndarray,
+    quality: np.ndarray,
+    persons: tuple[str, ...],
+    body: _HumanBody,
+    link_names: tuple[str, ...],
+) -> tuple[pd.DataFrame, np.ndarray]:
+    """Frame values = maximum over persons, each raw quantity from its indicator's person."""
+    n = len(t)
+    cols: dict[str, Any] = {"t": t}
+    if not persons:
+        for name in INDICATORS:
+            cols[f"r_{name}"] = np.full(n, np.nan)
+        for name in ("distance_m", "speed_mps", "cos_theta", "phh_deg"):
+            cols[name] = np.full(n, np.nan)
+        empty = pd.Categorical([None] * n, categories=[])
+        for name in (
+            "person",
+            "person_distance",
+            "person_velocity",
+            "person_phh",
+            "closest_body_part",
+            "closest_region",
+            "closest_link",
+        ):
+            cols[name] = empty
+        cols["data_quality"] = _quality_labels(np.ones(n, dtype=np.int64))
+        return pd.DataFrame(cols), np.zeros(n, dtype=np.int64)
+    frames = np.arange(n)
+    who = {name: _argmax_persons(per[f"r_{name}"]) for name in INDICATORS}
+    for name in INDICATORS:
+        cols[f"r_{name}"] = per[f"r_{name}"][who[name], frames]
+    d_who = who["distance"]
+    cols["distance_m"] = per["distance_m"][d_who, frames]
+    cols["speed_mps"] = per["speed_mps"][who["velocity"], frames]
+    cols["cos_theta"] = per["cos_theta"][who["velocity"], frames]
+    cols["phh_deg"] = per["phh_deg"][who["phh"], frames]
+
+    def person_col(idx: np.ndarray, values: np.ndarray) -> pd.Categorical:
+        codes = np.where(np.isnan(values), -1, idx)
+        return pd.Categorical.from_codes(codes, categories=list(persons))
+
+    cols["person"] = person_col(who["total"], cols["r_total"])
+    for name in ("distance", "velocity", "phh"):
+        cols[f"person_{name}"] = person_col(who[name], cols[f"r_{name}"])
+    h = human_idx[d_who, frames]
+    lk = link_idx[d_who, frames]
+    part_names = list(dict.fromkeys(body.names))
+    part_code = np.asarray([part_names.index(x) for x in body.names])
+    cols["closest_body_part"] = pd.Categorical.from_codes(
+        np.where(h >= 0, part_code[np.maximum(h, 0)], -1), categories=part_names
+    )
+    region_names = list(dict.fromkeys(body.regions))
+    region_code = np.asarray([region_names.index(x) for x in body.regions])
+    cols["closest_region"] = pd.Categorical.from_codes(
+        np.where(h >= 0, region_code[np.maximum(h, 0)], -1), categories=region_names
+    )
+    cols["closest_link"] = pd.Categorical.from_codes(lk, categories=list(link_names))
+    # A frame is flagged 'no_person' only when nobody is there; other flags follow the
+    # person behind the total.
+    nobody = (quality & 1).all(axis=0)
+    q = quality[who["total"], frames] & ~1
+    cols["data_quality"] = _quality_labels(np.where(nobody, 1, q))
+    return pd.DataFrame(cols), who["total"]
+
+
+def _per_person_table(
+    t: np.ndarray, per: dict[str, np.ndarray], persons: tuple[str, ...]
+) -> pd.DataFrame:
+    n_p, n = per["r_total"].shape
+    data: dict[str, Any] = {
+        "t": np.tile(t, n_p),
+        "person": pd.Categorical.from_codes(np.repeat(np.arange(n_p), n), categories=list(persons)),
+    }
+    for key, values in per.items():
+        data[key] = values.reshape(-1)
+    return pd.DataFrame(data)
