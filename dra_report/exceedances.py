@@ -126,10 +126,10 @@ def find_exceedances(
                 )
     table = pd.DataFrame(rows, columns=list(COLUMNS))
     if len(table):
-        order = {name: i for i, name in enumerate(indicators)}
+        order = {name: i for i, name in enumerate((*indicators, "warning", "critical"))}
         table = table.sort_values(
             ["start_s", "indicator", "level"],
-            key=lambda c: c.map(order) if c.name == "indicator" else c,
+            key=lambda c: c.map(order) if c.name in ("indicator", "level") else c,
             kind="stable",
         ).reset_index(drop=True)
     return table
