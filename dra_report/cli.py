@@ -91,6 +91,63 @@ def cmd_derive(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# --------------------------------------------------------------------------- assess
+
+
+class _Progress:
+    """A one-line progress bar on stderr, shown only when stderr is a terminal."""
+
+    def __init__(self, label: str):
+        self.label = label
+        self.enabled = sys.stderr.isatty()
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled or total < 20_000:
+            return
+        width = 30
+        filled = int(width * done / max(total, 1))
+        bar = "#" * filled + "-" * (width - filled)
+        end = "\n" if done >= total else ""
+        print(f"\r{self.label} [{bar}] {done}/{total} frames", end=end, file=sys.stderr, flush=True)
+
+
+def format_summary(name: str, summary: Any, coverage: float, n_exceedances: int) -> str:
+    """Short summary table of one scene: max, mean, time above each threshold."""
+    lines = [
+        f"{name}: coverage {coverage:.1%}, {n_exceedances} exceedances",
+        f"  {'indicator':<10} {'max':>6} {'mean':>6} {'>=warn (s)':>11} {'>=crit (s)':>11}",
+    ]
+    for row in summary.itertuples():
+        lines.append(
+            f"  {row.indicator:<10} {row.max:>6.3f} {row.mean:>6.3f} {row.time_warning_s:>11.2f} "
+            f"{row.time_critical_s:>11.2f}"
+        )
+    return "\n".join(lines)
+
+
+def cmd_assess(args: argparse.Namespace) -> int:
+    """``dra-report assess CELL SCENE... --out DIR``."""
+    from dra_report.assessment import assess
+    from dra_report.cell import load_cell
+    from dra_report.outputs import prepare_output_dir, scene_output_names, write_assessment
+    from dra_report.parameters import derive_parameters
+    from dra_report.scene import load_scene
+
+    cell = load_cell(args.cell)
+    params = derive_parameters(cell)
+    scenes = [load_scene(path) for path in args.scenes]  # every input checked before writing
+    out = prepare_output_dir(args.out, force=args.force)
+    names = scene_output_names([s.meta.name for s in scenes])
+    for scene, name in zip(scenes, names, strict=True):
+        for warning in scene.warnings:
+            print(f"dra-report: warning: {warning}", file=sys.stderr)
+        result = assess(cell, scene, parameters=params, progress=_Progress(name))
+        write_assessment(result, out / name)
+        print(format_summary(name, result.summary(), result.coverage["any"], len(result.exceedances)))
+    print(f"results written to {out}")
+    return EXIT_OK
+
+
 # --------------------------------------------------------------------------- parser
 
 
@@ -122,6 +179,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("cell", type=Path, metavar="CELL", help="cell YAML file")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(handler=cmd_derive)
+
+    p = sub.add_parser("assess", help="assess recorded scenes and write timelines and exceedances",
+                       description="Run scenes through the hazard indicators of a cell and write, "
+                       "per scene, the timeline, the exceedances and a summary (CSV and Parquet).")
+    p.add_argument("cell", type=Path, metavar="CELL", help="cell YAML file")
+    p.add_argument("scenes", type=Path, nargs="+", metavar="SCENE", help="scene folder(s)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    p.add_argument("--force", action="store_true",
+                   help="replace the content of an existing output folder")
+    p.set_defaults(handler=cmd_assess)
 
     return parser
 

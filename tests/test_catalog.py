@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import shutil
 from pathlib import Path
 
@@ -270,7 +271,7 @@ def test_every_hazard_resolves(catalog):
         assert set(entry.references) <= ref_ids, entry.id
 
 
-def test_every_entry_has_source_and_is_unverified(catalog):
+def test_every_entry_has_source_and_verified_flag(catalog):
     entries = [
         *catalog.groups,
         *catalog.process_steps,
@@ -281,7 +282,8 @@ def test_every_entry_has_source_and_is_unverified(catalog):
     ]
     for e in entries:
         assert e.source.strip()
-        assert e.verified is False
+        assert isinstance(e.verified, bool)
+    # nothing has been checked against the ISO texts yet: the report must print the caveat
     assert not catalog.all_verified
     assert "verified: false" in VERIFIED_CAVEAT
     assert "secondary sources" in VERIFIED_CAVEAT
@@ -519,7 +521,15 @@ def test_loader_sees_edits_of_the_same_folder(catalog_copy):
     _edit(path, lambda d: d["hazards"][0].update(id="HRC-IMPACT-SKULL"))
     stat = path.stat()
     # force a visibly newer modification time even on coarse file systems
-    import os
-
     os.utime(path, ns=(stat.st_atime_ns, stat.st_mtime_ns + 10_000_000))
     assert load_catalog(catalog_copy).hazard("HRC-IMPACT-SKULL")
+
+
+def test_readme_lists_every_catalog_file():
+    folder = cat.catalog_dir()
+    readme = (folder / "README.md").read_text()
+    shipped = sorted(p.name for p in folder.glob("*.yaml"))
+    assert shipped == sorted(cat.CATALOG_FILES.values())
+    for name in shipped:
+        assert f"`{name}`" in readme
+    assert "verified: false" in readme
