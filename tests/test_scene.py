@@ -198,7 +198,9 @@ def test_save_rewrites_relative_skeleton_path(tmp_path):
     sk_text = (Path(SKELETON.path)).read_text() if SKELETON.path else ""
     (tmp_path / "skeletons").mkdir()
     (tmp_path / "skeletons" / "mine.yaml").write_text(sk_text)
-    folder = write_scene(tmp_path / "scenes" / "s", meta=meta_dict(skeleton="../../skeletons/mine.yaml"))
+    folder = write_scene(
+        tmp_path / "scenes" / "s", meta=meta_dict(skeleton="../../skeletons/mine.yaml")
+    )
     scene = load_scene(folder)
     save_scene(scene, tmp_path / "out")
     saved = yaml.safe_load((tmp_path / "out" / "scene.yaml").read_text())
@@ -209,10 +211,8 @@ def test_save_rewrites_relative_skeleton_path(tmp_path):
 def test_validate_scene_in_memory():
     scene = random_scene(np.random.default_rng(3))
     assert validate_scene(scene) == [] or all(w.message for w in validate_scene(scene))
-    bad = Scene(
-        scene.meta, scene.robot, scene.human.assign(keypoint="elbow"), scene.head, None
-    )
-    with pytest.raises(SceneError, match="row indices 0, 1.*unknown keypoint 'elbow'"):
+    bad = Scene(scene.meta, scene.robot, scene.human.assign(keypoint="elbow"), scene.head, None)
+    with pytest.raises(SceneError, match=r"row indices 0, 1.*unknown keypoint 'elbow'"):
         validate_scene(bad)
 
 
@@ -260,7 +260,7 @@ def test_unknown_skeleton(tmp_path):
     text = scene_error(write_scene(tmp_path / "t", meta=meta_dict(skeleton="mine.yaml")))
     assert "skeleton file 'mine.yaml' not found" in text
     (tmp_path / "t" / "mine.yaml").write_text("schema_version: 1\nname: x\n")
-    with pytest.raises(SkeletonError, match="mine.yaml"):
+    with pytest.raises(SkeletonError, match=r"mine\.yaml"):
         load_scene(tmp_path / "t")
 
 
@@ -277,7 +277,9 @@ def test_robot_missing_value_and_columns(tmp_path):
     lines[5] = "0.4,,0.1"
     text = scene_error(write_scene(tmp_path / "s", robot=lines))
     assert "column j1, row 6: empty or NaN" in text
-    lines = [line.replace("t,", "time,", 1) if i == 0 else line for i, line in enumerate(robot_lines())]
+    lines = [
+        line.replace("t,", "time,", 1) if i == 0 else line for i, line in enumerate(robot_lines())
+    ]
     assert "missing column t" in scene_error(write_scene(tmp_path / "t", robot=lines))
 
 
@@ -347,7 +349,10 @@ def test_human_time_goes_backwards_per_person(tmp_path):
     row = len(lines)
     assert f"row {row}: t = 0.1 goes backwards: person '0' already had t = 0.2" in text
     # interleaved persons with their own clocks are fine
-    lines = human_lines(times=(0.0, 0.2), persons=("a",)) + human_lines(times=(0.1,), persons=("b",))[1:]
+    lines = (
+        human_lines(times=(0.0, 0.2), persons=("a",))
+        + human_lines(times=(0.1,), persons=("b",))[1:]
+    )
     load_scene(write_scene(tmp_path / "t", human=lines))
 
 
@@ -356,7 +361,10 @@ def test_human_unknown_keypoints_suggest(tmp_path):
     lines[3] = lines[3].replace("left_shoulder", "left_shouldr")
     lines[19] = lines[19].replace(",head,", ",HEAD,")
     text = scene_error(write_scene(tmp_path / "s", human=lines))
-    assert "column keypoint, row 4: unknown keypoint 'left_shouldr' (did you mean 'left_shoulder'?)" in text
+    assert (
+        "column keypoint, row 4: unknown keypoint 'left_shouldr' (did you mean 'left_shoulder'?)"
+        in text
+    )
     assert "row 20: unknown keypoint 'HEAD' (did you mean 'head'?)" in text
     assert "skeleton 'generic_15'" in text
 
@@ -390,7 +398,11 @@ def test_warnings_are_collected(tmp_path):
     parts[5] = ""  # z missing only: treated as missing
     lines[5] = ",".join(parts)
     head = head_lines(
-        [(0.0, "0", (1.01, 0.0, 0.0, 0.0)), (0.5, "0", (1.0, 0.0, 0.0, 0.0)), (0.2, "7", (1, 0, 0, 0))]
+        [
+            (0.0, "0", (1.01, 0.0, 0.0, 0.0)),
+            (0.5, "0", (1.0, 0.0, 0.0, 0.0)),
+            (0.2, "7", (1, 0, 0, 0)),
+        ]
     )
     scene = load_scene(write_scene(tmp_path / "s", human=lines, head=head))
     text = "\n".join(str(w) for w in scene.warnings)
@@ -398,8 +410,14 @@ def test_warnings_are_collected(tmp_path):
     assert "head.csv: columns qw, qx, qy, qz, row 2: quaternion norm differs" in text
     assert "person(s) 7 have no keypoints" in text
     # a keypoint-rule skeleton does not use head.csv, and says so
-    scene = load_scene(write_scene(tmp_path / "t", meta=meta_dict(skeleton="azure_kinect_32"),
-                                   human=["t,person,keypoint,x,y,z", "0,0,HEAD,1,0,1"], head=head))
+    scene = load_scene(
+        write_scene(
+            tmp_path / "t",
+            meta=meta_dict(skeleton="azure_kinect_32"),
+            human=["t,person,keypoint,x,y,z", "0,0,HEAD,1,0,1"],
+            head=head,
+        )
+    )
     text = "\n".join(str(w) for w in scene.warnings)
     assert "head quaternions are not used" in text
     assert "keypoint(s) never present" in text

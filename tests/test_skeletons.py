@@ -17,12 +17,41 @@ from dra_report.skeletons import (
     quaternion_rotate,
 )
 
-AZURE_JOINTS = (
-    "PELVIS, SPINE_NAVEL, SPINE_CHEST, NECK, CLAVICLE_LEFT, SHOULDER_LEFT, ELBOW_LEFT, WRIST_LEFT, "
-    "HAND_LEFT, HANDTIP_LEFT, THUMB_LEFT, CLAVICLE_RIGHT, SHOULDER_RIGHT, ELBOW_RIGHT, WRIST_RIGHT, "
-    "HAND_RIGHT, HANDTIP_RIGHT, THUMB_RIGHT, HIP_LEFT, KNEE_LEFT, ANKLE_LEFT, FOOT_LEFT, HIP_RIGHT, "
-    "KNEE_RIGHT, ANKLE_RIGHT, FOOT_RIGHT, HEAD, NOSE, EYE_LEFT, EAR_LEFT, EYE_RIGHT, EAR_RIGHT"
-).split(", ")
+# FORMATS.md, in order
+AZURE_JOINTS = [
+    "PELVIS",
+    "SPINE_NAVEL",
+    "SPINE_CHEST",
+    "NECK",
+    "CLAVICLE_LEFT",
+    "SHOULDER_LEFT",
+    "ELBOW_LEFT",
+    "WRIST_LEFT",
+    "HAND_LEFT",
+    "HANDTIP_LEFT",
+    "THUMB_LEFT",
+    "CLAVICLE_RIGHT",
+    "SHOULDER_RIGHT",
+    "ELBOW_RIGHT",
+    "WRIST_RIGHT",
+    "HAND_RIGHT",
+    "HANDTIP_RIGHT",
+    "THUMB_RIGHT",
+    "HIP_LEFT",
+    "KNEE_LEFT",
+    "ANKLE_LEFT",
+    "FOOT_LEFT",
+    "HIP_RIGHT",
+    "KNEE_RIGHT",
+    "ANKLE_RIGHT",
+    "FOOT_RIGHT",
+    "HEAD",
+    "NOSE",
+    "EYE_LEFT",
+    "EAR_LEFT",
+    "EYE_RIGHT",
+    "EAR_RIGHT",
+]
 
 
 def test_shipped_skeletons_listed():
@@ -169,14 +198,14 @@ def test_unknown_key_in_quaternion_rule(tmp_path):
 def test_zero_forward_axis(tmp_path):
     data = _base()
     data["head"]["forward"] = {"rule": "quaternion", "forward_axis": [0, 0, 0]}
-    with pytest.raises(SkeletonError, match="head.forward.forward_axis: must be a non-zero"):
+    with pytest.raises(SkeletonError, match=r"head\.forward\.forward_axis: must be a non-zero"):
         load_skeleton(_write(tmp_path, data))
 
 
 def test_bad_yaml_names_line(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text("name: [unclosed\nkeypoints: x\n")
-    with pytest.raises(SkeletonError, match="bad.yaml: line"):
+    with pytest.raises(SkeletonError, match=r"bad\.yaml: line"):
         load_skeleton(path)
 
 

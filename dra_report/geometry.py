@@ -1,0 +1,1131 @@
+"""Capsules, conservative capsule fitting of robot collision geometry, and distances.
+
+The separation distance ``d_H(t)`` of METHOD.md section 1 is the smallest surface-to-surface
+distance between the human capsules and the robot geometry. Two modes:
+
+- **capsule mode** (the default, the hot path): the robot links are covered by capsules fitted
+  once to the URDF collision geometry (:func:`robot_capsules`, cached on disk by
+  :func:`fit_robot_capsules`) so that every collision-mesh triangle lies inside one capsule.
+  The capsule distance is therefore never larger than the true mesh distance: capsule mode
+  over-estimates the danger, never under-estimates it. :func:`min_capsule_distance` evaluates
+  every (human capsule, robot capsule) pair of every frame with numpy.
+- **mesh mode** (:class:`MeshDistance`): the exact distance from the human capsules to the
+  collision meshes, computed by coal, for validation and for users who want it.
+
+A capsule is a segment ``[a, b]`` and a radius: the set of points at most ``radius_m`` from the
+segment. A capsule with ``a == b`` is a sphere. All lengths are in metres; all points of one
+call are in one frame (the robot base frame in the pipeline).
+
+Closest points (capsule mode): for the closest pair, ``p_h`` and ``p_r`` are the closest points
+of the two axis segments and ``u = (p_h - p_r) / |p_h - p_r|`` is the unit direction from the
+robot axis towards the human axis. The reported points lie on the capsule *surfaces*:
+``robot_point_m = p_r + r_r u`` and ``human_point_m = p_h - r_h u``. In penetration the two
+surface points cross over, so use :attr:`ClosestPair.direction` (always ``u``), not the
+difference of the points, as the worst-case direction.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import threading
+from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from dra_report.errors import FrameNotFound, InputError, Problem
+
+__all__ = [
+    "CapsuleFit",
+    "CapsuleSet",
+    "ClosestPair",
+    "MeshDistance",
+    "cache_dir",
+    "capsule_distance",
+    "fit_capsules",
+    "fit_robot_capsules",
+    "min_capsule_distance",
+    "robot_capsules",
+    "segment_distance",
+]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+#: Version of the fitting algorithm; part of the cache key, bump it when the fit changes.
+FIT_VERSION = 1
+#: Vertex-to-segment distance accepted above the radius by the coverage check, in m.
+COVERAGE_TOLERANCE_M = 1e-9
+_CACHE_FORMAT = "dra_report.robot_capsules"
+# A missing (NaN) capsule is moved this far away (m) so that it never wins and never prunes.
+_FAR_M = 1.0e9
+_EPS32 = float(np.finfo(np.float32).eps)
+
+
+def _readonly(x: ArrayLike, dtype: Any = np.float64) -> NDArray[Any]:
+    arr = np.array(x, dtype=dtype, copy=True)
+    arr.setflags(write=False)
+    return arr
+
+
+# ---------------------------------------------------------------------------------------------
+# Capsule sets
+
+
+@dataclass(frozen=True, eq=False)
+class CapsuleSet:
+    """K capsules as a struct of arrays, each attached to an owner (a link or a body part).
+
+    Attributes:
+        a: first end point of each axis segment, shape (K, 3), in m, in the owner's frame.
+        b: second end point of each axis segment, shape (K, 3), in m (``a == b``: a sphere).
+        radius_m: radius of each capsule, shape (K,), in m.
+        owner: index into ``owner_names`` of each capsule's owner, shape (K,).
+        owner_names: names of the owners (URDF link names for a robot).
+        names: name of each capsule, e.g. ``upper_arm_link/1``.
+    """
+
+    a: FloatArray
+    b: FloatArray
+    radius_m: FloatArray
+    owner: IntArray
+    owner_names: tuple[str, ...]
+    names: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        a = _readonly(self.a).reshape(-1, 3)
+        b = _readonly(self.b).reshape(-1, 3)
+        r = _readonly(self.radius_m).reshape(-1)
+        owner = _readonly(self.owner, np.int64).reshape(-1)
+        k = a.shape[0]
+        if b.shape[0] != k or r.shape[0] != k or owner.shape[0] != k or len(self.names) != k:
+            raise ValueError(
+                f"CapsuleSet arrays disagree: a {a.shape}, b {b.shape}, radius_m {r.shape}, "
+                f"owner {owner.shape}, {len(self.names)} names"
+            )
+        if k and (owner.min() < 0 or owner.max() >= len(self.owner_names)):
+            raise ValueError("CapsuleSet.owner indexes outside owner_names")
+        if np.any(r < 0) or not np.all(np.isfinite(a) & np.isfinite(b)):
+            raise ValueError("CapsuleSet needs finite end points and non-negative radii")
+        for name, value in (("a", a), ("b", b), ("radius_m", r), ("owner", owner)):
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "owner_names", tuple(self.owner_names))
+        object.__setattr__(self, "names", tuple(self.names))
+
+    def __len__(self) -> int:
+        return int(self.radius_m.shape[0])
+
+    @property
+    def volume_m3(self) -> FloatArray:
+        """Volume of each capsule in m^3, shape (K,)."""
+        length = np.linalg.norm(self.b - self.a, axis=1)
+        return np.pi * self.radius_m**2 * length + 4.0 / 3.0 * np.pi * self.radius_m**3
+
+    def owned_by(self, owner_name: str) -> IntArray:
+        """Indices of the capsules of one owner (empty if it has none)."""
+        if owner_name not in self.owner_names:
+            return np.zeros(0, dtype=np.int64)
+        return np.flatnonzero(self.owner == self.owner_names.index(owner_name))
+
+    @staticmethod
+    def concatenate(sets: Sequence[CapsuleSet]) -> CapsuleSet:
+        """Join capsule sets; owners with the same name are merged, in first-seen order."""
+        owner_names: list[str] = []
+        for s in sets:
+            owner_names += [n for n in s.owner_names if n not in owner_names]
+        if not sets:
+            return CapsuleSet(
+                np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int64), (), ()
+            )
+        owner = [
+            np.array([owner_names.index(s.owner_names[o]) for o in s.owner], dtype=np.int64)
+            for s in sets
+        ]
+        return CapsuleSet(
+            a=np.concatenate([s.a for s in sets]),
+            b=np.concatenate([s.b for s in sets]),
+            radius_m=np.concatenate([s.radius_m for s in sets]),
+            owner=np.concatenate(owner),
+            owner_names=tuple(owner_names),
+            names=tuple(n for s in sets for n in s.names),
+        )
+
+    def posed(
+        self,
+        rotation: ArrayLike,
+        translation_m: ArrayLike,
+        link_names: Sequence[str],
+    ) -> tuple[FloatArray, FloatArray]:
+        """End points of every capsule in the base frame, for N poses of the owners' frames.
+
+        Args:
+            rotation: rotation of each link frame in the base frame, shape (N, L, 3, 3).
+            translation_m: origin of each link frame in the base frame in m, shape (N, L, 3).
+            link_names: the L link names the poses are given for, in order.
+
+        Returns:
+            ``(a, b)``, each of shape (N, K, 3), in m, in the base frame.
+
+        Raises:
+            FrameNotFound: an owner of these capsules is not among ``link_names``.
+        """
+        rot = np.asarray(rotation, dtype=np.float64)
+        pos = np.asarray(translation_m, dtype=np.float64)
+        if rot.ndim != 4 or rot.shape[2:] != (3, 3) or pos.shape != rot.shape[:2] + (3,):
+            raise ValueError(
+                f"poses must be rotation (N, L, 3, 3) and translation_m (N, L, 3); got "
+                f"{rot.shape} and {pos.shape}"
+            )
+        names = list(link_names)
+        if len(names) != rot.shape[1]:
+            raise ValueError(f"{len(names)} link names for {rot.shape[1]} poses")
+        index = []
+        for owner in self.owner_names:
+            if owner not in names:
+                raise FrameNotFound(None, "link_names", owner, names, what="link")
+            index.append(names.index(owner))
+        link = np.asarray(index, dtype=np.int64)[self.owner]
+        r = rot[:, link]  # (N, K, 3, 3)
+        p = pos[:, link]
+        a = np.einsum("nkij,kj->nki", r, self.a) + p
+        b = np.einsum("nkij,kj->nki", r, self.b) + p
+        return a, b
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain-data form (lists of floats), the inverse of :meth:`from_json`."""
+        return {
+            "owner_names": list(self.owner_names),
+            "capsules": [
+                {
+                    "name": self.names[k],
+                    "owner": self.owner_names[int(self.owner[k])],
+                    "a_m": [float(x) for x in self.a[k]],
+                    "b_m": [float(x) for x in self.b[k]],
+                    "radius_m": float(self.radius_m[k]),
+                }
+                for k in range(len(self))
+            ],
+        }
+
+    @staticmethod
+    def from_json(data: Mapping[str, Any]) -> CapsuleSet:
+        """Rebuild a capsule set from :meth:`to_json` output.
+
+        Raises:
+            KeyError, TypeError, ValueError: the data is not a capsule set.
+        """
+        owner_names = [str(n) for n in data["owner_names"]]
+        caps = data["capsules"]
+        return CapsuleSet(
+            a=np.array([c["a_m"] for c in caps], dtype=np.float64).reshape(-1, 3),
+            b=np.array([c["b_m"] for c in caps], dtype=np.float64).reshape(-1, 3),
+            radius_m=np.array([c["radius_m"] for c in caps], dtype=np.float64),
+            owner=np.array([owner_names.index(c["owner"]) for c in caps], dtype=np.int64),
+            owner_names=tuple(owner_names),
+            names=tuple(str(c["name"]) for c in caps),
+        )
+
+
+# ---------------------------------------------------------------------------------------------
+# Segment-segment distance
+
+
+def _segment_core(
+    r: Sequence[NDArray[Any]],
+    d1: Sequence[NDArray[Any]],
+    d2: Sequence[NDArray[Any]],
+    a: NDArray[Any],
+    e: NDArray[Any],
+) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any]]:
+    """Clamped closest points of segments ``P(s) = p0 + s d1`` and ``Q(t) = q0 + t d2``.
+
+    Ericson, Real-Time Collision Detection (2005), section 5.1.9, in branch-free form: the
+    line-line parameter ``s`` (0 for parallel segments), then ``t`` closest to ``P(s)`` clamped
+    to [0, 1], then ``s`` closest to ``Q(t)`` clamped to [0, 1]. Recomputing ``s`` from the
+    clamped ``t`` gives Ericson's result in every branch and also covers point-like segments.
+
+    Args:
+        r: ``p0 - q0`` as x, y, z component arrays.
+        d1: ``p1 - p0`` as components.
+        d2: ``q1 - q0`` as components.
+        a: ``|d1|^2``.
+        e: ``|d2|^2``.
+
+    Returns:
+        ``(distance, s, t)``.
+    """
+    b = d1[0] * d2[0] + d1[1] * d2[1] + d1[2] * d2[2]
+    c = d1[0] * r[0] + d1[1] * r[1] + d1[2] * r[2]
+    f = d2[0] * r[0] + d2[1] * r[1] + d2[2] * r[2]
+    denom = a * e - b * b
+    tiny = np.finfo(np.float64).tiny
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # Near-parallel: the distance varies with s only by O(denom / e), so s = 0 is exact enough.
+        s = np.where(denom > 1e-12 * a * e, (b * f - c * e) / denom, 0.0)
+        s = np.minimum(np.maximum(s, 0.0), 1.0)
+        t = np.minimum(np.maximum((b * s + f) / np.maximum(e, tiny), 0.0), 1.0)
+        s = np.minimum(np.maximum((b * t - c) / np.maximum(a, tiny), 0.0), 1.0)
+    w = [r[i] + s * d1[i] - t * d2[i] for i in range(3)]
+    return np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]), s, t
+
+
+def segment_distance(
+    p0: ArrayLike, p1: ArrayLike, q0: ArrayLike, q1: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Distance between segments ``[p0, p1]`` and ``[q0, q1]``, broadcasting over leading dims.
+
+    Args:
+        p0: first end of segment P, shape (..., 3), in m.
+        p1: second end of segment P, shape (..., 3), in m.
+        q0: first end of segment Q, shape (..., 3), in m.
+        q1: second end of segment Q, shape (..., 3), in m.
+
+    Returns:
+        ``(distance_m, s, t)``, each of the broadcast shape without the last axis: the distance
+        in m between the closest points ``p0 + s (p1 - p0)`` and ``q0 + t (q1 - q0)``, with
+        ``s, t`` in [0, 1]. Parallel and point-like (zero-length) segments are handled.
+    """
+    arrays = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (p0, p1, q0, q1)))
+    if arrays[0].shape[-1:] != (3,):
+        raise ValueError(f"segment end points need a last axis of 3, got {arrays[0].shape}")
+    p0_, p1_, q0_, q1_ = arrays
+    d1 = [p1_[..., i] - p0_[..., i] for i in range(3)]
+    d2 = [q1_[..., i] - q0_[..., i] for i in range(3)]
+    r = [p0_[..., i] - q0_[..., i] for i in range(3)]
+    a = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2]
+    e = d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2]
+    dist, s, t = _segment_core(r, d1, d2, a, e)
+    return np.asarray(dist), np.asarray(s), np.asarray(t)
+
+
+def capsule_distance(
+    p0: ArrayLike,
+    p1: ArrayLike,
+    radius_p_m: ArrayLike,
+    q0: ArrayLike,
+    q1: ArrayLike,
+    radius_q_m: ArrayLike,
+) -> FloatArray:
+    """Surface-to-surface distance of capsules, broadcasting like :func:`segment_distance`.
+
+    Args:
+        p0: first axis end of capsule P, shape (..., 3), in m.
+        p1: second axis end of capsule P, shape (..., 3), in m.
+        radius_p_m: radius of capsule P in m, shape broadcastable to (...).
+        q0: first axis end of capsule Q, shape (..., 3), in m.
+        q1: second axis end of capsule Q, shape (..., 3), in m.
+        radius_q_m: radius of capsule Q in m, shape broadcastable to (...).
+
+    Returns:
+        The segment distance minus both radii, in m; negative means penetration (not clamped).
+    """
+    dist, _, _ = segment_distance(p0, p1, q0, q1)
+    return np.asarray(dist - np.asarray(radius_p_m) - np.asarray(radius_q_m))
+
+
+# ---------------------------------------------------------------------------------------------
+# Per-frame minimum over capsule pairs
+
+
+@dataclass(frozen=True, eq=False)
+class ClosestPair:
+    """The closest (human, robot) pair of every frame.
+
+    Attributes:
+        distance_m: signed surface-to-surface distance in m, shape (N,); negative means
+            penetration (the caller clamps); NaN when the frame has no valid human capsule.
+        human_index: index of the closest human capsule, shape (N,); -1 when none.
+        robot_index: index of the closest robot capsule (capsule mode) or collision geometry
+            (mesh mode), shape (N,); -1 when none.
+        human_point_m: closest point on the human capsule's surface in m, shape (N, 3).
+        robot_point_m: closest point on the robot's surface in m, shape (N, 3); the point
+            whose velocity the speed indicator uses.
+        direction: unit vector from the robot towards the human, shape (N, 3): from the robot
+            axis point to the human axis point in capsule mode, the contact normal in mesh
+            mode; it keeps its sense in penetration. NaN when undefined (axes intersect).
+    """
+
+    distance_m: FloatArray
+    human_index: IntArray
+    robot_index: IntArray
+    human_point_m: FloatArray
+    robot_point_m: FloatArray
+    direction: FloatArray
+
+    def __post_init__(self) -> None:
+        for name in ("distance_m", "human_point_m", "robot_point_m", "direction"):
+            getattr(self, name).setflags(write=False)
+        self.human_index.setflags(write=False)
+        self.robot_index.setflags(write=False)
+
+
+def _check_capsule_arrays(
+    a: ArrayLike, b: ArrayLike, r: ArrayLike, what: str
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    a_arr = np.asarray(a, dtype=np.float64)
+    b_arr = np.asarray(b, dtype=np.float64)
+    r_arr = np.asarray(r, dtype=np.float64).reshape(-1)
+    if a_arr.ndim != 3 or a_arr.shape[2] != 3 or b_arr.shape != a_arr.shape:
+        raise ValueError(f"{what}_a and {what}_b must be (N, K, 3); got {a_arr.shape}, {b_arr.shape}")
+    if r_arr.shape != (a_arr.shape[1],):
+        raise ValueError(f"{what}_r must be ({a_arr.shape[1]},), got {r_arr.shape}")
+    return a_arr, b_arr, r_arr
+
+
+class _Workspace:
+    """Work arrays of one thread, reused from chunk to chunk.
+
+    Fresh arrays of this size come from the operating system and cost a page fault per 4 kB
+    on first touch; reusing them is several times faster.
+    """
+
+    def __init__(self) -> None:
+        self._arrays: dict[str, NDArray[Any]] = {}
+
+    def get(self, name: str, shape: tuple[int, ...], dtype: Any) -> NDArray[Any]:
+        size = math.prod(shape)
+        arr = self._arrays.get(name)
+        if arr is None or arr.size < size or arr.dtype != np.dtype(dtype):
+            arr = np.empty(size, dtype=dtype)
+            self._arrays[name] = arr
+        return arr[:size].reshape(shape)
+
+
+@dataclass
+class _Side:
+    """Bounding spheres of one side's capsules in a chunk, float32, frames last.
+
+    Attributes:
+        centre: sphere centres (3, K, C) in m; a capsule with NaN coordinates is far away.
+        half: axis half-lengths (K, C) in m; 0 for a capsule with NaN coordinates.
+        scale: largest absolute coordinate of a valid centre, in m.
+    """
+
+    centre: NDArray[np.float32]
+    half: NDArray[np.float32]
+    scale: float
+
+
+def _side(a: FloatArray, b: FloatArray, ws: _Workspace, tag: str) -> _Side:
+    n_c, n_k = a.shape[:2]
+    centre = ws.get(tag + "c", (3, n_k, n_c), np.float32)
+    diff = ws.get(tag + "d", (3, n_k, n_c), np.float32)
+    np.copyto(centre, a.transpose(2, 1, 0), casting="same_kind")
+    np.copyto(diff, b.transpose(2, 1, 0), casting="same_kind")
+    diff -= centre
+    np.multiply(diff, 0.5, out=diff)
+    centre += diff
+    np.multiply(diff, diff, out=diff)
+    half = diff[0] + diff[1]
+    half += diff[2]
+    np.sqrt(half, out=half)
+    bad = np.isnan(half)
+    any_bad = bool(bad.any())
+    if any_bad:
+        centre[:, bad] = 0.0
+        half[bad] = 0.0
+    scale = float(np.abs(centre).max(initial=0.0))
+    if any_bad:
+        centre[:, bad] = _FAR_M
+    return _Side(centre, half, scale)
+
+
+@dataclass
+class _Pairs:
+    """Exactly evaluated pairs: indices, distance (m), axis distance (m), parameters s, t."""
+
+    h: IntArray
+    r: IntArray
+    c: IntArray
+    distance_m: FloatArray
+    axis_m: FloatArray
+    s: FloatArray
+    t: FloatArray
+
+
+def _exact_pairs(
+    flat: IntArray,
+    shape: tuple[int, int, int],
+    ends: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    hr: FloatArray,
+    rr: FloatArray,
+) -> _Pairs:
+    """Exact float64 capsule distances of the pairs at flat indices into an (H, R, C) array.
+
+    ``ends`` are the chunk's ``(human_a, human_b, robot_a, robot_b)``, C-contiguous.
+    """
+    n_h, n_r, n_c = shape
+    h, rest = np.divmod(flat, n_r * n_c)
+    r, c = np.divmod(rest, n_c)
+    ih = (c * n_h + h) * 3
+    ir = (c * n_r + r) * 3
+    ha, hb, ra, rb = (x.reshape(-1) for x in ends)
+    p0 = [ha.take(ih + i) for i in range(3)]
+    q0 = [ra.take(ir + i) for i in range(3)]
+    d1 = [hb.take(ih + i) - p0[i] for i in range(3)]
+    d2 = [rb.take(ir + i) - q0[i] for i in range(3)]
+    diff = [p0[i] - q0[i] for i in range(3)]
+    a = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2]
+    e = d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2]
+    axis, s, t = _segment_core(diff, d1, d2, a, e)
+    d = axis - hr.take(h) - rr.take(r)
+    d[np.isnan(d)] = np.inf
+    return _Pairs(h, r, c, d, axis, s, t)
+
+
+def _min_chunk(
+    ha: FloatArray,
+    hb: FloatArray,
+    hr: FloatArray,
+    ra: FloatArray,
+    rb: FloatArray,
+    rr: FloatArray,
+    ws: _Workspace,
+) -> tuple[FloatArray, IntArray, IntArray, FloatArray, FloatArray, FloatArray]:
+    """Closest pair of C frames (``ha`` etc. of shape (C, H, 3) and (C, R, 3)).
+
+    For every pair, in float32, laid out (H, R, C) so that numpy's inner loops run over frames:
+    the distance ``D`` of the two capsules' centres minus both radii bounds the capsule distance
+    from above (the centres are points of the axes); minus also both half-lengths (bounding
+    spheres) it bounds it from below. The pair with the smallest upper bound of each frame is
+    evaluated exactly; only pairs whose lower bound is not above that exact distance can be
+    the closest, and only those are evaluated exactly (float64).
+    """
+    n_frames, n_h = ha.shape[:2]
+    n_r = ra.shape[1]
+    ends = tuple(np.ascontiguousarray(x) for x in (ha, hb, ra, rb))
+    hum = _side(ha, hb, ws, "h")
+    rob = _side(ra, rb, ws, "r")
+    hc, rc = hum.centre, rob.centre
+    shape = (n_h, n_r, n_frames)
+    lower = ws.get("lower", shape, np.float32)
+    tmp = ws.get("tmp", shape, np.float32)
+    np.subtract(hc[0][:, None, :], rc[0][None, :, :], out=lower)
+    np.multiply(lower, lower, out=lower)
+    for i in (1, 2):
+        np.subtract(hc[i][:, None, :], rc[i][None, :, :], out=tmp)
+        np.multiply(tmp, tmp, out=tmp)
+        np.add(lower, tmp, out=lower)
+    np.sqrt(lower, out=lower)  # centre distance
+    radii = (hr[:, None] + rr[None, :]).astype(np.float32)[:, :, None]
+    np.subtract(lower, radii, out=tmp)  # upper bound: the centres are points of the axes
+    first = np.flatnonzero(tmp == tmp.min(axis=(0, 1)))
+    np.add(hum.half[:, None, :], rob.half[None, :, :], out=tmp)
+    tmp += radii
+    np.subtract(lower, tmp, out=lower)  # lower bound: bounding spheres
+    # Room for the float32 rounding of the centres and distances, with plenty to spare.
+    margin = 64.0 * _EPS32 * (1.0 + hum.scale + rob.scale)
+
+    best = np.full(n_frames, np.inf)
+    pairs = [_exact_pairs(first, shape, ends, hr, rr)]
+    np.minimum.at(best, pairs[0].c, pairs[0].distance_m)
+    # A frame without a finite first pair has no valid human capsule: nothing to look for.
+    threshold = np.where(best < np.inf, best + margin, -np.inf).astype(np.float32)
+    more = np.flatnonzero(np.less_equal(lower, threshold, out=ws.get("mask", shape, np.bool_)))
+    pairs.append(_exact_pairs(more, shape, ends, hr, rr))
+    np.minimum.at(best, pairs[1].c, pairs[1].distance_m)
+    h, r, c, d, axis, s, t = (
+        np.concatenate([getattr(p, name) for p in pairs])
+        for name in ("h", "r", "c", "distance_m", "axis_m", "s", "t")
+    )
+
+    winner = np.full(n_frames, -1, dtype=np.int64)
+    is_best = np.flatnonzero((d == best[c]) & (d < np.inf))
+    winner[c[is_best]] = is_best  # ties: any of the equal pairs
+    frames = np.flatnonzero(winner >= 0)
+    win = winner[frames]
+
+    distance = np.full(n_frames, np.nan)
+    human_index = np.full(n_frames, -1, dtype=np.int64)
+    robot_index = np.full(n_frames, -1, dtype=np.int64)
+    human_point = np.full((n_frames, 3), np.nan)
+    robot_point = np.full((n_frames, 3), np.nan)
+    direction = np.full((n_frames, 3), np.nan)
+    hw, rw, cw = h[win], r[win], c[win]
+    distance[frames] = d[win]
+    human_index[frames] = hw
+    robot_index[frames] = rw
+    ph = ha[cw, hw] + s[win, None] * (hb[cw, hw] - ha[cw, hw])
+    pr = ra[cw, rw] + t[win, None] * (rb[cw, rw] - ra[cw, rw])
+    axis_m = axis[win, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = (ph - pr) / axis_m
+    direction[frames] = u
+    # Where the axes meet the direction is undefined: report the axis points themselves.
+    u_safe = np.where(axis_m > 0, u, 0.0)
+    human_point[frames] = ph - hr[hw, None] * u_safe
+    robot_point[frames] = pr + rr[rw, None] * u_safe
+    return distance, human_index, robot_index, human_point, robot_point, direction
+
+
+def min_capsule_distance(
+    human_a: ArrayLike,
+    human_b: ArrayLike,
+    human_r: ArrayLike,
+    robot_a: ArrayLike,
+    robot_b: ArrayLike,
+    robot_r: ArrayLike,
+    *,
+    chunk_frames: int = 256,
+    workers: int = 1,
+) -> ClosestPair:
+    """The closest (human capsule, robot capsule) pair of every frame, exactly.
+
+    The pair distances are pruned with bounding spheres in float32, then the candidate pairs
+    are evaluated exactly in float64 (see the module docstring for the returned points).
+
+    Args:
+        human_a: first axis end of each human capsule per frame, shape (N, H, 3), in m; NaN
+            coordinates (missing keypoints) make that capsule be ignored in that frame.
+        human_b: second axis end of each human capsule, shape (N, H, 3), in m.
+        human_r: radius of each human capsule in m, shape (H,).
+        robot_a: first axis end of each robot capsule per frame, shape (N, R, 3), in m.
+        robot_b: second axis end of each robot capsule, shape (N, R, 3), in m.
+        robot_r: radius of each robot capsule in m, shape (R,).
+        chunk_frames: frames evaluated together (keeps the work arrays in cache).
+        workers: threads; numpy releases the GIL in its loops, so 2 threads use 2 cores.
+
+    Returns:
+        The closest pair of every frame; a frame without any valid human capsule has NaN
+        distance and points and index -1.
+    """
+    ha, hb, hr = _check_capsule_arrays(human_a, human_b, human_r, "human")
+    ra, rb, rr = _check_capsule_arrays(robot_a, robot_b, robot_r, "robot")
+    n = ha.shape[0]
+    if ra.shape[0] != n:
+        raise ValueError(f"{n} frames of human capsules but {ra.shape[0]} of robot capsules")
+    distance = np.full(n, np.nan)
+    human_index = np.full(n, -1, dtype=np.int64)
+    robot_index = np.full(n, -1, dtype=np.int64)
+    points_h = np.full((n, 3), np.nan)
+    points_r = np.full((n, 3), np.nan)
+    direction = np.full((n, 3), np.nan)
+    if n and ha.shape[1] and ra.shape[1]:
+        step = max(1, int(chunk_frames))
+
+        local = threading.local()
+
+        def run(start: int) -> None:
+            if not hasattr(local, "ws"):
+                local.ws = _Workspace()
+            sl = slice(start, min(n, start + step))
+            out = _min_chunk(ha[sl], hb[sl], hr, ra[sl], rb[sl], rr, local.ws)
+            distance[sl], human_index[sl], robot_index[sl] = out[0], out[1], out[2]
+            points_h[sl], points_r[sl], direction[sl] = out[3], out[4], out[5]
+
+        starts = range(0, n, step)
+        if workers > 1 and len(starts) > 1:
+            with ThreadPoolExecutor(max_workers=workers) as pool:
+                list(pool.map(run, starts))
+        else:
+            for start in starts:
+                run(start)
+    return ClosestPair(distance, human_index, robot_index, points_h, points_r, direction)
+
+
+# ---------------------------------------------------------------------------------------------
+# Conservative capsule fitting
+
+
+def _principal_axes(points: FloatArray) -> FloatArray:
+    """Principal axes of a point set as rows, largest spread first, with a fixed sign."""
+    centred = points - points.mean(axis=0)
+    _, vecs = np.linalg.eigh(centred.T @ centred)
+    axes = vecs[:, ::-1].T.copy()
+    for axis in axes:
+        if axis[np.argmax(np.abs(axis))] < 0:
+            axis *= -1.0
+    return axes
+
+
+def _perpendicular_basis(e: FloatArray) -> tuple[FloatArray, FloatArray]:
+    helper = np.eye(3)[int(np.argmin(np.abs(e)))]
+    u = np.cross(e, helper)
+    u /= np.linalg.norm(u)
+    return u, np.cross(e, u)
+
+
+def _capsule_on_line(t: FloatArray, rho2: FloatArray) -> tuple[float, float, float, float]:
+    """Smallest-volume capsule on a given axis line that contains the points.
+
+    Args:
+        t: coordinate of each point along the line, in m.
+        rho2: squared distance of each point from the line, in m^2.
+
+    Returns:
+        ``(volume_m3, radius_m, t0, t1)``: the segment is ``[t0, t1]`` on the line. A point at
+        ``(t_i, rho_i)`` is inside iff ``rho_i <= r`` and ``t0 <= t_i + s_i``,
+        ``t1 >= t_i - s_i`` with ``s_i = sqrt(r^2 - rho_i^2)``; so for a radius ``r`` the
+        shortest segment is ``[min(t + s), max(t - s)]``, and ``r`` is searched on a grid.
+    """
+    r_lo = math.sqrt(float(rho2.max()))
+    mid = 0.5 * (float(t.min()) + float(t.max()))
+    r_hi = math.sqrt(float((rho2 + (t - mid) ** 2).max()))  # a sphere at mid holds all
+    lo, hi = r_lo, max(r_hi, r_lo)
+    best = (math.inf, r_hi, mid, mid)
+    for _ in range(3):
+        radii = np.linspace(lo, hi, 33)
+        s = np.sqrt(np.maximum(radii[:, None] ** 2 - rho2[None, :], 0.0))
+        t0 = (t[None, :] + s).min(axis=1)
+        t1 = (t[None, :] - s).max(axis=1)
+        length = np.maximum(t1 - t0, 0.0)
+        volume = np.pi * radii**2 * length + 4.0 / 3.0 * np.pi * radii**3
+        k = int(np.argmin(volume))
+        if volume[k] < best[0]:
+            if t1[k] >= t0[k]:
+                best = (float(volume[k]), float(radii[k]), float(t0[k]), float(t1[k]))
+            else:  # any centre in [t1, t0] works: a sphere
+                centre = 0.5 * float(t0[k] + t1[k])
+                best = (float(volume[k]), float(radii[k]), centre, centre)
+        step = (hi - lo) / 32.0
+        lo, hi = max(r_lo, float(radii[k]) - step), min(hi, float(radii[k]) + step)
+    return best
+
+
+@dataclass(frozen=True)
+class _Fit:
+    volume_m3: float
+    a: FloatArray
+    b: FloatArray
+    radius_m: float
+
+
+def _fit_line(points: FloatArray, origin: FloatArray, e: FloatArray) -> _Fit:
+    w = points - origin
+    t = w @ e
+    rho2 = np.maximum((w * w).sum(axis=1) - t * t, 0.0)
+    volume, r, t0, t1 = _capsule_on_line(t, rho2)
+    return _Fit(volume, origin + t0 * e, origin + t1 * e, r)
+
+
+def _fit_axis(points: FloatArray, e: FloatArray) -> _Fit:
+    # The axis line starts through the middle of the points' extent seen along the axis (as
+    # good a start as the smallest enclosing circle here, and much cheaper); the pattern search
+    # in _fit_single moves it.
+    u, v = _perpendicular_basis(e)
+    xy = np.stack([points @ u, points @ v], axis=1)
+    centre = 0.5 * (xy.min(axis=0) + xy.max(axis=0))
+    return _fit_line(points, centre[0] * u + centre[1] * v, e)
+
+
+def _fit_single(points: FloatArray, refine: bool) -> _Fit:
+    """One capsule around the points: best principal axis, then a local pattern search."""
+    fits = [(_fit_axis(points, e), e) for e in _principal_axes(points)]
+    best, e0 = min(fits, key=lambda fe: fe[0].volume_m3)
+    if not refine or points.shape[0] < 2:
+        return best
+    u0, v0 = _perpendicular_basis(e0)
+    origin0 = best.a - ((best.a - points.mean(axis=0)) @ e0) * e0
+
+    def evaluate(x: FloatArray) -> _Fit:
+        e = e0 + x[0] * u0 + x[1] * v0
+        return _fit_line(points, origin0 + x[2] * u0 + x[3] * v0, e / np.linalg.norm(e))
+
+    x = np.zeros(4)
+    step = np.array([0.1, 0.1, 0.1 * best.radius_m, 0.1 * best.radius_m])
+    while step[0] > 1e-4:
+        improved = False
+        for i in range(4):
+            for sign in (1.0, -1.0):
+                trial = x.copy()
+                trial[i] += sign * step[i]
+                fit = evaluate(trial)
+                if fit.volume_m3 < best.volume_m3 * (1 - 1e-9):
+                    best, x, improved = fit, trial, True
+                    break
+        if not improved:
+            step *= 0.5
+    return best
+
+
+def _cover(points: FloatArray, fit: _Fit) -> _Fit:
+    """Grow the radius until every point is inside (the grid search rounds)."""
+    if points.shape[0] == 0:
+        return fit
+    d, _, _ = segment_distance(points, points, fit.a, fit.b)
+    excess = float(d.max()) - fit.radius_m
+    if excess <= 0:
+        return fit
+    r = fit.radius_m + excess + 1e-12
+    length = float(np.linalg.norm(fit.b - fit.a))
+    return _Fit(np.pi * r * r * length + 4 / 3 * np.pi * r**3, fit.a, fit.b, r)
+
+
+def _best_split(points: FloatArray, piece: IntArray) -> tuple[float, IntArray, IntArray] | None:
+    """Best cut of a piece (element rows of vertex indices) in two along its principal axis.
+
+    Returns:
+        ``(volume_m3, left, right)`` of the best cut, or None when the piece cannot be cut.
+    """
+    axis = _principal_axes(points[np.unique(piece)])[0]
+    centroid = points[piece].mean(axis=1) @ axis
+    best: tuple[float, IntArray, IntArray] | None = None
+    for cut in np.unique(np.quantile(centroid, np.linspace(0.1, 0.9, 17))):
+        left, right = piece[centroid <= cut], piece[centroid > cut]
+        if not left.size or not right.size:
+            continue
+        vol = sum(
+            _fit_single(points[np.unique(side)], refine=False).volume_m3 for side in (left, right)
+        )
+        if best is None or vol < best[0]:
+            best = (vol, left, right)
+    return best
+
+
+def fit_capsules(
+    vertices: ArrayLike,
+    *,
+    triangles: ArrayLike | None = None,
+    max_capsules: int = 3,
+    split_gain: float = 0.1,
+    owner: str = "mesh",
+) -> CapsuleSet:
+    """Fit conservative capsules to a mesh, in the mesh's own frame.
+
+    Every vertex lies inside a capsule (within :data:`COVERAGE_TOLERANCE_M`). One capsule is
+    fitted per piece: the axis direction and the axis line's position start from the best
+    principal axis through the middle of the points' extent and are refined by a pattern
+    search; for each axis line the radius and the segment end points minimise the volume. The mesh
+    is cut into up to ``max_capsules`` pieces along the principal axis of a piece while a cut
+    lowers the total volume by at least ``split_gain`` of it. Deterministic.
+
+    With ``triangles`` the pieces are made of whole triangles, so every triangle lies inside
+    one (convex) capsule and the capsules cover the whole surface, not only the vertices. Without
+    triangles only the vertices are guaranteed to be covered when there is more than one piece;
+    a single capsule always covers the convex hull of the vertices.
+
+    Args:
+        vertices: mesh vertices, shape (M, 3), in m.
+        triangles: vertex indices of each triangle, shape (T, 3), or None.
+        max_capsules: most capsules to use.
+        split_gain: smallest relative volume reduction (0..1) that justifies one more capsule.
+        owner: owner name given to the capsules.
+
+    Returns:
+        The capsules, named ``OWNER/0``, ``OWNER/1``, ... in order along the first cut's axis.
+    """
+    points = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    if points.shape[0] == 0 or not np.all(np.isfinite(points)):
+        raise ValueError("fit_capsules needs at least one vertex, all finite")
+    if triangles is not None:
+        elements = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+        if elements.size and (elements.min() < 0 or elements.max() >= points.shape[0]):
+            raise ValueError("fit_capsules: a triangle refers to a vertex that does not exist")
+        # Vertices used by no triangle are still covered: they join as one-vertex elements.
+        unused = np.setdiff1d(np.arange(points.shape[0]), elements)
+        elements = np.concatenate([elements, np.repeat(unused[:, None], 3, axis=1)])
+    else:
+        elements = np.repeat(np.arange(points.shape[0])[:, None], 3, axis=1)
+    pieces = [elements]
+    vols = [_fit_single(points, refine=False).volume_m3]
+    while len(pieces) < max_capsules:
+        trials = []
+        for k, piece in enumerate(pieces):
+            split = _best_split(points, piece)
+            if split is not None:
+                trials.append((vols[k] - split[0], k, split))
+        if not trials:
+            break
+        gain, k, split = max(trials, key=lambda g: g[0])
+        if gain < split_gain * sum(vols):
+            break
+        halves = [split[1], split[2]]
+        pieces[k : k + 1] = halves
+        vols[k : k + 1] = [
+            _fit_single(points[np.unique(h)], refine=False).volume_m3 for h in halves
+        ]
+    fits = []
+    for piece in pieces:
+        subset = points[np.unique(piece)]
+        fits.append(_cover(subset, _fit_single(subset, refine=True)))
+    return CapsuleSet(
+        a=np.array([f.a for f in fits]),
+        b=np.array([f.b for f in fits]),
+        radius_m=np.array([f.radius_m for f in fits]),
+        owner=np.zeros(len(fits), dtype=np.int64),
+        owner_names=(owner,),
+        names=tuple(f"{owner}/{k}" for k in range(len(fits))),
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Robot capsules from a pinocchio GeometryModel
+
+
+def _geometry_points(geom: Any, n_circle: int = 32) -> tuple[FloatArray, IntArray | None]:
+    """Points (in the geometry's frame, m) whose hull holds a coal collision geometry.
+
+    Returns:
+        ``(points, triangles)``; triangles only for meshes. A cylinder (or cone) is replaced by
+        prisms over the polygon circumscribed about its circles, which contain it.
+
+    Raises:
+        TypeError: the geometry type is not supported.
+    """
+    import coal
+
+    if isinstance(geom, coal.BVHModelBase):
+        # pinocchio applies the URDF meshScale when it loads the mesh into coal.
+        points = np.asarray(geom.vertices(), dtype=np.float64).reshape(-1, 3)
+        tri = np.array(
+            [[geom.tri_indices(i)[k] for k in range(3)] for i in range(geom.num_tris)],
+            dtype=np.int64,
+        ).reshape(-1, 3)
+        return points, tri
+    if isinstance(geom, coal.Box):
+        half = np.asarray(geom.halfSide, dtype=np.float64)
+        corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+        return corners * half, None
+    if isinstance(geom, coal.Sphere):
+        return np.zeros((1, 3)), None
+    if isinstance(geom, coal.Capsule):
+        h = float(geom.halfLength)
+        return np.array([[0.0, 0.0, -h], [0.0, 0.0, h]]), None
+    if isinstance(geom, coal.Cylinder | coal.Cone):
+        angle = 2 * np.pi * np.arange(n_circle) / n_circle
+        rc = float(geom.radius) / math.cos(math.pi / n_circle)
+        ring = np.stack([rc * np.cos(angle), rc * np.sin(angle)], axis=1)
+        h = float(geom.halfLength)
+        pts = [np.column_stack([ring, np.full(n_circle, z)]) for z in (-h, h)]
+        return np.concatenate(pts), None
+    if isinstance(geom, coal.ConvexBase):
+        return np.asarray(geom.points(), dtype=np.float64).reshape(-1, 3), None
+    raise TypeError(f"collision geometry of type {type(geom).__name__} is not supported")
+
+
+def _geometry_radius(geom: Any) -> float:
+    """Radius to add to the capsules fitted to :func:`_geometry_points` (spheres, capsules)."""
+    import coal
+
+    if isinstance(geom, coal.Sphere | coal.Capsule):
+        return float(geom.radius)
+    return 0.0
+
+
+def _link_placements(geometry_model: Any, model: Any) -> list[tuple[str, FloatArray, FloatArray]]:
+    """Link name and placement (rotation, translation in m) of each geometry in its link frame.
+
+    pinocchio gives a GeometryObject's placement relative to its parent *joint*; the link
+    (BODY frame) is itself placed relative to that joint, so the geometry in the link frame is
+    ``frame.placement^-1 * geometry.placement``.
+    """
+    out = []
+    for g in geometry_model.geometryObjects:
+        frame = model.frames[g.parentFrame]
+        placement = frame.placement.inverse() * g.placement
+        out.append(
+            (
+                str(frame.name),
+                np.array(placement.rotation, dtype=np.float64),
+                np.array(placement.translation, dtype=np.float64),
+            )
+        )
+    return out
+
+
+def robot_capsules(
+    geometry_model: Any,
+    model: Any,
+    *,
+    max_capsules: int = 3,
+    split_gain: float = 0.1,
+    source: str | Path | None = None,
+) -> CapsuleSet:
+    """Fit conservative capsules to every collision geometry of a robot (no I/O, no cache).
+
+    Args:
+        geometry_model: pinocchio GeometryModel of the collision geometry.
+        model: the pinocchio Model it belongs to (for the link frames).
+        max_capsules: most capsules per mesh (primitives get one).
+        split_gain: see :func:`fit_capsules`.
+        source: file named in errors (the URDF).
+
+    Returns:
+        The capsules in the frames of their links (pinocchio BODY frames named like the URDF
+        links), with owner = link name, named ``LINK/0``, ``LINK/1``, ... per link.
+
+    Raises:
+        InputError: a collision geometry has a type that cannot be fitted.
+    """
+    parts: list[CapsuleSet] = []
+    count: dict[str, int] = {}
+    problems = []
+    for g, (link, rot, pos) in zip(
+        geometry_model.geometryObjects, _link_placements(geometry_model, model), strict=True
+    ):
+        try:
+            points, tri = _geometry_points(g.geometry)
+        except TypeError as exc:
+            problems.append(Problem(f"link {link}, collision {g.name}", f"{exc}; use a mesh"))
+            continue
+        fit = fit_capsules(
+            points @ rot.T + pos,
+            triangles=tri,
+            max_capsules=max_capsules if tri is not None else 1,
+            split_gain=split_gain,
+            owner=link,
+        )
+        first = count.get(link, 0)
+        count[link] = first + len(fit)
+        parts.append(
+            CapsuleSet(
+                fit.a,
+                fit.b,
+                fit.radius_m + _geometry_radius(g.geometry),
+                fit.owner,
+                fit.owner_names,
+                tuple(f"{link}/{first + k}" for k in range(len(fit))),
+            )
+        )
+    if problems:
+        raise InputError(source, problems)
+    return CapsuleSet.concatenate(parts)
+
+
+# ---------------------------------------------------------------------------------------------
+# Fitting a URDF, with an on-disk cache
+
+
+def cache_dir() -> Path:
+    """Folder of dra_report's caches: ``$DRA_REPORT_CACHE_DIR``, else ``~/.cache/dra_report``."""
+    env = os.environ.get("DRA_REPORT_CACHE_DIR")
+    return Path(env).expanduser() if env else Path.home() / ".cache" / "dra_report"
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+@dataclass(frozen=True, eq=False)
+class CapsuleFit:
+    """Robot capsules fitted to a URDF, with what an audit needs to trace them.
+
+    Attributes:
+        capsules: the capsules, in their link frames.
+        key: SHA-256 (hex) of the fit's inputs: the algorithm version, the fit parameters and
+            the SHA-256 of the URDF and of every mesh file; names the cache file.
+        urdf_sha256: SHA-256 of the URDF file.
+        mesh_sha256: SHA-256 of each collision mesh file, by geometry name.
+        cache_file: the cache file read or written (None when caching is off).
+        from_cache: whether the capsules were read from the cache.
+    """
+
+    capsules: CapsuleSet
+    key: str
+    urdf_sha256: str
+    mesh_sha256: Mapping[str, str] = field(default_factory=dict)
+    cache_file: Path | None = None
+    from_cache: bool = False
+
+
+def load_robot_models(urdf_path: str | Path, package_dirs: Sequence[str | Path] | None = None) -> Any:
+    """Build pinocchio's Model and collision GeometryModel from a URDF.
+
+    Returns:
+        ``(model, geometry_model)``.
+
+    Raises:
+        InputError: the URDF or one of its meshes cannot be read.
+    """
+    import pinocchio as pin
+
+    from dra_report.resources import package_dirs as default_package_dirs
+
+    dirs = [str(d) for d in (default_package_dirs() if package_dirs is None else package_dirs)]
+    path = Path(urdf_path)
+    if not path.is_file():
+        raise InputError(path, [Problem("", "URDF file not found")])
+    try:
+        model, geometry_model = pin.buildModelsFromUrdf(
+            str(path), dirs, geometry_types=pin.GeometryType.COLLISION
+        )
+    except (RuntimeError, ValueError) as exc:
+        raise InputError(path, [Problem("", f"cannot build the robot model: {exc}")]) from exc
+    return model, geometry_model
+
+
+def fit_robot_capsules(
+    urdf_path: str | Path,
+    package_dirs: Sequence[str | Path] | None = None,
+    *,
+    max_capsules: int = 3,
+    split_gain: float = 0.1,
+    use_cache: bool = True,
+) -> CapsuleFit:
+    """Capsules for every collision geometry of a URDF, cached on disk.
+
+    The cache file ``robot_capsules-KEY.json`` in :func:`cache_dir` holds the capsules, the key
+    and the SHA-256 of the URDF and each mesh file. A cache file that cannot be read, or that
+    does not match the key, is ignored and rewritten.
+
+    Args:
+        urdf_path: the URDF file.
+        package_dirs: folders holding the ROS packages its ``package://`` URIs name; default
+            :func:`dra_report.resources.package_dirs`.
+        max_capsules: most capsules per mesh.
+        split_gain: see :func:`fit_capsules`.
+        use_cache: read and write the cache.
+
+    Returns:
+        The capsules and their provenance.
+
+    Raises:
+        InputError: the URDF or a mesh cannot be read, or a geometry cannot be fitted.
+    """
+    model, geometry_model = load_robot_models(urdf_path, package_dirs)
+    urdf_sha = _sha256(Path(urdf_path))
+    mesh_sha: dict[str, str] = {}
+    for g in geometry_model.geometryObjects:
+        mesh = Path(str(g.meshPath))
+        if mesh.is_file():
+            mesh_sha[str(g.name)] = _sha256(mesh)
+    params = {"max_capsules": int(max_capsules), "split_gain": float(split_gain)}
+    key_data = {
+        "version": FIT_VERSION,
+        "params": params,
+        "urdf_sha256": urdf_sha,
+        "mesh_sha256": dict(sorted(mesh_sha.items())),
+    }
+    key = hashlib.sha256(json.dumps(key_data, sort_keys=True).encode()).hexdigest()
+    path = cache_dir() / f"robot_capsules-{key}.json"
+    if use_cache:
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+            if data.get("format") != _CACHE_FORMAT or data.get("key") != key:
+                raise ValueError("cache file does not match")
+            capsules = CapsuleSet.from_json(data["capsules"])
+            return CapsuleFit(capsules, key, urdf_sha, mesh_sha, path, from_cache=True)
+        except (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError):
+            pass  # missing or corrupt: fit again and rewrite
+    capsules = robot_capsules(
+        geometry_model, model, max_capsules=max_capsules, split_gain=split_gain, source=urdf_path
+    )
+    if not use_cache:
+        return CapsuleFit(capsules, key, urdf_sha, mesh_sha, None, from_cache=False)
+    record = {
+        "format": _CACHE_FORMAT,
+        "key": key,
+        "urdf": {"file": Path(urdf_path).name, "sha256": urdf_sha},
+        "meshes": [
+            {"geometry": str(g.name), "file": Path(str(g.meshPath)).name, "sha256": mesh_sha[g.name]}
+            for g in geometry_model.geometryObjects
+            if g.name in mesh_sha
+        ],
+        **{k: v for k, v in key_data.items() if k in ("version", "params")},
+        "capsules": capsules.to_json(),
+    }
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".tmp{os.getpid()}")
+        tmp.write_text(json.dumps(record, indent=1), encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError:
+        return CapsuleFit(capsules, key, urdf_sha, mesh_sha, None, from_cache=False)
+    return CapsuleFit(capsules, key, urdf_sha, mesh_sha, path, from_cache=False)
