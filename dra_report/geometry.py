@@ -460,24 +460,27 @@ def _exact_pairs(
     """Exact float64 capsule distances of the pairs at flat indices into an (H, R, C) array.
 
     ``ends`` are the chunk's ``(human_a, human_b, robot_a, robot_b)``, C-contiguous.
+    Distances of pairs with a missing (NaN) capsule are NaN.
     """
     n_h, n_r, n_c = shape
-    h, rest = np.divmod(flat, n_r * n_c)
-    r, c = np.divmod(rest, n_c)
-    ih = (c * n_h + h) * 3
-    ir = (c * n_r + r) * 3
-    ha, hb, ra, rb = (x.reshape(-1) for x in ends)
-    p0 = [ha.take(ih + i) for i in range(3)]
-    q0 = [ra.take(ir + i) for i in range(3)]
-    d1 = [hb.take(ih + i) - p0[i] for i in range(3)]
-    d2 = [rb.take(ir + i) - q0[i] for i in range(3)]
+    if n_c & (n_c - 1) == 0:  # power of two: shifts instead of integer division
+        pair, c = flat >> (n_c.bit_length() - 1), flat & (n_c - 1)
+    else:
+        pair, c = np.divmod(flat, n_c)
+    h = np.repeat(np.arange(n_h), n_r).take(pair)
+    r = np.tile(np.arange(n_r), n_h).take(pair)
+    ih = c * n_h + h
+    ir = c * n_r + r
+    ha, hb, ra, rb = (x.reshape(-1, 3) for x in ends)
+    p0 = [ha[:, i].take(ih) for i in range(3)]
+    q0 = [ra[:, i].take(ir) for i in range(3)]
+    d1 = [hb[:, i].take(ih) - p0[i] for i in range(3)]
+    d2 = [rb[:, i].take(ir) - q0[i] for i in range(3)]
     diff = [p0[i] - q0[i] for i in range(3)]
     a = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2]
     e = d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2]
     axis, s, t = _segment_core(diff, d1, d2, a, e)
-    d = axis - hr.take(h) - rr.take(r)
-    d[np.isnan(d)] = np.inf
-    return _Pairs(h, r, c, d, axis, s, t)
+    return _Pairs(h, r, c, axis - hr.take(h) - rr.take(r), axis, s, t)
 
 
 def _min_chunk(
@@ -507,6 +510,7 @@ def _min_chunk(
     shape = (n_h, n_r, n_frames)
     lower = ws.get("lower", shape, np.float32)
     tmp = ws.get("tmp", shape, np.float32)
+    mask = ws.get("mask", shape, np.bool_)
     np.subtract(hc[0][:, None, :], rc[0][None, :, :], out=lower)
     np.multiply(lower, lower, out=lower)
     for i in (1, 2):
@@ -514,30 +518,28 @@ def _min_chunk(
         np.multiply(tmp, tmp, out=tmp)
         np.add(lower, tmp, out=lower)
     np.sqrt(lower, out=lower)  # centre distance
-    radii = (hr[:, None] + rr[None, :]).astype(np.float32)[:, :, None]
-    np.subtract(lower, radii, out=tmp)  # upper bound: the centres are points of the axes
-    first = np.flatnonzero(tmp == tmp.min(axis=(0, 1)))
+    lower -= (hr[:, None] + rr[None, :]).astype(np.float32)[:, :, None]  # upper bound
+    first = np.flatnonzero(np.equal(lower, lower.min(axis=(0, 1)), out=mask))
     np.add(hum.half[:, None, :], rob.half[None, :, :], out=tmp)
-    tmp += radii
-    np.subtract(lower, tmp, out=lower)  # lower bound: bounding spheres
+    lower -= tmp  # lower bound
     # Room for the float32 rounding of the centres and distances, with plenty to spare.
     margin = 64.0 * _EPS32 * (1.0 + hum.scale + rob.scale)
 
     best = np.full(n_frames, np.inf)
     pairs = [_exact_pairs(first, shape, ends, hr, rr)]
-    np.minimum.at(best, pairs[0].c, pairs[0].distance_m)
+    np.fmin.at(best, pairs[0].c, pairs[0].distance_m)
     # A frame without a finite first pair has no valid human capsule: nothing to look for.
     threshold = np.where(best < np.inf, best + margin, -np.inf).astype(np.float32)
-    more = np.flatnonzero(np.less_equal(lower, threshold, out=ws.get("mask", shape, np.bool_)))
+    more = np.flatnonzero(np.less_equal(lower, threshold, out=mask))
     pairs.append(_exact_pairs(more, shape, ends, hr, rr))
-    np.minimum.at(best, pairs[1].c, pairs[1].distance_m)
+    np.fmin.at(best, pairs[1].c, pairs[1].distance_m)
     h, r, c, d, axis, s, t = (
         np.concatenate([getattr(p, name) for p in pairs])
         for name in ("h", "r", "c", "distance_m", "axis_m", "s", "t")
     )
 
     winner = np.full(n_frames, -1, dtype=np.int64)
-    is_best = np.flatnonzero((d == best[c]) & (d < np.inf))
+    is_best = np.flatnonzero(d == best[c])  # NaN and inf never equal a finite best
     winner[c[is_best]] = is_best  # ties: any of the equal pairs
     frames = np.flatnonzero(winner >= 0)
     win = winner[frames]

@@ -1465,8 +1465,8 @@ def iter_aligned(
 ) -> Iterator[AlignedHumans]:
     """Align the whole recording in consecutive ranges of ``chunk_frames`` robot frames.
 
-    The human stream is split once (:func:`human_tracks`, unless ``tracks`` is given). A gap that spans a chunk boundary is
-    reported once per chunk; :func:`merge_gaps` joins the pieces.
+    The human stream is split once (:func:`human_tracks`, unless ``tracks`` is given). A gap
+    that spans a chunk boundary is reported once per chunk; :func:`merge_gaps` joins the pieces.
 
     Yields:
         :class:`AlignedHumans` for frames ``[i * chunk_frames, (i + 1) * chunk_frames)``.
