@@ -38,9 +38,9 @@ import pandas as pd
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from dra_report.cell import pydantic_problems
 from dra_report.errors import DerivationError, InputError, Problem, unknown_name_message
 from dra_report.resources import data_dir
+from dra_report.validation import pydantic_problems
 
 __all__ = [
     "ANY_REGION",

@@ -17,8 +17,9 @@ from typing import TYPE_CHECKING, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from dra_report.errors import CellError, InputError, Problem, unknown_name_message
+from dra_report.errors import CellError, InputError, Problem
 from dra_report.resources import resolve_uri
+from dra_report.validation import pydantic_problems
 
 if TYPE_CHECKING:
     from dra_report.robot import RobotModel
@@ -233,75 +234,6 @@ def read_yaml_mapping(path: Path, error: type[InputError] = CellError) -> dict[s
     if not isinstance(data, dict):
         raise error(path, [Problem("", f"must be a YAML mapping, got {type(data).__name__}")])
     return data
-
-
-def _model_at(model: type[BaseModel], loc: tuple[Any, ...]) -> type[BaseModel] | None:
-    """The pydantic model class at ``loc`` inside ``model`` (for key suggestions)."""
-    current: type[BaseModel] | None = model
-    for part in loc:
-        if current is None or not isinstance(part, str) or part not in current.model_fields:
-            return None
-        annotation = current.model_fields[part].annotation
-        candidates = [annotation, *getattr(annotation, "__args__", ())]
-        current = next(
-            (c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)), None
-        )
-    return current
-
-
-def _num(x: Any) -> str:
-    return f"{x:g}" if isinstance(x, float) else str(x)
-
-
-def _describe(value: Any) -> str:
-    if isinstance(value, str):
-        return repr(value)
-    if isinstance(value, dict):
-        return "a mapping"
-    if isinstance(value, list):
-        return "a list"
-    return repr(value)
-
-
-def pydantic_problems(exc: ValidationError, model: type[BaseModel]) -> list[Problem]:
-    """Turn pydantic's errors into problems with YAML paths and plain messages."""
-    problems = []
-    for err in exc.errors(include_url=False):
-        loc = tuple(err["loc"])
-        path = ".".join(str(p) for p in loc)
-        kind, ctx, got = err["type"], err.get("ctx", {}), err.get("input")
-        if kind == "extra_forbidden":
-            parent = _model_at(model, loc[:-1])
-            valid = sorted(parent.model_fields) if parent else []
-            msg = unknown_name_message("key", str(loc[-1]), valid)
-        elif kind == "missing":
-            msg = "required key is missing"
-        elif kind == "greater_than":
-            msg = f"must be > {_num(ctx['gt'])}, got {_describe(got)}"
-        elif kind == "greater_than_equal":
-            msg = f"must be >= {_num(ctx['ge'])}, got {_describe(got)}"
-        elif kind == "less_than":
-            msg = f"must be < {_num(ctx['lt'])}, got {_describe(got)}"
-        elif kind == "less_than_equal":
-            msg = f"must be <= {_num(ctx['le'])}, got {_describe(got)}"
-        elif kind in ("float_parsing", "float_type", "int_parsing", "int_type", "int_from_float"):
-            msg = f"must be a number, got {_describe(got)}"
-        elif kind in ("string_type",):
-            msg = f"must be a text, got {_describe(got)}"
-        elif kind == "string_too_short":
-            msg = "must not be empty"
-        elif kind == "literal_error":
-            msg = f"must be one of {ctx['expected']}, got {_describe(got)}"
-        elif kind == "model_type" or kind == "dict_type":
-            msg = f"must be a mapping of keys, got {_describe(got)}"
-        elif kind == "value_error":
-            msg = str(ctx.get("error", err["msg"]))
-        elif kind == "finite_number":
-            msg = f"must be a finite number, got {_describe(got)}"
-        else:
-            msg = f"{err['msg']}, got {_describe(got)}"
-        problems.append(Problem(path, msg))
-    return problems
 
 
 def _cross_checks(spec: CellSpec) -> list[Problem]:

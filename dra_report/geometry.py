@@ -261,19 +261,47 @@ def _segment_core(
     Returns:
         ``(distance, s, t)``.
     """
-    b = d1[0] * d2[0] + d1[1] * d2[1] + d1[2] * d2[2]
-    c = d1[0] * r[0] + d1[1] * r[1] + d1[2] * r[2]
-    f = d2[0] * r[0] + d2[1] * r[1] + d2[2] * r[2]
-    denom = a * e - b * b
+    b = d1[0] * d2[0]
+    b += d1[1] * d2[1]
+    b += d1[2] * d2[2]
+    c = d1[0] * r[0]
+    c += d1[1] * r[1]
+    c += d1[2] * r[2]
+    f = d2[0] * r[0]
+    f += d2[1] * r[1]
+    f += d2[2] * r[2]
+    denom = a * e
+    # Near-parallel: the distance varies with s only by O(denom / e), so s = 0 is exact enough.
+    general = denom > 0.0
+    denom *= 1e-12
+    np.less(denom, np.subtract(a * e, b * b, out=denom), out=general)
+    num = b * f
+    num -= c * e
+    s = np.zeros_like(num)
+    np.divide(num, denom, out=s, where=general)
+    _clamp01(s)
     tiny = np.finfo(np.float64).tiny
-    with np.errstate(invalid="ignore", divide="ignore"):
-        # Near-parallel: the distance varies with s only by O(denom / e), so s = 0 is exact enough.
-        s = np.where(denom > 1e-12 * a * e, (b * f - c * e) / denom, 0.0)
-        s = np.minimum(np.maximum(s, 0.0), 1.0)
-        t = np.minimum(np.maximum((b * s + f) / np.maximum(e, tiny), 0.0), 1.0)
-        s = np.minimum(np.maximum((b * t - c) / np.maximum(a, tiny), 0.0), 1.0)
-    w = [r[i] + s * d1[i] - t * d2[i] for i in range(3)]
-    return np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]), s, t
+    t = b * s
+    t += f
+    t /= np.maximum(e, tiny)
+    _clamp01(t)
+    np.multiply(b, t, out=s)
+    s -= c
+    s /= np.maximum(a, tiny)
+    _clamp01(s)
+    dist2 = np.zeros_like(s)
+    for i in range(3):
+        w = s * d1[i]
+        w += r[i]
+        w -= t * d2[i]
+        w *= w
+        dist2 += w
+    return np.sqrt(dist2, out=dist2), s, t
+
+
+def _clamp01(x: NDArray[Any]) -> None:
+    np.maximum(x, 0.0, out=x)
+    np.minimum(x, 1.0, out=x)
 
 
 def segment_distance(
@@ -295,14 +323,15 @@ def segment_distance(
     arrays = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (p0, p1, q0, q1)))
     if arrays[0].shape[-1:] != (3,):
         raise ValueError(f"segment end points need a last axis of 3, got {arrays[0].shape}")
-    p0_, p1_, q0_, q1_ = arrays
-    d1 = [p1_[..., i] - p0_[..., i] for i in range(3)]
-    d2 = [q1_[..., i] - q0_[..., i] for i in range(3)]
-    r = [p0_[..., i] - q0_[..., i] for i in range(3)]
-    a = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2]
-    e = d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2]
-    dist, s, t = _segment_core(r, d1, d2, a, e)
-    return np.asarray(dist), np.asarray(s), np.asarray(t)
+    shape = arrays[0].shape[:-1]
+    p0_, p1_, q0_, q1_ = (x.reshape(-1, 3).T for x in arrays)
+    d1 = p1_ - p0_
+    d2 = q1_ - q0_
+    with np.errstate(invalid="ignore", divide="ignore"):
+        dist, s, t = _segment_core(
+            p0_ - q0_, d1, d2, (d1 * d1).sum(axis=0), (d2 * d2).sum(axis=0)
+        )
+    return dist.reshape(shape), s.reshape(shape), t.reshape(shape)
 
 
 def capsule_distance(
@@ -400,14 +429,19 @@ class _Workspace:
 
 @dataclass
 class _Side:
-    """Bounding spheres of one side's capsules in a chunk, float32, frames last.
+    """One side's capsules in a chunk, frames last: (3, K, C) components, (K, C) scalars.
 
     Attributes:
-        centre: sphere centres (3, K, C) in m; a capsule with NaN coordinates is far away.
-        half: axis half-lengths (K, C) in m; 0 for a capsule with NaN coordinates.
+        p0: first end points in m, float64. d: ``b - a`` in m, float64.
+        len2: ``|b - a|^2`` in m^2, float64 (NaN for a missing capsule).
+        centre: bounding-sphere centres in m, float32; a missing capsule is far away.
+        half: axis half-lengths in m, float32; 0 for a missing capsule.
         scale: largest absolute coordinate of a valid centre, in m.
     """
 
+    p0: FloatArray
+    d: FloatArray
+    len2: FloatArray
     centre: NDArray[np.float32]
     half: NDArray[np.float32]
     scale: float
@@ -415,26 +449,27 @@ class _Side:
 
 def _side(a: FloatArray, b: FloatArray, ws: _Workspace, tag: str) -> _Side:
     n_c, n_k = a.shape[:2]
+    p0 = ws.get(tag + "p0", (3, n_k, n_c), np.float64)
+    d = ws.get(tag + "d", (3, n_k, n_c), np.float64)
+    np.copyto(p0, a.transpose(2, 1, 0))
+    np.subtract(b.transpose(2, 1, 0), p0, out=d)
+    len2 = d[0] * d[0]
+    len2 += d[1] * d[1]
+    len2 += d[2] * d[2]
     centre = ws.get(tag + "c", (3, n_k, n_c), np.float32)
-    diff = ws.get(tag + "d", (3, n_k, n_c), np.float32)
-    np.copyto(centre, a.transpose(2, 1, 0), casting="same_kind")
-    np.copyto(diff, b.transpose(2, 1, 0), casting="same_kind")
-    diff -= centre
-    np.multiply(diff, 0.5, out=diff)
-    centre += diff
-    np.multiply(diff, diff, out=diff)
-    half = diff[0] + diff[1]
-    half += diff[2]
-    np.sqrt(half, out=half)
+    np.multiply(d, 0.5, out=centre, casting="same_kind")
+    np.add(centre, p0, out=centre, casting="same_kind")
+    half = np.sqrt(len2).astype(np.float32)
+    half *= 0.5
     bad = np.isnan(half)
     any_bad = bool(bad.any())
     if any_bad:
         centre[:, bad] = 0.0
         half[bad] = 0.0
-    scale = float(np.abs(centre).max(initial=0.0))
+    scale = float(max(centre.max(), -centre.min()))
     if any_bad:
         centre[:, bad] = _FAR_M
-    return _Side(centre, half, scale)
+    return _Side(p0, d, len2, centre, half, scale)
 
 
 @dataclass
@@ -453,13 +488,13 @@ class _Pairs:
 def _exact_pairs(
     flat: IntArray,
     shape: tuple[int, int, int],
-    ends: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    hum: _Side,
+    rob: _Side,
     hr: FloatArray,
     rr: FloatArray,
 ) -> _Pairs:
     """Exact float64 capsule distances of the pairs at flat indices into an (H, R, C) array.
 
-    ``ends`` are the chunk's ``(human_a, human_b, robot_a, robot_b)``, C-contiguous.
     Distances of pairs with a missing (NaN) capsule are NaN.
     """
     n_h, n_r, n_c = shape
@@ -469,18 +504,20 @@ def _exact_pairs(
         pair, c = np.divmod(flat, n_c)
     h = np.repeat(np.arange(n_h), n_r).take(pair)
     r = np.tile(np.arange(n_r), n_h).take(pair)
-    ih = c * n_h + h
-    ir = c * n_r + r
-    ha, hb, ra, rb = (x.reshape(-1, 3) for x in ends)
-    p0 = [ha[:, i].take(ih) for i in range(3)]
-    q0 = [ra[:, i].take(ir) for i in range(3)]
-    d1 = [hb[:, i].take(ih) - p0[i] for i in range(3)]
-    d2 = [rb[:, i].take(ir) - q0[i] for i in range(3)]
-    diff = [p0[i] - q0[i] for i in range(3)]
-    a = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2]
-    e = d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2]
-    axis, s, t = _segment_core(diff, d1, d2, a, e)
-    return _Pairs(h, r, c, axis - hr.take(h) - rr.take(r), axis, s, t)
+    ih = h * n_c + c
+    ir = r * n_c + c
+    p0 = hum.p0.reshape(3, -1).take(ih, axis=1)
+    d1 = hum.d.reshape(3, -1).take(ih, axis=1)
+    q0 = rob.p0.reshape(3, -1).take(ir, axis=1)
+    d2 = rob.d.reshape(3, -1).take(ir, axis=1)
+    p0 -= q0
+    a = hum.len2.reshape(-1).take(ih)
+    e = rob.len2.reshape(-1).take(ir)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        axis, s, t = _segment_core(p0, d1, d2, a, e)
+    d = axis - hr.take(h)
+    d -= rr.take(r)
+    return _Pairs(h, r, c, d, axis, s, t)
 
 
 def _min_chunk(
@@ -503,7 +540,6 @@ def _min_chunk(
     """
     n_frames, n_h = ha.shape[:2]
     n_r = ra.shape[1]
-    ends = tuple(np.ascontiguousarray(x) for x in (ha, hb, ra, rb))
     hum = _side(ha, hb, ws, "h")
     rob = _side(ra, rb, ws, "r")
     hc, rc = hum.centre, rob.centre
@@ -526,12 +562,12 @@ def _min_chunk(
     margin = 64.0 * _EPS32 * (1.0 + hum.scale + rob.scale)
 
     best = np.full(n_frames, np.inf)
-    pairs = [_exact_pairs(first, shape, ends, hr, rr)]
+    pairs = [_exact_pairs(first, shape, hum, rob, hr, rr)]
     np.fmin.at(best, pairs[0].c, pairs[0].distance_m)
     # A frame without a finite first pair has no valid human capsule: nothing to look for.
     threshold = np.where(best < np.inf, best + margin, -np.inf).astype(np.float32)
     more = np.flatnonzero(np.less_equal(lower, threshold, out=mask))
-    pairs.append(_exact_pairs(more, shape, ends, hr, rr))
+    pairs.append(_exact_pairs(more, shape, hum, rob, hr, rr))
     np.fmin.at(best, pairs[1].c, pairs[1].distance_m)
     h, r, c, d, axis, s, t = (
         np.concatenate([getattr(p, name) for p in pairs])
@@ -575,13 +611,14 @@ def min_capsule_distance(
     robot_b: ArrayLike,
     robot_r: ArrayLike,
     *,
-    chunk_frames: int = 256,
+    chunk_frames: int | None = None,
     workers: int = 1,
 ) -> ClosestPair:
     """The closest (human capsule, robot capsule) pair of every frame, exactly.
 
     The pair distances are pruned with bounding spheres in float32, then the candidate pairs
-    are evaluated exactly in float64 (see the module docstring for the returned points).
+    are evaluated exactly in float64 (see :func:`_min_chunk`); the result is the same as a
+    float64 evaluation of every pair. See the module docstring for the returned points.
 
     Args:
         human_a: first axis end of each human capsule per frame, shape (N, H, 3), in m; NaN
@@ -591,7 +628,8 @@ def min_capsule_distance(
         robot_a: first axis end of each robot capsule per frame, shape (N, R, 3), in m.
         robot_b: second axis end of each robot capsule, shape (N, R, 3), in m.
         robot_r: radius of each robot capsule in m, shape (R,).
-        chunk_frames: frames evaluated together (keeps the work arrays in cache).
+        chunk_frames: frames evaluated together; default: a power of two that keeps the
+            (H, R, frames) work arrays near 2 MB.
         workers: threads; numpy releases the GIL in its loops, so 2 threads use 2 cores.
 
     Returns:
@@ -610,8 +648,11 @@ def min_capsule_distance(
     points_r = np.full((n, 3), np.nan)
     direction = np.full((n, 3), np.nan)
     if n and ha.shape[1] and ra.shape[1]:
-        step = max(1, int(chunk_frames))
-
+        if chunk_frames is None:
+            pairs = ha.shape[1] * ra.shape[1]
+            step = 1 << max(4, min(12, (2**19 // pairs).bit_length() - 1))
+        else:
+            step = max(1, int(chunk_frames))
         local = threading.local()
 
         def run(start: int) -> None:

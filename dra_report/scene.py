@@ -44,8 +44,8 @@ from dra_report.skeletons import (
     keypoint_message,
     list_skeletons,
     load_skeleton,
-    pydantic_problems,
 )
+from dra_report.validation import pydantic_problems
 
 __all__ = [
     "CONDITIONS",

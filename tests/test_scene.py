@@ -242,15 +242,15 @@ def test_scene_yaml_problems_all_reported(tmp_path):
     text = scene_error(write_scene(tmp_path / "s", meta=meta))
     assert "scene.yaml" in text
     assert "unknown key 'skeletn' (did you mean 'skeleton'?)" in text
-    assert "time_offset_s: unknown key 'humans' (did you mean 'human'?)" in text
-    assert "required key 'name' is missing" in text
+    assert "time_offset_s.humans: unknown key 'humans' (did you mean 'human'?)" in text
+    assert "name: required key is missing" in text
 
 
 def test_scene_yaml_bad_values(tmp_path):
     text = scene_error(write_scene(tmp_path / "s", meta=meta_dict(scenario="hand over")))
     assert "scenario: unknown scenario 'hand over' (did you mean 'handover'?)" in text
     text = scene_error(write_scene(tmp_path / "t", meta=meta_dict(schema_version=2)))
-    assert "schema_version" in text and "found 2" in text
+    assert "schema_version" in text and "got 2" in text
 
 
 def test_unknown_skeleton(tmp_path):

@@ -179,10 +179,10 @@ def test_schema_problems(tmp_path):
     with pytest.raises(SkeletonError) as info:
         load_skeleton(_write(tmp_path, data))
     text = str(info.value)
-    assert "limbs[1].radius_m: Input should be greater than 0; found -0.05" in text
-    assert "limbs[0]: unknown key 'radus_m' (did you mean 'radius_m'?)" in text
-    assert "required key 'name' is missing" in text
-    assert "head.forward.rule: found 'gaze'" in text
+    assert "limbs[1].radius_m: must be > 0, got -0.05" in text
+    assert "limbs[0].radus_m: unknown key 'radus_m' (did you mean 'radius_m'?)" in text
+    assert "name: required key is missing" in text
+    assert "head.forward.rule: must be one of 'keypoints', 'quaternion', got 'gaze'" in text
 
 
 def test_unknown_key_in_quaternion_rule(tmp_path):
@@ -191,8 +191,8 @@ def test_unknown_key_in_quaternion_rule(tmp_path):
     with pytest.raises(SkeletonError) as info:
         load_skeleton(_write(tmp_path, data))
     text = str(info.value)
-    assert "head.forward: unknown key 'forward_axes' (did you mean 'forward_axis'?)" in text
-    assert "head.forward: required key 'forward_axis' is missing" in text
+    assert "head.forward.forward_axes: unknown key 'forward_axes' (did you mean 'forward_axis'?)" in text
+    assert "head.forward.forward_axis: required key is missing" in text
 
 
 def test_zero_forward_axis(tmp_path):

@@ -27,8 +27,6 @@ fallback is used. The ``keypoints`` rule is ``forward = nose - midpoint(ears)``.
 
 from __future__ import annotations
 
-import types
-import typing
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,6 +38,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from dra_report.errors import Problem, SkeletonError, unknown_name_message
 from dra_report.resources import skeletons_dir
+from dra_report.validation import pydantic_problems
 
 __all__ = [
     "REGIONS",
@@ -48,7 +47,6 @@ __all__ = [
     "head_forward",
     "list_skeletons",
     "load_skeleton",
-    "pydantic_problems",
     "quaternion_rotate",
 ]
 
@@ -114,120 +112,7 @@ class _SkeletonFile(BaseModel):
     head: _HeadFile
 
 
-# --------------------------------------------------------------------------- pydantic -> Problem
 
-
-def _strip_optional(annotation: Any) -> Any:
-    """``X | None`` -> ``X``; ``Annotated[X, ...]`` -> ``X``."""
-    if typing.get_origin(annotation) is Annotated:
-        annotation = typing.get_args(annotation)[0]
-    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
-        args = [a for a in typing.get_args(annotation) if a is not type(None)]
-        if len(args) == 1:
-            return _strip_optional(args[0])
-    return annotation
-
-
-def _is_model(annotation: Any) -> bool:
-    return isinstance(annotation, type) and issubclass(annotation, BaseModel)
-
-
-def _step(annotation: Any, part: str | int) -> Any:
-    """The annotation one step down a pydantic error location (None when unknown)."""
-    annotation = _strip_optional(annotation)
-    if _is_model(annotation):
-        for name, field in annotation.model_fields.items():
-            if part in (name, field.alias):
-                return field.annotation
-        return None
-    origin = typing.get_origin(annotation)
-    args = typing.get_args(annotation)
-    if origin in (list, tuple, Sequence) and isinstance(part, int) and args:
-        return args[0]
-    if origin is dict and args:
-        return args[1]
-    if origin in (typing.Union, types.UnionType):
-        # A discriminated union puts the tag into the location: pick the member it names.
-        for member in args:
-            if _is_model(member):
-                for field in member.model_fields.values():
-                    if typing.get_origin(field.annotation) is Literal and part in typing.get_args(
-                        field.annotation
-                    ):
-                        return member
-    return None
-
-
-def _allowed_keys(model: type[BaseModel], loc: Sequence[str | int]) -> list[str] | None:
-    annotation: Any = model
-    for part in loc:
-        annotation = _step(annotation, part)
-        if annotation is None:
-            return None
-    annotation = _strip_optional(annotation)
-    if _is_model(annotation):
-        return [field.alias or name for name, field in annotation.model_fields.items()]
-    return None
-
-
-def _format_loc(loc: Sequence[str | int]) -> str:
-    text = ""
-    for part in loc:
-        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
-    return text
-
-
-def pydantic_problems(error: ValidationError, model: type[BaseModel]) -> list[Problem]:
-    """Turn a pydantic validation error into :class:`Problem` s naming the YAML key.
-
-    Unknown keys get the nearest allowed key suggested; missing keys say which key is missing.
-
-    Args:
-        error: the error raised by ``model.model_validate``.
-        model: the model that was validated (to list the allowed keys at each location).
-
-    Returns:
-        One problem per pydantic error, in pydantic's order.
-    """
-    problems: list[Problem] = []
-    for item in error.errors():
-        loc = list(item["loc"])
-        shown = _shown_loc(model, loc)
-        kind = item["type"]
-        if kind == "extra_forbidden":
-            key = str(loc[-1])
-            allowed = _allowed_keys(model, loc[:-1]) or []
-            problems.append(
-                Problem(_format_loc(shown[:-1]), unknown_name_message("key", key, allowed))
-            )
-        elif kind == "missing":
-            problems.append(
-                Problem(_format_loc(shown[:-1]), f"required key '{loc[-1]}' is missing")
-            )
-        elif kind == "union_tag_invalid":
-            ctx = item.get("ctx", {})
-            problems.append(
-                Problem(
-                    _format_loc([*shown, ctx.get("discriminator", "").strip("'")]),
-                    f"found {ctx.get('tag')!r}; allowed: {ctx.get('expected_tags')}",
-                )
-            )
-        else:
-            problems.append(Problem(_format_loc(shown), f"{item['msg']}; found {item['input']!r}"))
-    return problems
-
-
-def _shown_loc(model: type[BaseModel], loc: Sequence[str | int]) -> list[str | int]:
-    """The location without discriminated-union tags (keys the user did not write)."""
-    shown: list[str | int] = []
-    annotation: Any = model
-    for part in loc:
-        stripped = _strip_optional(annotation) if annotation is not None else None
-        is_tag = typing.get_origin(stripped) in (typing.Union, types.UnionType)
-        annotation = _step(annotation, part) if annotation is not None else None
-        if not is_tag:
-            shown.append(part)
-    return shown
 
 
 # --------------------------------------------------------------------------- the model
