@@ -1,8 +1,9 @@
 """Build hook: ship the top-level templates/ and hazard_catalog/ inside the wheel.
 
 They live at the top of the repository so that integrators find and edit them easily; in an
-installed package they are found as ``dra_report/_data/templates`` and
-``dra_report/_data/hazard_catalog`` (see ``dra_report.resources``).
+installed package they are found as ``dra_report/_data/templates``,
+``dra_report/_data/hazard_catalog`` and ``dra_report/_data/examples`` (the example cell and
+scenes of ``dra-report demo``; see ``dra_report.resources``).
 """
 
 import shutil
@@ -12,7 +13,7 @@ from setuptools import setup
 from setuptools.command.build_py import build_py
 
 HERE = Path(__file__).parent
-DATA_DIRS = ("templates", "hazard_catalog")
+DATA_DIRS = ("templates", "hazard_catalog", "examples")
 
 
 class BuildPyWithData(build_py):

@@ -206,10 +206,16 @@ class _RobotSurface:
         )
         self.capsule_link = owner_link[fit.capsules.owner]
         self.mesh: Any = None
+        self.geometry_link = np.zeros(0, dtype=np.int64)
         if self.mode == "mesh":
             from dra_report.geometry import MeshDistance
 
-            self.mesh = MeshDistance(cell.robot.collision_model(), self.robot.link_names)
+            self.mesh = MeshDistance(
+                cell.robot.collision_model(), cell.robot.pinocchio_model, capsules=fit.capsules
+            )
+            self.geometry_link = np.asarray(
+                [cell.robot.link_index(name) for name in self.mesh.geometry_links], dtype=np.int64
+            )
         self.info = {
             "mode": self.mode,
             "capsules": len(fit.capsules),
@@ -222,16 +228,14 @@ class _RobotSurface:
         from dra_report.geometry import min_capsule_distance
 
         rot, pos = kin.link_poses()
-        ra, rb = self.capsules.posed(rot, pos, self.robot.link_names)
         if self.mode == "mesh":
-            return self.mesh.min_distance(
-                ha, hb, hr, rot, pos, capsule_bounds=(ra, rb, self.capsules.radius_m)
-            )
+            return self.mesh(ha, hb, hr, rot, pos, self.robot.link_names)
+        ra, rb = self.capsules.posed(rot, pos, self.robot.link_names)
         return min_capsule_distance(ha, hb, hr, ra, rb, self.capsules.radius_m)
 
     def link_of(self, robot_index: np.ndarray) -> np.ndarray:
         """Robot link index (into ``robot.link_names``) of each closest robot element."""
-        table = self.mesh.geometry_link_index if self.mode == "mesh" else self.capsule_link
+        table = self.geometry_link if self.mode == "mesh" else self.capsule_link
         return np.where(robot_index >= 0, table[np.maximum(robot_index, 0)], -1)
 
 

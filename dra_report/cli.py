@@ -127,16 +127,31 @@ def format_summary(name: str, summary: Any, coverage: float, n_exceedances: int)
 
 def cmd_assess(args: argparse.Namespace) -> int:
     """``dra-report assess CELL SCENE... --out DIR``."""
+    return _assess_and_write(args.cell, args.scenes, args.out, force=args.force)
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """``dra-report demo --out DIR``: the shipped example cell on every shipped scene."""
+    from dra_report.resources import example_cell, example_scenes
+
+    scenes = example_scenes()
+    if not scenes:
+        raise DraError("the example scenes are missing from this installation")
+    print(f"demo: cell {example_cell().name}, scenes {', '.join(p.name for p in scenes)}")
+    return _assess_and_write(example_cell(), scenes, args.out, force=args.force)
+
+
+def _assess_and_write(cell_path: Path, scene_paths: Sequence[Path], out_dir: Path, *, force: bool) -> int:
     from dra_report.assessment import assess
     from dra_report.cell import load_cell
     from dra_report.outputs import prepare_output_dir, scene_output_names, write_assessment
     from dra_report.parameters import derive_parameters
     from dra_report.scene import load_scene
 
-    cell = load_cell(args.cell)
+    cell = load_cell(cell_path)
     params = derive_parameters(cell)
-    scenes = [load_scene(path) for path in args.scenes]  # every input checked before writing
-    out = prepare_output_dir(args.out, force=args.force)
+    scenes = [load_scene(path) for path in scene_paths]  # every input checked before writing
+    out = prepare_output_dir(out_dir, force=force)
     names = scene_output_names([s.meta.name for s in scenes])
     for scene, name in zip(scenes, names, strict=True):
         for warning in scene.warnings:
@@ -189,6 +204,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true",
                    help="replace the content of an existing output folder")
     p.set_defaults(handler=cmd_assess)
+
+    p = sub.add_parser("demo", help="assess the shipped example cell on the six example scenes",
+                       description="Assess the shipped UR10 example cell on the six shipped "
+                       "example scenes and write the results to DIR.")
+    p.add_argument("--out", type=Path, default=Path("dra-report-demo"), metavar="DIR",
+                   help="output folder (default: %(default)s)")
+    p.add_argument("--force", action="store_true",
+                   help="replace the content of an existing output folder")
+    p.set_defaults(handler=cmd_demo)
 
     return parser
 

@@ -17,11 +17,25 @@ PACKAGE_DIR = Path(__file__).resolve().parent
 
 
 def data_dir(name: str) -> Path:
-    """Folder of shipped data (``templates`` or ``hazard_catalog``), installed or in a checkout."""
+    """Folder of shipped data (``templates``, ``hazard_catalog``, ``examples``).
+
+    The installed copy is used when there is one, else the folder of the source checkout.
+    """
     for candidate in (PACKAGE_DIR / "_data" / name, PACKAGE_DIR.parent / name):
         if candidate.is_dir():
             return candidate
     raise FileNotFoundError(f"dra_report data folder '{name}' is missing from the installation")
+
+
+def example_cell() -> Path:
+    """The shipped example cell file (UR10 of example-robot-data)."""
+    return data_dir("examples") / "ur10_cell.yaml"
+
+
+def example_scenes() -> list[Path]:
+    """The shipped example scene folders, sorted by name."""
+    root = data_dir("examples") / "scenes"
+    return sorted(p for p in root.iterdir() if (p / "scene.yaml").is_file()) if root.is_dir() else []
 
 
 def skeletons_dir() -> Path:

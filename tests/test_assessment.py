@@ -170,3 +170,14 @@ def test_head_yaw_deviation_unit():
     tcp = np.array([[2.0, 0, 5], [2.0, 0, 0], [2.0, 0, 0], [2.0, 0, 0]])
     np.testing.assert_allclose(head_yaw_deviation_deg(fwd, head, tcp)[:3], [0, 90, 180])
     assert np.isnan(head_yaw_deviation_deg(fwd, head, tcp)[3])  # looking straight up: no yaw
+
+
+def test_mesh_mode_distance_not_below_capsule_mode(write_cell, example_cell, robot):
+    cell = load_cell(write_cell({"geometry": {"robot": "mesh"}}))
+    t, q, qd = rotating(robot, seconds=0.4)
+    scene = make_scene(t, q, robot.joint_names, {"1": standing(-0.8, 0.9, 0.0, FLOOR_Z)}, qd_rad_s=qd)
+    mesh = assess(cell, scene).timeline
+    caps = assess(example_cell, scene).timeline
+    assert (mesh.distance_m >= caps.distance_m - 1e-9).all()
+    assert (mesh.distance_m - caps.distance_m).median() < 0.1
+    assert mesh.closest_link.notna().all()
