@@ -1,0 +1,16 @@
+schema_version: 1
+name: handover_non_dangerous
+description: UR10 picks a part on the left of the table, brings it to the operator in front of the robot,
+  waits, retracts and picks the next part (identical robot motion in both handover scenes). The operator
+  waits outside the robot's reach, walks in only for the handover, watches the TCP throughout and steps
+  back with the part.
+scenario: handover
+condition: non_dangerous
+skeleton: azure_kinect_32
+frame: robot_base
+time_offset_s:
+  robot: 0.0
+  human: 0.0
+source: 'synthetic: examples/make_scenes.py (seed 20250517); UR10 at 125 Hz (RTDE rate), Azure Kinect
+  32-joint body model at 30 Hz, tracking noise 3 mm per axis; floor at z = -0.85 m; head frame x forward,
+  y left, z up unless the skeleton declares a forward axis'
