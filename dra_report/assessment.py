@@ -33,7 +33,9 @@ raw column is exactly the input of its indicator column, so every number is trac
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -61,6 +63,8 @@ QUALITY_FLAGS = {
 HEAD_PART = "head"
 INDICATORS = ("distance", "velocity", "phh", "total")
 DEFAULT_CHUNK_FRAMES = 50_000
+#: Threads over chunks of frames (this project's machines have 2 cores).
+_WORKERS = min(2, os.cpu_count() or 1)
 
 
 @dataclass(frozen=True)
@@ -399,15 +403,15 @@ def assess(
     quality = np.zeros((n_p, n), dtype=np.int64)
     complete_all = np.zeros((n_p, n), dtype=bool)
     t = np.empty(n)
-    gaps: list[GapInterval] = []
     step = max(1, int(chunk_frames))
-    for start in range(0, n, step):
+
+    def run_chunk(start: int) -> list[GapInterval]:
+        """Frames [start, start + step): every write goes to this chunk's own slices."""
         stop = min(n, start + step)
         aligned = align_humans(
             scene, skeleton, max_gap_s=max_gap, start=start, stop=stop, tracks=tracks
         )
         t[start:stop] = aligned.t_s
-        gaps.extend(aligned.gaps)
         kin = robot.kinematics(q[start:stop], qd[start:stop])
         for k in range(n_p):
             pf = _person_frames(
@@ -432,8 +436,18 @@ def assess(
             link_idx[sl] = surface.link_of(pf.robot_index)
             quality[sl] = pf.quality
             complete_all[sl] = aligned.complete[k]
-        if progress is not None:
-            progress(stop, n)
+        return list(aligned.gaps)
+
+    # Chunks are independent and numpy releases the GIL, so two threads use both cores. The
+    # mesh mode calls coal from Python with shared request objects: one thread.
+    workers = min(_WORKERS, -(-n // step)) if surface.mode == "capsules" else 1
+    starts = range(0, n, step)
+    gaps: list[GapInterval] = []
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        for start, chunk_gaps in zip(starts, pool.map(run_chunk, starts), strict=True):
+            gaps.extend(chunk_gaps)
+            if progress is not None:
+                progress(min(n, start + step), n)
     if n_p == 0:  # nobody in the scene: every frame flagged, every indicator unknown
         t = scene.robot.t_s + scene.meta.time_offset_s.robot
 

@@ -94,17 +94,24 @@ def find_exceedances(
     """
     t = timeline["t"].to_numpy(dtype=np.float64)
     ends = frame_end_times(t)
+    # Plain arrays: a long recording can have thousands of runs, and row access is slow.
+    at_peak = {
+        name: timeline[f"r_{name}"].to_numpy(dtype=np.float64)
+        for name in ("distance", "velocity", "phh", "total")
+    }
+    labels = {
+        col: timeline[col].astype(object).to_numpy()
+        for col in ("closest_body_part", "closest_link", "person", *(f"person_{i}" for i in indicators))
+        if col in timeline
+    }
     rows = []
     for indicator in indicators:
         values = timeline[f"r_{indicator}"].to_numpy(dtype=np.float64)
-        person_col = f"person_{indicator}"
-        persons = timeline[person_col] if person_col in timeline else timeline["person"]
+        persons = labels.get(f"person_{indicator}", labels["person"])
         for level in ("warning", "critical"):
             threshold = float(thresholds[indicator][level])
             for first, last in runs_at_or_above(t, values, threshold, merge_gap_s):
-                segment = values[first : last + 1]
-                peak_i = first + int(np.nanargmax(segment))
-                row = timeline.iloc[peak_i]
+                peak_i = first + int(np.nanargmax(values[first : last + 1]))
                 rows.append(
                     {
                         "indicator": indicator,
@@ -115,13 +122,10 @@ def find_exceedances(
                         "duration_s": float(ends[last] - t[first]),
                         "peak": float(values[peak_i]),
                         "peak_t": float(t[peak_i]),
-                        "person": persons.iloc[peak_i],
-                        "body_part": row["closest_body_part"],
-                        "link": row["closest_link"],
-                        "r_distance_at_peak": float(row["r_distance"]),
-                        "r_velocity_at_peak": float(row["r_velocity"]),
-                        "r_phh_at_peak": float(row["r_phh"]),
-                        "r_total_at_peak": float(row["r_total"]),
+                        "person": persons[peak_i],
+                        "body_part": labels["closest_body_part"][peak_i],
+                        "link": labels["closest_link"][peak_i],
+                        **{f"r_{name}_at_peak": float(v[peak_i]) for name, v in at_peak.items()},
                     }
                 )
     table = pd.DataFrame(rows, columns=list(COLUMNS))

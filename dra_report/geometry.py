@@ -67,6 +67,7 @@ _CACHE_FORMAT = "dra_report.robot_capsules"
 # A missing (NaN) capsule is moved this far away (m) so that it never wins and never prunes.
 _FAR_M = 1.0e9
 _EPS32 = float(np.finfo(np.float32).eps)
+_TINY = float(np.finfo(np.float64).tiny)
 
 
 def _readonly(x: ArrayLike, dtype: Any = np.float64) -> NDArray[Any]:
@@ -247,12 +248,15 @@ def _segment_core(
     """Clamped closest points of segments ``P(s) = p0 + s d1`` and ``Q(t) = q0 + t d2``.
 
     Ericson, Real-Time Collision Detection (2005), section 5.1.9, in branch-free form: the
-    line-line parameter ``s`` (0 for parallel segments), then ``t`` closest to ``P(s)`` clamped
-    to [0, 1], then ``s`` closest to ``Q(t)`` clamped to [0, 1]. Recomputing ``s`` from the
-    clamped ``t`` gives Ericson's result in every branch and also covers point-like segments.
+    line-line parameter ``s``, then ``t`` closest to ``P(s)`` clamped to [0, 1], then ``s``
+    closest to ``Q(t)`` clamped to [0, 1] (this gives Ericson's result in each of his branches).
+    Where the segments are (nearly) parallel or point-like, ``s`` from the line-line formula is
+    meaningless, and Ericson's ``s = 0`` is only right for exactly parallel segments; there the
+    minimum of the convex squared distance over the square [0, 1]^2 lies on one of its edges,
+    so the four edge minima are evaluated as well and the smallest is kept.
 
     Args:
-        r: ``p0 - q0`` as x, y, z component arrays.
+        r: ``p0 - q0`` as x, y, z component arrays (1-D).
         d1: ``p1 - p0`` as components.
         d2: ``q1 - q0`` as components.
         a: ``|d1|^2``.
@@ -271,8 +275,8 @@ def _segment_core(
     f += d2[1] * r[1]
     f += d2[2] * r[2]
     denom = a * e
-    # Near-parallel: the distance varies with s only by O(denom / e), so s = 0 is exact enough.
-    threshold = denom * 1e-12
+    # Above this, s from the formula has a relative error below ~1e-10.
+    threshold = denom * 1e-6
     denom -= b * b
     general = denom > threshold
     num = b * f
@@ -280,15 +284,45 @@ def _segment_core(
     s = np.zeros_like(num)
     np.divide(num, denom, out=s, where=general)
     _clamp01(s)
-    tiny = np.finfo(np.float64).tiny
+    inv_e = 1.0 / np.maximum(e, _TINY)
+    inv_a = 1.0 / np.maximum(a, _TINY)
     t = b * s
     t += f
-    t /= np.maximum(e, tiny)
+    t *= inv_e
     _clamp01(t)
     np.multiply(b, t, out=s)
     s -= c
-    s /= np.maximum(a, tiny)
+    s *= inv_a
     _clamp01(s)
+    dist2 = _dist2(r, d1, d2, s, t)
+    special = np.flatnonzero(~general)
+    if special.size:
+        sub = (special,)
+        r_, d1_, d2_ = ([x[sub] for x in v] for v in (r, d1, d2))
+        b_, c_, f_ = b[sub], c[sub], f[sub]
+        zero, one = np.zeros(special.size), np.ones(special.size)
+        edges = [  # (s, t) minimising over each edge of the square
+            (zero, np.clip(f_ * inv_e[sub], 0, 1)),
+            (one, np.clip((b_ + f_) * inv_e[sub], 0, 1)),
+            (np.clip(-c_ * inv_a[sub], 0, 1), zero),
+            (np.clip((b_ - c_) * inv_a[sub], 0, 1), one),
+        ]
+        for s_edge, t_edge in edges:
+            d2_edge = _dist2(r_, d1_, d2_, s_edge, t_edge)
+            better = d2_edge < dist2[sub]
+            idx = special[better]
+            dist2[idx], s[idx], t[idx] = d2_edge[better], s_edge[better], t_edge[better]
+    return np.sqrt(dist2, out=dist2), s, t
+
+
+def _dist2(
+    r: Sequence[NDArray[Any]],
+    d1: Sequence[NDArray[Any]],
+    d2: Sequence[NDArray[Any]],
+    s: NDArray[Any],
+    t: NDArray[Any],
+) -> NDArray[Any]:
+    """Squared distance between ``P(s)`` and ``Q(t)``."""
     dist2 = np.zeros_like(s)
     for i in range(3):
         w = s * d1[i]
@@ -296,12 +330,11 @@ def _segment_core(
         w -= t * d2[i]
         w *= w
         dist2 += w
-    return np.sqrt(dist2, out=dist2), s, t
+    return dist2
 
 
 def _clamp01(x: NDArray[Any]) -> None:
-    np.maximum(x, 0.0, out=x)
-    np.minimum(x, 1.0, out=x)
+    np.clip(x, 0.0, 1.0, out=x)
 
 
 def segment_distance(
@@ -398,8 +431,8 @@ class ClosestPair:
 def _check_capsule_arrays(
     a: ArrayLike, b: ArrayLike, r: ArrayLike, what: str
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    a_arr = np.asarray(a, dtype=np.float64)
-    b_arr = np.asarray(b, dtype=np.float64)
+    a_arr = np.ascontiguousarray(a, dtype=np.float64)
+    b_arr = np.ascontiguousarray(b, dtype=np.float64)
     r_arr = np.asarray(r, dtype=np.float64).reshape(-1)
     if a_arr.ndim != 3 or a_arr.shape[2] != 3 or b_arr.shape != a_arr.shape:
         raise ValueError(f"{what}_a and {what}_b must be (N, K, 3); got {a_arr.shape}, {b_arr.shape}")
@@ -429,38 +462,34 @@ class _Workspace:
 
 @dataclass
 class _Side:
-    """One side's capsules in a chunk, frames last: (3, K, C) components, (K, C) scalars.
+    """Bounding data of one side's capsules in a chunk, float32, frames last.
 
     Attributes:
-        p0: first end points in m, float64. d: ``b - a`` in m, float64.
-        len2: ``|b - a|^2`` in m^2, float64 (NaN for a missing capsule).
-        centre: bounding-sphere centres in m, float32; a missing capsule is far away.
-        half: axis half-lengths in m, float32; 0 for a missing capsule.
+        centre: sphere centres (3, K, C) in m; a capsule with NaN coordinates is far away.
+        half_vec: ``(b - a) / 2`` (3, K, C) in m (NaN for a missing capsule).
+        half: axis half-lengths (K, C) in m; 0 for a missing capsule.
         scale: largest absolute coordinate of a valid centre, in m.
     """
 
-    p0: FloatArray
-    d: FloatArray
-    len2: FloatArray
     centre: NDArray[np.float32]
+    half_vec: NDArray[np.float32]
     half: NDArray[np.float32]
     scale: float
 
 
 def _side(a: FloatArray, b: FloatArray, ws: _Workspace, tag: str) -> _Side:
     n_c, n_k = a.shape[:2]
-    p0 = ws.get(tag + "p0", (3, n_k, n_c), np.float64)
-    d = ws.get(tag + "d", (3, n_k, n_c), np.float64)
-    np.copyto(p0, a.transpose(2, 1, 0))
-    np.subtract(b.transpose(2, 1, 0), p0, out=d)
-    len2 = d[0] * d[0]
-    len2 += d[1] * d[1]
-    len2 += d[2] * d[2]
     centre = ws.get(tag + "c", (3, n_k, n_c), np.float32)
-    np.multiply(d, 0.5, out=centre, casting="same_kind")
-    np.add(centre, p0, out=centre, casting="same_kind")
-    half = np.sqrt(len2).astype(np.float32)
-    half *= 0.5
+    half_vec = ws.get(tag + "v", (3, n_k, n_c), np.float32)
+    np.copyto(centre, a.transpose(2, 1, 0), casting="same_kind")
+    np.copyto(half_vec, b.transpose(2, 1, 0), casting="same_kind")
+    half_vec -= centre
+    half_vec *= 0.5
+    centre += half_vec
+    half = half_vec[0] * half_vec[0]
+    half += half_vec[1] * half_vec[1]
+    half += half_vec[2] * half_vec[2]
+    np.sqrt(half, out=half)
     bad = np.isnan(half)
     any_bad = bool(bad.any())
     if any_bad:
@@ -469,7 +498,7 @@ def _side(a: FloatArray, b: FloatArray, ws: _Workspace, tag: str) -> _Side:
     scale = float(max(centre.max(), -centre.min()))
     if any_bad:
         centre[:, bad] = _FAR_M
-    return _Side(p0, d, len2, centre, half, scale)
+    return _Side(centre, half_vec, half, scale)
 
 
 @dataclass
@@ -485,36 +514,92 @@ class _Pairs:
     t: FloatArray
 
 
-def _exact_pairs(
-    flat: IntArray,
-    shape: tuple[int, int, int],
-    hum: _Side,
-    rob: _Side,
-    hr: FloatArray,
-    rr: FloatArray,
-) -> _Pairs:
-    """Exact float64 capsule distances of the pairs at flat indices into an (H, R, C) array.
-
-    Distances of pairs with a missing (NaN) capsule are NaN.
-    """
+def _pair_indices(flat: IntArray, shape: tuple[int, int, int]) -> tuple[IntArray, ...]:
+    """Pair (``h * R + r``), human, robot and frame indices of flat indices into (H, R, C)."""
     n_h, n_r, n_c = shape
     if n_c & (n_c - 1) == 0:  # power of two: shifts instead of integer division
         pair, c = flat >> (n_c.bit_length() - 1), flat & (n_c - 1)
     else:
         pair, c = np.divmod(flat, n_c)
     h = np.repeat(np.arange(n_h), n_r).take(pair)
-    r = np.tile(np.arange(n_r), n_h).take(pair)
+    return pair, h, np.tile(np.arange(n_r), n_h).take(pair), c
+
+
+def _segment_bounds(
+    pair: IntArray,
+    h: IntArray,
+    r: IntArray,
+    c: IntArray,
+    hum: _Side,
+    rob: _Side,
+    radii: NDArray[np.float32],
+) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """Tighter bounds of the capsule distances of some pairs, from sphere-segment distances.
+
+    With ``dA`` the distance of the human centre to the robot axis and ``dB`` that of the robot
+    centre to the human axis: ``min(dA, dB) - radii`` is an upper bound (both are distances
+    between axis points) and ``max(dA - half_h, dB - half_r) - radii`` a lower bound (every
+    point of an axis is within its half-length of its centre).
+
+    Returns:
+        ``(lower, upper)`` in m, float32.
+    """
+    n_c = hum.half.shape[1]
     ih = h * n_c + c
     ir = r * n_c + c
-    p0 = hum.p0.reshape(3, -1).take(ih, axis=1)
-    d1 = hum.d.reshape(3, -1).take(ih, axis=1)
-    q0 = rob.p0.reshape(3, -1).take(ir, axis=1)
-    d2 = rob.d.reshape(3, -1).take(ir, axis=1)
-    p0 -= q0
-    a = hum.len2.reshape(-1).take(ih)
-    e = rob.len2.reshape(-1).take(ir)
+    w = hum.centre.reshape(3, -1).take(ih, axis=1)
+    w -= rob.centre.reshape(3, -1).take(ir, axis=1)
+    bounds = []
+    for side, index in ((rob, ir), (hum, ih)):
+        # |w - tau u| with tau = clamp(w . u / |u|^2, -1, 1): for the robot axis, the distance
+        # of the human centre to it; for the human axis (w reversed), that of the robot centre.
+        u = side.half_vec.reshape(3, -1).take(index, axis=1)
+        half = side.half.reshape(-1).take(index)
+        tau = w[0] * u[0]
+        tau += w[1] * u[1]
+        tau += w[2] * u[2]
+        tau /= half * half + np.float32(1e-30)  # 0 for a sphere
+        np.clip(tau, -1.0, 1.0, out=tau)
+        u *= -tau
+        u += w
+        dist = u[0] * u[0]
+        dist += u[1] * u[1]
+        dist += u[2] * u[2]
+        np.sqrt(dist, out=dist)
+        bounds.append((dist, half))
+    (d_a, half_r), (d_b, half_h) = bounds  # each with the half-length of the axis used
+    radii_pair = radii.reshape(-1).take(pair)
+    upper = np.minimum(d_a, d_b)
+    upper -= radii_pair
+    lower = np.maximum(d_a - half_h, d_b - half_r)
+    lower -= radii_pair
+    return lower, upper
+
+
+def _exact_pairs(
+    h: IntArray,
+    r: IntArray,
+    c: IntArray,
+    ends: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    hr: FloatArray,
+    rr: FloatArray,
+) -> _Pairs:
+    """Exact float64 capsule distances of pairs; NaN for a pair with a missing capsule.
+
+    ``ends`` are the chunk's ``(human_a, human_b, robot_a, robot_b)``.
+    """
+    ha, hb, ra, rb = ends
+    n_h, n_r = ha.shape[1], ra.shape[1]
+    ih = c * n_h + h
+    ir = c * n_r + r
+    p0 = ha.reshape(-1, 3).take(ih, axis=0).T
+    q0 = ra.reshape(-1, 3).take(ir, axis=0).T
+    d1 = hb.reshape(-1, 3).take(ih, axis=0).T - p0
+    d2 = rb.reshape(-1, 3).take(ir, axis=0).T - q0
+    a = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2]
+    e = d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2]
     with np.errstate(invalid="ignore", divide="ignore"):
-        axis, s, t = _segment_core(p0, d1, d2, a, e)
+        axis, s, t = _segment_core(p0 - q0, d1, d2, a, e)
     d = axis - hr.take(h)
     d -= rr.take(r)
     return _Pairs(h, r, c, d, axis, s, t)
@@ -531,12 +616,18 @@ def _min_chunk(
 ) -> tuple[FloatArray, IntArray, IntArray, FloatArray, FloatArray, FloatArray]:
     """Closest pair of C frames (``ha`` etc. of shape (C, H, 3) and (C, R, 3)).
 
-    For every pair, in float32, laid out (H, R, C) so that numpy's inner loops run over frames:
-    the distance ``D`` of the two capsules' centres minus both radii bounds the capsule distance
-    from above (the centres are points of the axes); minus also both half-lengths (bounding
-    spheres) it bounds it from below. The pair with the smallest upper bound of each frame is
-    evaluated exactly; only pairs whose lower bound is not above that exact distance can be
-    the closest, and only those are evaluated exactly (float64).
+    Three stages, each keeping only the pairs whose lower bound is not above the smallest
+    upper bound of their frame (so the closest pair always survives):
+
+    1. every pair, in float32, laid out (H, R, C) so that numpy's inner loops run over frames:
+       the distance ``D`` of the two capsules' centres minus both radii bounds the capsule
+       distance from above (the centres are points of the axes); minus also both half-lengths
+       (bounding spheres) it bounds it from below;
+    2. the survivors (about 20 of 372 pairs per frame for a person next to a UR10), in float32:
+       the tighter sphere-segment bounds of :func:`_segment_bounds`;
+    3. the survivors (about 5 per frame), exactly in float64.
+
+    The float32 bounds are widened by a margin far above their rounding error.
     """
     n_frames, n_h = ha.shape[:2]
     n_r = ra.shape[1]
@@ -554,25 +645,28 @@ def _min_chunk(
         np.multiply(tmp, tmp, out=tmp)
         np.add(lower, tmp, out=lower)
     np.sqrt(lower, out=lower)  # centre distance
-    lower -= (hr[:, None] + rr[None, :]).astype(np.float32)[:, :, None]  # upper bound
-    first = np.flatnonzero(np.equal(lower, lower.min(axis=(0, 1)), out=mask))
+    radii = (hr[:, None] + rr[None, :]).astype(np.float32)
+    lower -= radii[:, :, None]  # upper bound
+    threshold = lower.min(axis=(0, 1))
     np.add(hum.half[:, None, :], rob.half[None, :, :], out=tmp)
     lower -= tmp  # lower bound
     # Room for the float32 rounding of the centres and distances, with plenty to spare.
-    margin = 64.0 * _EPS32 * (1.0 + hum.scale + rob.scale)
-
-    best = np.full(n_frames, np.inf)
-    pairs = [_exact_pairs(first, shape, hum, rob, hr, rr)]
-    np.fmin.at(best, pairs[0].c, pairs[0].distance_m)
-    # A frame without a finite first pair has no valid human capsule: nothing to look for.
-    threshold = np.where(best < np.inf, best + margin, -np.inf).astype(np.float32)
-    more = np.flatnonzero(np.less_equal(lower, threshold, out=mask))
-    pairs.append(_exact_pairs(more, shape, hum, rob, hr, rr))
-    np.fmin.at(best, pairs[1].c, pairs[1].distance_m)
-    h, r, c, d, axis, s, t = (
-        np.concatenate([getattr(p, name) for p in pairs])
-        for name in ("h", "r", "c", "distance_m", "axis_m", "s", "t")
+    margin = np.float32(64.0 * _EPS32 * (1.0 + hum.scale + rob.scale))
+    threshold += margin
+    pair, h, r, c = _pair_indices(
+        np.flatnonzero(np.less_equal(lower, threshold, out=mask)), shape
     )
+    # Second filter on the candidates: sphere-segment bounds.
+    lower2, upper2 = _segment_bounds(pair, h, r, c, hum, rob, radii)
+    threshold2 = np.full(n_frames, np.inf, dtype=np.float32)
+    np.fmin.at(threshold2, c, upper2)
+    threshold2 += margin
+    keep = np.flatnonzero(lower2 <= threshold2.take(c))
+    pairs = _exact_pairs(h.take(keep), r.take(keep), c.take(keep), (ha, hb, ra, rb), hr, rr)
+    h, r, c, d = pairs.h, pairs.r, pairs.c, pairs.distance_m
+    axis, s, t = pairs.axis_m, pairs.s, pairs.t
+    best = np.full(n_frames, np.inf)
+    np.fmin.at(best, c, d)
 
     winner = np.full(n_frames, -1, dtype=np.int64)
     is_best = np.flatnonzero(d == best[c])  # NaN and inf never equal a finite best
@@ -801,25 +895,48 @@ def _cover(points: FloatArray, fit: _Fit) -> _Fit:
     return _Fit(np.pi * r * r * length + 4 / 3 * np.pi * r**3, fit.a, fit.b, r)
 
 
-def _best_split(points: FloatArray, piece: IntArray) -> tuple[float, IntArray, IntArray] | None:
-    """Best cut of a piece (element rows of vertex indices) in two along its principal axis.
+def _best_splits(
+    points: FloatArray, piece: IntArray, max_parts: int
+) -> list[tuple[float, list[IntArray]]]:
+    """Best cuts of a piece (rows of vertex indices) into 2 and 3 parts along its main axis.
+
+    Cuts are placed at deciles of the elements' centroids along the piece's principal axis.
+    Three parts are tried directly because a link with a housing at each end (a dumbbell) is
+    not helped by any single cut, only by two.
 
     Returns:
-        ``(volume_m3, left, right)`` of the best cut, or None when the piece cannot be cut.
+        ``(volume_m3, parts)`` of the best cut into each number of parts up to ``max_parts``.
     """
     axis = _principal_axes(points[np.unique(piece)])[0]
     centroid = points[piece].mean(axis=1) @ axis
-    best: tuple[float, IntArray, IntArray] | None = None
-    for cut in np.unique(np.quantile(centroid, np.linspace(0.1, 0.9, 17))):
-        left, right = piece[centroid <= cut], piece[centroid > cut]
-        if not left.size or not right.size:
-            continue
-        vol = sum(
-            _fit_single(points[np.unique(side)], refine=False).volume_m3 for side in (left, right)
-        )
-        if best is None or vol < best[0]:
-            best = (vol, left, right)
-    return best
+    bounds = np.quantile(centroid, np.linspace(0.0, 1.0, 11))
+    bounds[0], bounds[-1] = -np.inf, np.inf
+    cache: dict[tuple[int, int], tuple[float, IntArray]] = {}
+
+    def part(i: int, j: int) -> tuple[float, IntArray]:
+        if (i, j) not in cache:
+            rows = piece[(centroid > bounds[i]) & (centroid <= bounds[j])]
+            vol = _fit_single(points[np.unique(rows)], refine=False).volume_m3 if rows.size else 0
+            cache[i, j] = (vol, rows)
+        return cache[i, j]
+
+    options: list[tuple[float, list[IntArray]]] = []
+    for n_parts in range(2, min(3, max_parts) + 1):
+        best: tuple[float, list[IntArray]] | None = None
+        cuts = [(k,) for k in range(1, 10)] if n_parts == 2 else [
+            (i, j) for i in range(1, 10) for j in range(i + 1, 10)
+        ]
+        for cut in cuts:
+            edges = (0, *cut, 10)
+            parts = [part(edges[k], edges[k + 1]) for k in range(n_parts)]
+            if any(rows.size == 0 for _, rows in parts):
+                continue
+            vol = sum(v for v, _ in parts)
+            if best is None or vol < best[0]:
+                best = (vol, [rows for _, rows in parts])
+        if best is not None:
+            options.append(best)
+    return options
 
 
 def fit_capsules(
@@ -836,8 +953,9 @@ def fit_capsules(
     fitted per piece: the axis direction and the axis line's position start from the best
     principal axis through the middle of the points' extent and are refined by a pattern
     search; for each axis line the radius and the segment end points minimise the volume. The mesh
-    is cut into up to ``max_capsules`` pieces along the principal axis of a piece while a cut
-    lowers the total volume by at least ``split_gain`` of it. Deterministic.
+    is cut into up to ``max_capsules`` pieces: a piece is cut in two or three along its
+    principal axis while that lowers the total volume by at least ``split_gain`` of it per
+    added capsule. Deterministic.
 
     With ``triangles`` the pieces are made of whole triangles, so every triangle lies inside
     one (convex) capsule and the capsules cover the whole surface, not only the vertices. Without
@@ -869,20 +987,19 @@ def fit_capsules(
     pieces = [elements]
     vols = [_fit_single(points, refine=False).volume_m3]
     while len(pieces) < max_capsules:
-        trials = []
+        trials = []  # (gain per added capsule, piece, volumes, parts)
         for k, piece in enumerate(pieces):
-            split = _best_split(points, piece)
-            if split is not None:
-                trials.append((vols[k] - split[0], k, split))
+            for vol, parts in _best_splits(points, piece, max_capsules - len(pieces) + 1):
+                added = len(parts) - 1
+                gain = vols[k] - vol
+                if gain >= split_gain * sum(vols) * added:
+                    trials.append((gain / added, k, parts))
         if not trials:
             break
-        gain, k, split = max(trials, key=lambda g: g[0])
-        if gain < split_gain * sum(vols):
-            break
-        halves = [split[1], split[2]]
-        pieces[k : k + 1] = halves
+        _, k, parts = max(trials, key=lambda trial: trial[0])
+        pieces[k : k + 1] = parts
         vols[k : k + 1] = [
-            _fit_single(points[np.unique(h)], refine=False).volume_m3 for h in halves
+            _fit_single(points[np.unique(part)], refine=False).volume_m3 for part in parts
         ]
     fits = []
     for piece in pieces:
