@@ -7,8 +7,10 @@ distance between the human capsules and the robot geometry. Two modes:
   once to the URDF collision geometry (:func:`robot_capsules`, cached on disk by
   :func:`fit_robot_capsules`) so that every collision-mesh triangle lies inside one capsule.
   The capsule distance is therefore never larger than the true mesh distance: capsule mode
-  over-estimates the danger, never under-estimates it. :func:`min_capsule_distance` evaluates
-  every (human capsule, robot capsule) pair of every frame with numpy.
+  over-estimates the danger, never under-estimates it. :func:`min_capsule_distance` finds the
+  closest (human capsule, robot capsule) pair of every frame exactly, with numpy: cheap
+  float32 bounds of every pair prune all but a few pairs per frame, which are then evaluated
+  in float64 (:func:`segment_distance`).
 - **mesh mode** (:class:`MeshDistance`): the exact distance from the human capsules to the
   collision meshes, computed by coal, for validation and for users who want it.
 
@@ -179,7 +181,7 @@ class CapsuleSet:
         """
         rot = np.asarray(rotation, dtype=np.float64)
         pos = np.asarray(translation_m, dtype=np.float64)
-        if rot.ndim != 4 or rot.shape[2:] != (3, 3) or pos.shape != rot.shape[:2] + (3,):
+        if rot.ndim != 4 or rot.shape[2:] != (3, 3) or pos.shape != (*rot.shape[:2], 3):
             raise ValueError(
                 f"poses must be rotation (N, L, 3, 3) and translation_m (N, L, 3); got "
                 f"{rot.shape} and {pos.shape}"
@@ -250,10 +252,11 @@ def _segment_core(
     Ericson, Real-Time Collision Detection (2005), section 5.1.9, in branch-free form: the
     line-line parameter ``s``, then ``t`` closest to ``P(s)`` clamped to [0, 1], then ``s``
     closest to ``Q(t)`` clamped to [0, 1] (this gives Ericson's result in each of his branches).
-    Where the segments are (nearly) parallel or point-like, ``s`` from the line-line formula is
-    meaningless, and Ericson's ``s = 0`` is only right for exactly parallel segments; there the
-    minimum of the convex squared distance over the square [0, 1]^2 lies on one of its edges,
-    so the four edge minima are evaluated as well and the smallest is kept.
+    Where the segments are nearly parallel, ``s`` from the line-line formula is meaningless and
+    Ericson's ``s = 0`` is only right for exactly parallel segments; there the minimum of the
+    convex squared distance over the square [0, 1]^2 lies on one of its edges (up to a
+    negligible amount), so the four edge minima are evaluated as well and the smallest is kept.
+    Exactly point-like segments need no such care.
 
     Args:
         r: ``p0 - q0`` as x, y, z component arrays (1-D).
@@ -295,7 +298,8 @@ def _segment_core(
     s *= inv_a
     _clamp01(s)
     dist2 = _dist2(r, d1, d2, s, t)
-    special = np.flatnonzero(~general)
+    # Exactly point-like segments (a or e = 0) are already exact: then b = c = 0 or b = f = 0.
+    special = np.flatnonzero(~general & (a * e > 0))
     if special.size:
         sub = (special,)
         r_, d1_, d2_ = ([x[sub] for x in v] for v in (r, d1, d2))
@@ -323,14 +327,16 @@ def _dist2(
     t: NDArray[Any],
 ) -> NDArray[Any]:
     """Squared distance between ``P(s)`` and ``Q(t)``."""
-    dist2 = np.zeros_like(s)
+    terms = []
     for i in range(3):
         w = s * d1[i]
         w += r[i]
         w -= t * d2[i]
         w *= w
-        dist2 += w
-    return dist2
+        terms.append(w)
+    terms[0] += terms[1]
+    terms[0] += terms[2]
+    return terms[0]
 
 
 def _clamp01(x: NDArray[Any]) -> None:
@@ -361,9 +367,7 @@ def segment_distance(
     d1 = p1_ - p0_
     d2 = q1_ - q0_
     with np.errstate(invalid="ignore", divide="ignore"):
-        dist, s, t = _segment_core(
-            p0_ - q0_, d1, d2, (d1 * d1).sum(axis=0), (d2 * d2).sum(axis=0)
-        )
+        dist, s, t = _segment_core(p0_ - q0_, d1, d2, (d1 * d1).sum(axis=0), (d2 * d2).sum(axis=0))
     return dist.reshape(shape), s.reshape(shape), t.reshape(shape)
 
 
@@ -435,7 +439,9 @@ def _check_capsule_arrays(
     b_arr = np.ascontiguousarray(b, dtype=np.float64)
     r_arr = np.asarray(r, dtype=np.float64).reshape(-1)
     if a_arr.ndim != 3 or a_arr.shape[2] != 3 or b_arr.shape != a_arr.shape:
-        raise ValueError(f"{what}_a and {what}_b must be (N, K, 3); got {a_arr.shape}, {b_arr.shape}")
+        raise ValueError(
+            f"{what}_a and {what}_b must be (N, K, 3); got {a_arr.shape}, {b_arr.shape}"
+        )
     if r_arr.shape != (a_arr.shape[1],):
         raise ValueError(f"{what}_r must be ({a_arr.shape[1]},), got {r_arr.shape}")
     return a_arr, b_arr, r_arr
@@ -653,9 +659,7 @@ def _min_chunk(
     # Room for the float32 rounding of the centres and distances, with plenty to spare.
     margin = np.float32(64.0 * _EPS32 * (1.0 + hum.scale + rob.scale))
     threshold += margin
-    pair, h, r, c = _pair_indices(
-        np.flatnonzero(np.less_equal(lower, threshold, out=mask)), shape
-    )
+    pair, h, r, c = _pair_indices(np.flatnonzero(np.less_equal(lower, threshold, out=mask)), shape)
     # Second filter on the candidates: sphere-segment bounds.
     lower2, upper2 = _segment_bounds(pair, h, r, c, hum, rob, radii)
     threshold2 = np.full(n_frames, np.inf, dtype=np.float32)
@@ -923,9 +927,11 @@ def _best_splits(
     options: list[tuple[float, list[IntArray]]] = []
     for n_parts in range(2, min(3, max_parts) + 1):
         best: tuple[float, list[IntArray]] | None = None
-        cuts = [(k,) for k in range(1, 10)] if n_parts == 2 else [
-            (i, j) for i in range(1, 10) for j in range(i + 1, 10)
-        ]
+        cuts = (
+            [(k,) for k in range(1, 10)]
+            if n_parts == 2
+            else [(i, j) for i in range(1, 10) for j in range(i + 1, 10)]
+        )
         for cut in cuts:
             edges = (0, *cut, 10)
             parts = [part(edges[k], edges[k + 1]) for k in range(n_parts)]
@@ -1185,7 +1191,9 @@ class CapsuleFit:
     from_cache: bool = False
 
 
-def load_robot_models(urdf_path: str | Path, package_dirs: Sequence[str | Path] | None = None) -> Any:
+def _load_robot_models(
+    urdf_path: str | Path, package_dirs: Sequence[str | Path] | None = None
+) -> Any:
     """Build pinocchio's Model and collision GeometryModel from a URDF.
 
     Returns:
@@ -1239,7 +1247,7 @@ def fit_robot_capsules(
     Raises:
         InputError: the URDF or a mesh cannot be read, or a geometry cannot be fitted.
     """
-    model, geometry_model = load_robot_models(urdf_path, package_dirs)
+    model, geometry_model = _load_robot_models(urdf_path, package_dirs)
     urdf_sha = _sha256(Path(urdf_path))
     mesh_sha: dict[str, str] = {}
     for g in geometry_model.geometryObjects:
@@ -1274,7 +1282,11 @@ def fit_robot_capsules(
         "key": key,
         "urdf": {"file": Path(urdf_path).name, "sha256": urdf_sha},
         "meshes": [
-            {"geometry": str(g.name), "file": Path(str(g.meshPath)).name, "sha256": mesh_sha[g.name]}
+            {
+                "geometry": str(g.name),
+                "file": Path(str(g.meshPath)).name,
+                "sha256": mesh_sha[g.name],
+            }
             for g in geometry_model.geometryObjects
             if g.name in mesh_sha
         ],
@@ -1304,7 +1316,7 @@ def _rotation_z_to(axis: FloatArray) -> FloatArray:
     c = z[..., 2]
     vx, vy = -z[..., 1], z[..., 0]
     k = np.where(c > -1.0 + 1e-12, 1.0 / np.maximum(1.0 + c, 1e-300), 0.0)
-    rot = np.zeros(z.shape[:-1] + (3, 3))
+    rot = np.zeros((*z.shape[:-1], 3, 3))
     rot[..., 0, 0] = 1.0 - k * vy * vy
     rot[..., 0, 1] = k * vx * vy
     rot[..., 0, 2] = vy
@@ -1363,8 +1375,6 @@ class MeshDistance:
         self._geometries_of_link = [
             np.flatnonzero(self._link_of_geometry == j) for j in range(len(self.link_names))
         ]
-        self._request = coal.DistanceRequest()
-        self._result = coal.DistanceResult()
         self.calls = 0  # coal.distance calls so far (for measuring the pruning)
 
     def __call__(
@@ -1403,8 +1413,13 @@ class MeshDistance:
         ha, hb, hr = _check_capsule_arrays(human_a, human_b, human_r, "human")
         rot = np.asarray(rotation, dtype=np.float64)
         pos = np.asarray(translation_m, dtype=np.float64)
-        n, n_h = ha.shape[:2]
+        n = ha.shape[0]
         names = list(link_names)
+        if rot.shape != (n, len(names), 3, 3) or pos.shape != (n, len(names), 3):
+            raise ValueError(
+                f"poses must be rotation ({n}, {len(names)}, 3, 3) and translation_m "
+                f"({n}, {len(names)}, 3); got {rot.shape} and {pos.shape}"
+            )
         for link in self.link_names:
             if link not in names:
                 raise FrameNotFound(None, "link_names", link, names, what="link")
@@ -1419,7 +1434,9 @@ class MeshDistance:
         out_ph = np.full((n, 3), np.nan)
         out_pr = np.full((n, 3), np.nan)
         out_dir = np.full((n, 3), np.nan)
+        # Per call, so that threads may share one MeshDistance.
         shapes = [coal.Capsule(float(r), 0.0) for r in hr]
+        request, result = coal.DistanceRequest(), coal.DistanceResult()
         n_links = len(self.link_names)
         for start in range(0, n, max(1, int(chunk_frames))):
             sl = slice(start, min(n, start + max(1, int(chunk_frames))))
@@ -1434,7 +1451,7 @@ class MeshDistance:
                 cap_b[:, None],
                 caps.radius_m[None, None, :],
             )  # (C, H, K)
-            lower = np.full(pair.shape[:2] + (n_links,), np.inf)
+            lower = np.full((*pair.shape[:2], n_links), np.inf)
             for j in range(n_links):
                 lower[:, :, j] = np.fmin.reduce(pair[:, :, cap_link == j], axis=2)
             lower[np.isnan(lower)] = np.inf
@@ -1457,21 +1474,22 @@ class MeshDistance:
                     h, j = divmod(int(k), n_links)
                     shapes[h].halfLength = float(half[ci, h])
                     tf_h = coal.Transform3s(h_rot[ci, h], centre[ci, h])
-                    for g in self._geometries_of_link[j]:
-                        self._result.clear()
+                    for gi in self._geometries_of_link[j]:
+                        g = int(gi)
+                        result.clear()
                         tf_g = coal.Transform3s(g_rot[ci, g], g_pos[ci, g])
                         dist = coal.distance(
-                            shapes[h], tf_h, self._objects[g], tf_g, self._request, self._result
+                            shapes[h], tf_h, self._objects[g], tf_g, request, result
                         )
                         self.calls += 1
                         if dist < best:
                             best = dist
                             found = (
                                 h,
-                                int(g),
-                                np.array(self._result.getNearestPoint1()),
-                                np.array(self._result.getNearestPoint2()),
-                                np.array(self._result.normal),
+                                g,
+                                np.array(result.getNearestPoint1()),
+                                np.array(result.getNearestPoint2()),
+                                np.array(result.normal),
                             )
                 if found is None:
                     continue
