@@ -8,6 +8,7 @@ print; they compute nothing themselves.
 from __future__ import annotations
 
 import argparse
+import datetime as _dt
 import json
 import sys
 from collections.abc import Callable, Sequence
@@ -127,7 +128,7 @@ def format_summary(name: str, summary: Any, coverage: float, n_exceedances: int)
 
 def cmd_assess(args: argparse.Namespace) -> int:
     """``dra-report assess CELL SCENE... --out DIR``."""
-    return _assess_and_write(args.cell, args.scenes, args.out, force=args.force)
+    return _assess_and_write(args, args.cell, args.scenes)
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -138,10 +139,31 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if not scenes:
         raise DraError("the example scenes are missing from this installation")
     print(f"demo: cell {example_cell().name}, scenes {', '.join(p.name for p in scenes)}")
-    return _assess_and_write(example_cell(), scenes, args.out, force=args.force)
+    return _assess_and_write(args, example_cell(), scenes)
 
 
-def _assess_and_write(cell_path: Path, scene_paths: Sequence[Path], out_dir: Path, *, force: bool) -> int:
+def _report_meta(args: argparse.Namespace) -> Any:
+    import shlex
+
+    from dra_report.report import ReportMeta
+
+    if args.date:
+        try:
+            _dt.date.fromisoformat(args.date)
+        except ValueError:
+            raise DraError(f"--date: must be a date YYYY-MM-DD, got {args.date!r}") from None
+    return ReportMeta(
+        project=args.project or "",
+        assessor=args.assessor or "",
+        revision=args.revision or "",
+        status=args.status or "",
+        date=args.date or "",
+        command_line=shlex.join(["dra-report", *sys.argv[1:]]),
+    )
+
+
+def _assess_and_write(args: argparse.Namespace, cell_path: Path, scene_paths: Sequence[Path]) -> int:
+    """Assess every scene, write timelines, exceedances and the report into ``args.out``."""
     from dra_report.assessment import assess
     from dra_report.cell import load_cell
     from dra_report.outputs import prepare_output_dir, scene_output_names, write_assessment
@@ -151,16 +173,36 @@ def _assess_and_write(cell_path: Path, scene_paths: Sequence[Path], out_dir: Pat
     cell = load_cell(cell_path)
     params = derive_parameters(cell)
     scenes = [load_scene(path) for path in scene_paths]  # every input checked before writing
-    out = prepare_output_dir(out_dir, force=force)
+    out = prepare_output_dir(args.out, force=args.force)
     names = scene_output_names([s.meta.name for s in scenes])
+    results = []
     for scene, name in zip(scenes, names, strict=True):
         for warning in scene.warnings:
             print(f"dra-report: warning: {warning}", file=sys.stderr)
         result = assess(cell, scene, parameters=params, progress=_Progress(name))
         write_assessment(result, out / name)
+        results.append(result)
         print(format_summary(name, result.summary(), result.coverage["any"], len(result.exceedances)))
+    if not args.no_report:
+        from dra_report.report import write_report
+
+        rendered = write_report(out, cell, params, results, meta=_report_meta(args), pdf=not args.no_pdf)
+        print(f"report: {rendered.html_path}" + (f", {rendered.pdf_path}" if rendered.pdf_path else ""))
     print(f"results written to {out}")
     return EXIT_OK
+
+
+def _add_output_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--force", action="store_true",
+                   help="replace the content of an existing output folder")
+    p.add_argument("--no-pdf", action="store_true", help="write report.html only")
+    p.add_argument("--no-report", action="store_true", help="write the tables only, no report")
+    g = p.add_argument_group("report metadata (default: the cell file's cell: section)")
+    g.add_argument("--project", help="project name on the cover")
+    g.add_argument("--assessor", help="assessor on the cover")
+    g.add_argument("--revision", help="document revision")
+    g.add_argument("--status", help="document status (draft, for review, released, ...)")
+    g.add_argument("--date", help="date on the cover, YYYY-MM-DD (default: today)")
 
 
 # --------------------------------------------------------------------------- parser
@@ -201,8 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("cell", type=Path, metavar="CELL", help="cell YAML file")
     p.add_argument("scenes", type=Path, nargs="+", metavar="SCENE", help="scene folder(s)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    p.add_argument("--force", action="store_true",
-                   help="replace the content of an existing output folder")
+    _add_output_options(p)
     p.set_defaults(handler=cmd_assess)
 
     p = sub.add_parser("demo", help="assess the shipped example cell on the six example scenes",
@@ -210,8 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "example scenes and write the results to DIR.")
     p.add_argument("--out", type=Path, default=Path("dra-report-demo"), metavar="DIR",
                    help="output folder (default: %(default)s)")
-    p.add_argument("--force", action="store_true",
-                   help="replace the content of an existing output folder")
+    _add_output_options(p)
     p.set_defaults(handler=cmd_demo)
 
     return parser

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import numpy as np
@@ -439,19 +438,6 @@ def test_mesh_distance_is_exact_minimum(ur10, ur10_capsules):
         assert res.distance_m[i] == pytest.approx(best, abs=1e-9)
 
 
-def test_mesh_distance_speed(ur10, ur10_capsules):
-    _, model, geom = ur10
-    mesh = MeshDistance(geom, model, ur10_capsules)
-    rng = np.random.default_rng(8)
-    n = 1000
-    rot, pos = link_poses(model, random_configurations(model, n, 2), mesh.link_names)
-    ha, hb, hr = skeleton_capsules(n, rng)
-    start = time.perf_counter()
-    mesh(ha, hb, hr, rot, pos, mesh.link_names)
-    elapsed = time.perf_counter() - start
-    print(f"\nmesh mode: {n / elapsed:,.0f} frames/s, {mesh.calls / n:.2f} coal calls per frame")
-
-
 def test_rotation_z_to():
     rng = np.random.default_rng(1)
     axes = np.concatenate([rng.normal(size=(50, 3)), [[0, 0, 1], [0, 0, -1], [0, 0, 0]]])
@@ -544,36 +530,6 @@ def test_min_capsule_distance_threads_and_shapes():
         min_capsule_distance(ha, hb, hr[:3], ra, rb, rr)
     empty = min_capsule_distance(ha[:0], hb[:0], hr, ra[:0], rb[:0], rr)
     assert empty.distance_m.shape == (0,)
-
-
-def test_min_capsule_distance_throughput(ur10, ur10_capsules):
-    """100,000 frames x 31 skeleton capsules x the UR10 capsules; prints frames/s."""
-    _, model, _ = ur10
-    caps = ur10_capsules
-    rng = np.random.default_rng(1)
-    n = 100_000
-    rot, pos = link_poses(model, random_configurations(model, 500, 3), caps.owner_names)
-    pick = rng.integers(0, 500, n)
-    robot_a, robot_b = caps.posed(rot[pick], pos[pick], caps.owner_names)
-    ha, hb, hr = skeleton_capsules(n, rng)
-    rates = {}
-    for workers in (1, 2):
-        best = np.inf
-        for _ in range(2):
-            start = time.perf_counter()
-            res = min_capsule_distance(ha, hb, hr, robot_a, robot_b, caps.radius_m, workers=workers)
-            best = min(best, time.perf_counter() - start)
-        rates[workers] = n / best
-    assert np.isfinite(res.distance_m).all()
-    print(
-        f"\nmin_capsule_distance: {n:,} frames x {hr.size} human x {len(caps)} robot capsules: "
-        f"{rates[1]:,.0f} frames/s ({1e6 / rates[1]:.2f} us/frame) with 1 thread, "
-        f"{rates[2]:,.0f} frames/s with 2"
-    )
-
-
-# ---------------------------------------------------------------------------------------------
-# Capsule sets and the cache
 
 
 def test_capsule_set_posed_and_json(ur10_capsules):
