@@ -1,0 +1,124 @@
+"""Audit trail: every input file that influenced a result, with size and SHA-256.
+
+Paths are shown the way a reviewer can find the file on another machine: a
+``package://NAME/...`` URI for files of a ROS package (the robot description), a
+``dra_report:...`` name for files shipped with dra_report, and otherwise the path as given,
+relative to the working folder where possible.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.metadata
+import platform
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from dra_report._version import __version__
+from dra_report.resources import PACKAGE_DIR, data_dir, package_dirs
+
+if TYPE_CHECKING:
+    from dra_report.assessment import Assessment
+    from dra_report.cell import Cell
+
+
+@dataclass(frozen=True)
+class FileRecord:
+    """One input file.
+
+    Attributes:
+        role: what the file is for (``cell``, ``URDF``, ``mesh``, ``skeleton``, ``scene``,
+            ``catalog``, ``template``).
+        name: the file as a reviewer finds it (see the module docstring).
+        size_bytes: its size.
+        sha256: SHA-256 of its bytes, hex.
+    """
+
+    role: str
+    name: str
+    size_bytes: int
+    sha256: str
+
+
+def sha256_file(path: Path) -> str:
+    """SHA-256 of a file's bytes (hex)."""
+    digest = hashlib.sha256()
+    with path.open("rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def display_name(path: Path) -> str:
+    """How a file is named in reports and manifests (never an absolute path of a package)."""
+    path = path.resolve()
+    for root in package_dirs():
+        if path.is_relative_to(root.resolve()):
+            return "package://" + path.relative_to(root.resolve()).as_posix()
+    roots = [PACKAGE_DIR, PACKAGE_DIR.parent / "templates", PACKAGE_DIR.parent / "hazard_catalog"]
+    for name in ("templates", "hazard_catalog"):
+        try:
+            roots.append(data_dir(name))
+        except FileNotFoundError:
+            pass
+    for root in roots:
+        root = root.resolve()
+        if path.is_relative_to(root):
+            top = root.name if root != PACKAGE_DIR else "dra_report"
+            return f"dra_report:{top}/{path.relative_to(root).as_posix()}"
+    try:
+        return path.relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        return path.as_posix()
+
+
+def file_records(role: str, paths: Iterable[Path]) -> list[FileRecord]:
+    """Records of existing files, sorted by name, each file once."""
+    seen: dict[Path, FileRecord] = {}
+    for p in paths:
+        path = Path(p)
+        if path.is_file() and path.resolve() not in seen:
+            seen[path.resolve()] = FileRecord(role, display_name(path), path.stat().st_size,
+                                              sha256_file(path))
+    return sorted(seen.values(), key=lambda r: r.name)
+
+
+def _robot_files(cell: Cell) -> tuple[list[Path], list[Path]]:
+    meshes = []
+    for geometry in cell.robot.collision_model().geometryObjects:
+        mesh = Path(str(geometry.meshPath))
+        if mesh.is_file():
+            meshes.append(mesh)
+    return [cell.urdf_path], meshes
+
+
+def input_files(cell: Cell, assessments: Sequence[Assessment]) -> list[FileRecord]:
+    """Every input file of a run: cell, URDF, collision meshes, skeletons, scenes, catalog and
+    templates."""
+    urdf, meshes = _robot_files(cell)
+    records = file_records("cell", [cell.path])
+    records += file_records("URDF", urdf)
+    records += file_records("mesh", meshes)
+    records += file_records(
+        "skeleton", [a.skeleton.path for a in assessments if a.skeleton.path is not None]
+    )
+    for a in assessments:
+        if a.scene.path is not None:
+            records += file_records("scene", sorted(a.scene.path.iterdir()))
+    records += file_records("catalog", sorted(data_dir("hazard_catalog").glob("*.yaml")))
+    records += file_records("template", sorted(data_dir("templates").glob("*")))
+    return records
+
+
+def software_versions() -> dict[str, str]:
+    """Versions of dra_report, Python and the libraries behind the numbers and the report."""
+    versions = {"dra_report": __version__, "Python": platform.python_version()}
+    for dist in ("numpy", "pandas", "pin", "coal", "example-robot-data", "pydantic", "PyYAML",
+                 "Jinja2", "matplotlib", "weasyprint", "pyarrow"):
+        try:
+            versions[dist] = importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:
+            versions[dist] = "not installed"
+    return versions

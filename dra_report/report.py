@@ -1,0 +1,412 @@
+"""Hazard reports: jinja2 templates to one self-contained HTML file, WeasyPrint to PDF.
+
+The report follows the ISO 12100 risk-assessment process: limits of the machinery, method,
+hazard identification, risk estimation, risk evaluation, audit trail. This module only
+gathers numbers that were computed elsewhere (parameters, assessments, catalog) into a plain
+context for the templates; the templates hold no formulas and autoescape every string, so a
+cell or scene file cannot inject markup. WeasyPrint gets a URL fetcher that serves data URIs
+and dra_report's own files only: a report never reaches the network.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import jinja2
+import numpy as np
+import pandas as pd
+
+from dra_report._version import __version__
+from dra_report.resources import PACKAGE_DIR, data_dir
+
+if TYPE_CHECKING:
+    from dra_report.assessment import Assessment
+    from dra_report.cell import Cell
+    from dra_report.parameters import Parameters
+
+INDICATOR_TITLES = {
+    "distance": "Distance r_D",
+    "velocity": "Velocity r_V",
+    "phh": "Head orientation r_PHH",
+    "total": "Total R_total",
+}
+REPORT_TEMPLATE = "report.html.j2"
+
+
+@dataclass(frozen=True)
+class ReportMeta:
+    """Cover data of a report; empty fields fall back to the cell file's ``cell:`` section.
+
+    Attributes:
+        project: project name.
+        assessor: person or company responsible for the assessment.
+        revision: document revision.
+        status: document status (draft, for review, released, ...).
+        date: date printed on the report (ISO 8601); today when empty.
+        command_line: the command that produced the report (audit trail).
+    """
+
+    project: str = ""
+    assessor: str = ""
+    revision: str = ""
+    status: str = ""
+    date: str = ""
+    command_line: str = ""
+
+
+@dataclass(frozen=True)
+class Timings:
+    """Seconds spent per stage of a report (for the benchmark)."""
+
+    plotting_s: float = 0.0
+    html_s: float = 0.0
+    pdf_s: float = 0.0
+
+
+@dataclass
+class RenderedReport:
+    """Files written by :func:`write_report` and the time each stage took."""
+
+    html_path: Path
+    pdf_path: Path | None
+    timings: Timings = field(default_factory=Timings)
+
+
+# --------------------------------------------------------------------------- formatting
+
+
+def fmt_number(value: Any, digits: int = 3) -> str:
+    """A number for a table: ``digits`` significant digits, ``-`` for NaN/None."""
+    if value is None:
+        return "-"
+    if isinstance(value, (bool, np.bool_)):
+        return "yes" if value else "no"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    x = float(value)
+    if math.isnan(x):
+        return "-"
+    return f"{x:.{digits}g}" if abs(x) < 10 ** digits else f"{x:.0f}"
+
+
+def fmt_fixed(value: Any, decimals: int = 2) -> str:
+    """A number with a fixed count of decimals (times, hazard values); ``-`` for NaN."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    return f"{float(value):.{decimals}f}"
+
+
+def template_environment(folder: Path | None = None) -> jinja2.Environment:
+    """The jinja2 environment of the report templates: autoescape on, strict undefined."""
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(folder or data_dir("templates"))),
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
+    env.filters["num"] = fmt_number
+    env.filters["fixed"] = fmt_fixed
+    return env
+
+
+# --------------------------------------------------------------------------- context
+
+
+def document_id(cell: Cell, revision: str) -> str:
+    """The report's document id: ``DRA-<cell id>-R<revision>``."""
+    return f"DRA-{cell.id}-R{revision}"
+
+
+def _limits_rows(cell: Cell, params: Parameters) -> list[dict[str, Any]]:
+    from dra_report.audit import display_name
+
+    spec = cell.spec
+    robot = cell.robot
+    src = "cell file"
+    rows = [
+        {"item": "Robot model (URDF)", "value": display_name(cell.urdf_path), "unit": "",
+         "source": f"{src}: robot.urdf"},
+        {"item": "Moving joints", "value": ", ".join(robot.joint_names), "unit": "",
+         "source": "URDF"},
+        {"item": "Base frame (scene frame)", "value": robot.base_frame, "unit": "",
+         "source": f"{src}: robot.base_frame"},
+        {"item": "TCP frame", "value": robot.tcp_frame, "unit": "", "source": f"{src}: robot.tcp_frame"},
+        {"item": "Stopping time T_stop", "value": fmt_number(spec.robot.stopping_time_s), "unit": "s",
+         "source": f"{src}: robot.stopping_time_s"},
+        {"item": "Payload", "value": fmt_number(spec.robot.payload_kg), "unit": "kg",
+         "source": f"{src}: robot.payload_kg" if cell.user_set("robot.payload_kg") else "default"},
+    ]
+    if spec.robot.reaction_time_s is not None:
+        rows.append({"item": "Reaction time T_r", "value": fmt_number(spec.robot.reaction_time_s),
+                     "unit": "s", "source": f"{src}: robot.reaction_time_s"})
+    reach = params.derivation("reach_m")
+    rows.append({"item": "Reach R", "value": fmt_number(params.reach_m, 4), "unit": "m",
+                 "source": f"{reach.inputs[0].source}: {reach.inputs[0].detail}"})
+    for name in ("v_min_mps", "v_max_mps"):
+        d = params.derivation(name)
+        rows.append({"item": f"Speed limit {d.symbol}", "value": fmt_number(d.value), "unit": "m/s",
+                     "source": f"{d.inputs[0].source}: {d.inputs[0].detail}"})
+    rows.append({"item": "Joint velocity limits", "value": ", ".join(
+        fmt_number(v) for v in robot.velocity_limits_rad_s), "unit": "rad/s", "source": "URDF"})
+    rows.append({"item": "Robot surface model", "value": spec.geometry.robot, "unit": "",
+                 "source": f"{src}: geometry.robot" if cell.user_set("geometry.robot") else "default"})
+    return rows
+
+
+def _region_of_parts(assessment: Assessment) -> dict[str, str]:
+    from dra_report.assessment import HEAD_PART
+
+    sk = assessment.skeleton
+    mapping = dict(zip(sk.limb_names, sk.regions, strict=True))
+    mapping[HEAD_PART] = sk.head_region
+    return mapping
+
+
+def _exceedance_rows(assessments: Sequence[Assessment], catalog: Any) -> list[dict[str, Any]]:
+    from dra_report.catalog import map_exceedances
+
+    rows = []
+    for a in assessments:
+        if a.exceedances.empty:
+            continue
+        mapped = map_exceedances(a.exceedances, _region_of_parts(a), catalog=catalog)
+        region = _region_of_parts(a)
+        for r in mapped.itertuples():
+            rows.append({
+                "scene": a.scene.meta.name, "indicator": r.indicator, "level": r.level,
+                "threshold": r.threshold, "start_s": r.start_s, "end_s": r.end_s,
+                "duration_s": r.duration_s, "peak": r.peak, "peak_t": r.peak_t,
+                "person": r.person, "body_part": r.body_part,
+                "region": region.get(str(r.body_part), "") if isinstance(r.body_part, str) else "",
+                "link": r.link, "hazards": r.hazards.split(";") if r.hazards else [],
+            })
+    return rows
+
+
+def _scene_context(a: Assessment, figures: list[Any]) -> dict[str, Any]:
+    tl = a.timeline
+    t = tl["t"].to_numpy()
+    duration = float(t[-1] - t[0]) if len(t) > 1 else 0.0
+    quality = tl["data_quality"].astype(str).value_counts()
+    ex = a.exceedances
+    counts = {
+        (ind, lvl): int(((ex.indicator == ind) & (ex.level == lvl)).sum()) for ind in INDICATOR_TITLES
+        for lvl in ("warning", "critical")
+    } if not ex.empty else {}
+    summary = [
+        {**row, "title": INDICATOR_TITLES[row["indicator"]],
+         "n_warning": counts.get((row["indicator"], "warning"), 0),
+         "n_critical": counts.get((row["indicator"], "critical"), 0)}
+        for row in a.summary().to_dict("records")
+    ]
+    peak_i = int(np.nanargmax(tl["r_total"].to_numpy())) if tl["r_total"].notna().any() else None
+    peak = None
+    if peak_i is not None:
+        row = tl.iloc[peak_i]
+        peak = {"t": row["t"], "r_total": row["r_total"], "person": row["person"],
+                "body_part": row["closest_body_part"], "link": row["closest_link"],
+                "distance_m": row["distance_m"], "speed_mps": row["speed_mps"],
+                "phh_deg": row["phh_deg"]}
+    return {
+        "name": a.scene.meta.name,
+        "anchor": f"scene-{a.scene.meta.name}",
+        "description": a.scene.meta.description,
+        "scenario": a.scene.meta.scenario,
+        "condition": a.scene.meta.condition,
+        "source": a.scene.meta.source,
+        "skeleton": a.skeleton.name,
+        "frames": len(tl),
+        "duration_s": duration,
+        "persons": sorted(p for p in a.coverage if p != "any"),
+        "coverage": a.coverage,
+        "summary": summary,
+        "peak": peak,
+        "quality": [{"flag": k, "frames": int(v)} for k, v in quality.items() if k != "ok"],
+        "gaps": [
+            {"person": g.person, "keypoint": g.keypoint or "head orientation",
+             "start_s": g.start_s, "end_s": g.end_s, "duration_s": g.end_s - g.start_s}
+            for g in a.gaps
+        ],
+        "warnings": [str(w) for w in a.scene.warnings],
+        "figures": figures,
+    }
+
+
+def _hazard_rows(catalog: Any, exceedances: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    evidenced: dict[str, int] = {}
+    for row in exceedances:
+        for h in row["hazards"]:
+            evidenced[h] = evidenced.get(h, 0) + 1
+    rows = []
+    for h in catalog.hazards:
+        group = catalog.group(h.iso12100_group)
+        rows.append({
+            "id": h.id, "title": h.title, "description": h.description,
+            "group": f"{group.number} {group.name}", "indicators": list(h.indicators),
+            "regions": list(h.body_regions), "references": list(h.references),
+            "consequences": list(getattr(h, "consequences", ()) or ()),
+            "evidence": evidenced.get(h.id, 0),
+        })
+    return rows
+
+
+def build_context(
+    cell: Cell,
+    params: Parameters,
+    assessments: Sequence[Assessment],
+    *,
+    meta: ReportMeta,
+    method_figures: list[Any],
+    scene_figures: dict[str, list[Any]],
+    comparisons: list[dict[str, Any]],
+) -> dict[str, Any]:
+    """The plain data the report templates render (no computation beyond gathering)."""
+    from dra_report.audit import input_files, software_versions
+    from dra_report.catalog import VERIFIED_CAVEAT, load_catalog
+
+    info = cell.spec.cell
+    revision = meta.revision or info.revision
+    catalog = load_catalog()
+    exceedances = _exceedance_rows(assessments, catalog)
+    return {
+        "meta": {
+            "document_id": document_id(cell, revision),
+            "title": f"Hazard analysis of {info.name}",
+            "cell_id": info.id,
+            "cell_name": info.name,
+            "description": info.description,
+            "project": meta.project or info.project,
+            "assessor": meta.assessor or info.assessor,
+            "revision": revision,
+            "status": meta.status or info.status,
+            "date": meta.date or _dt.date.today().isoformat(),
+            "version": __version__,
+            "command_line": meta.command_line,
+        },
+        "limits": _limits_rows(cell, params),
+        "derivations": params.trace,
+        "params": params,
+        "thresholds": {name: getattr(cell.spec.thresholds, name) for name in INDICATOR_TITLES},
+        "indicator_titles": INDICATOR_TITLES,
+        "geometry": assessments[0].geometry if assessments else {},
+        "method_figures": method_figures,
+        "hazards": _hazard_rows(catalog, exceedances),
+        "references": catalog.references,
+        "scenes": [_scene_context(a, scene_figures.get(a.scene.meta.name, [])) for a in assessments],
+        "comparisons": comparisons,
+        "exceedances": exceedances,
+        "inputs": input_files(cell, assessments),
+        "versions": software_versions(),
+        "caveat": VERIFIED_CAVEAT,
+        "catalog_verified": catalog.all_verified,
+    }
+
+
+def render_html(context: dict[str, Any], *, folder: Path | None = None) -> str:
+    """Render the report's HTML (one self-contained file: CSS inline, figures as data URIs)."""
+    env = template_environment(folder)
+    css = (Path(folder or data_dir("templates")) / "report.css").read_text(encoding="utf-8")
+    return env.get_template(REPORT_TEMPLATE).render(css=css, **context)
+
+
+# --------------------------------------------------------------------------- PDF
+
+
+class RefusedURL(ValueError):
+    """WeasyPrint asked for a resource outside data URIs and dra_report's own files."""
+
+
+def safe_url_fetcher(url: str, timeout: int = 10, ssl_context: Any = None) -> dict[str, Any]:
+    """WeasyPrint URL fetcher: data URIs and dra_report's own files only, never the network."""
+    import weasyprint
+
+    if url.startswith("data:"):
+        return dict(weasyprint.default_url_fetcher(url, timeout=timeout))
+    if url.startswith("file://"):
+        path = Path(url[len("file://"):]).resolve()
+        allowed = [PACKAGE_DIR.resolve(), data_dir("templates").resolve()]
+        if any(path.is_relative_to(root) for root in allowed) and path.is_file():
+            return {"string": path.read_bytes(), "mime_type": None, "filename": path.name}
+    raise RefusedURL(f"dra_report refuses to fetch {url[:80]!r}: reports never reach the network")
+
+
+def write_pdf(html: str, path: Path) -> None:
+    """Render ``html`` to a PDF file with WeasyPrint, through :func:`safe_url_fetcher`."""
+    import logging
+
+    import weasyprint
+
+    logging.getLogger("weasyprint").setLevel(logging.ERROR)
+    base = data_dir("templates").resolve().as_uri() + "/"
+    weasyprint.HTML(string=html, base_url=base, url_fetcher=safe_url_fetcher).write_pdf(path)
+
+
+# --------------------------------------------------------------------------- orchestration
+
+
+def comparison_pairs(assessments: Sequence[Assessment]) -> list[tuple[str, Assessment, Assessment]]:
+    """Scenes of the same scenario in dangerous and non-dangerous condition, per scenario."""
+    by: dict[str, dict[str, Assessment]] = {}
+    for a in assessments:
+        m = a.scene.meta
+        if m.condition in ("dangerous", "non_dangerous"):
+            by.setdefault(m.scenario, {}).setdefault(m.condition, a)
+    return [(s, c["dangerous"], c["non_dangerous"]) for s, c in by.items()
+            if "dangerous" in c and "non_dangerous" in c]
+
+
+def write_report(
+    out_dir: Path,
+    cell: Cell,
+    params: Parameters,
+    assessments: Sequence[Assessment],
+    *,
+    meta: ReportMeta,
+    pdf: bool = True,
+    progress: Callable[[str], None] | None = None,
+) -> RenderedReport:
+    """Draw the figures, render ``report.html`` and, unless ``pdf`` is False, ``report.pdf``.
+
+    Returns:
+        The files written and the seconds spent plotting, rendering HTML and writing the PDF.
+    """
+    from dra_report import plots
+
+    start = time.perf_counter()
+    method_figs = plots.method_figures(params, cell.spec.thresholds)
+    scene_figs = {a.scene.meta.name: plots.scene_figures(a) for a in assessments}
+    comparisons = [
+        {"scenario": scenario, "dangerous": d.scene.meta.name, "safe": s.scene.meta.name,
+         "figures": plots.comparison_figures(d, s)}
+        for scenario, d, s in comparison_pairs(assessments)
+    ]
+    plotting = time.perf_counter() - start
+    if progress:
+        progress(f"figures drawn in {plotting:.1f} s")
+    start = time.perf_counter()
+    context = build_context(cell, params, assessments, meta=meta, method_figures=method_figs,
+                            scene_figures=scene_figs, comparisons=comparisons)
+    html = render_html(context)
+    html_path = out_dir / "report.html"
+    html_path.write_text(html, encoding="utf-8")
+    html_s = time.perf_counter() - start
+    pdf_path = None
+    pdf_s = 0.0
+    if pdf:
+        start = time.perf_counter()
+        pdf_path = out_dir / "report.pdf"
+        write_pdf(html, pdf_path)
+        pdf_s = time.perf_counter() - start
+    return RenderedReport(html_path, pdf_path, Timings(plotting, html_s, pdf_s))
+
+
+def exceedance_table(rows: list[dict[str, Any]]) -> pd.DataFrame:
+    """The report's exceedance rows as a DataFrame (for tests and exports)."""
+    return pd.DataFrame(rows)

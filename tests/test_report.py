@@ -1,0 +1,159 @@
+"""The hazard report: templates in isolation, escaping, no network, PDF text, figures."""
+
+import re
+
+import numpy as np
+import pytest
+
+from dra_report.assessment import assess
+from dra_report.cell import load_cell
+from dra_report.parameters import derive_parameters
+from dra_report.report import (
+    RefusedURL,
+    ReportMeta,
+    build_context,
+    render_html,
+    safe_url_fetcher,
+    write_pdf,
+    write_report,
+)
+from tests.scenes import make_scene, standing
+
+HEADINGS = [
+    "Limits of the machinery",
+    "Method",
+    "Hazard identification",
+    "Risk estimation",
+    "Risk evaluation",
+    "Audit trail",
+]
+
+
+def short_assessment(cell):
+    robot = cell.robot
+    t = np.arange(0, 1.0, 1 / 125)
+    q = np.zeros((len(t), 6))
+    q[:, 0] = 0.6 * t
+    qd = np.zeros_like(q)
+    qd[:, 0] = 0.6
+    tcp = robot.tcp_pose(np.zeros(6))[1][0]
+    person = standing(tcp[0] + 0.4, tcp[1] + 0.4, 0.0, z=-0.9)
+    return assess(cell, make_scene(t, q, robot.joint_names, {"1": person}, qd_rad_s=qd, name="short"))
+
+
+@pytest.fixture(scope="module")
+def short(example_cell):
+    return short_assessment(example_cell)
+
+
+def context_for(cell, assessments, **meta):
+    params = derive_parameters(cell)
+    return build_context(
+        cell, params, assessments, meta=ReportMeta(**meta), method_figures=[], scene_figures={},
+        comparisons=[],
+    )
+
+
+def test_template_renders_sections_in_order(example_cell, short):
+    html = render_html(context_for(example_cell, [short], date="2026-01-02"))
+    positions = [html.find(f"</a>") for _ in HEADINGS]
+    heads = [m.group(1) for m in re.finditer(r"<h2[^>]*>\d+ ([^<]+)</h2>", html)]
+    assert heads == HEADINGS
+    assert "DRA-CELL-UR10-A-R1" in html and "2026-01-02" in html
+    assert "d_min = v_ref * T_stop, v_ref = V_max" in html
+    assert "verified" in html.lower()
+    assert positions  # the table of contents is there
+    assert 'href="#scene-short"' in html
+
+
+def test_exceedances_listed_with_catalog_hazards(example_cell, short):
+    ctx = context_for(example_cell, [short])
+    assert len(ctx["exceedances"]) == len(short.exceedances) > 0
+    crit = [e for e in ctx["exceedances"] if e["indicator"] == "distance" and e["level"] == "critical"]
+    assert crit and all(e["hazards"] for e in crit)
+    html = render_html(ctx)
+    for hazard in crit[0]["hazards"]:
+        assert hazard in html
+
+
+def test_strings_from_cell_are_escaped_and_nothing_is_fetched(write_cell, monkeypatch, tmp_path):
+    cell = load_cell(
+        write_cell(
+            {"cell": {"name": "<script>alert(1)</script>", "description": '<img src="http://example.invalid/x.png">'}}
+        )
+    )
+    a = short_assessment(cell)
+    html = render_html(context_for(cell, [a]))
+    assert "<script>alert(1)</script>" not in html and "&lt;script&gt;" in html
+    assert '<img src="http://' not in html
+    fetched = []
+
+    import dra_report.report as report
+
+    original = report.safe_url_fetcher
+
+    def spy(url, *args, **kwargs):
+        fetched.append(url)
+        return original(url, *args, **kwargs)
+
+    monkeypatch.setattr(report, "safe_url_fetcher", spy)
+    write_pdf(html, tmp_path / "r.pdf")
+    assert not [u for u in fetched if not u.startswith("data:")]
+
+
+def test_url_fetcher_refuses_network_and_foreign_files(tmp_path):
+    for url in ("http://example.invalid/x.png", "https://example.invalid/", "ftp://x/y"):
+        with pytest.raises(RefusedURL):
+            safe_url_fetcher(url)
+    foreign = tmp_path / "secret.txt"
+    foreign.write_text("x")
+    with pytest.raises(RefusedURL):
+        safe_url_fetcher(foreign.as_uri())
+    assert safe_url_fetcher("data:text/plain;base64,aGk=")["string"] == b"hi"
+
+
+@pytest.fixture(scope="module")
+def handover_report(tmp_path_factory, example_cell):
+    from dra_report.scene import load_scene
+    from tests.conftest import EXAMPLE_SCENES
+
+    params = derive_parameters(example_cell)
+    assessments = [
+        assess(example_cell, load_scene(EXAMPLE_SCENES / name), parameters=params)
+        for name in ("handover_dangerous", "handover_non_dangerous")
+    ]
+    out = tmp_path_factory.mktemp("report")
+    rendered = write_report(out, example_cell, params, assessments, meta=ReportMeta(date="2026-01-02"))
+    return rendered, assessments, params
+
+
+def pdf_text(path):
+    from pypdf import PdfReader
+
+    reader = PdfReader(str(path))
+    return reader, "\n".join(page.extract_text() for page in reader.pages)
+
+
+def test_pdf_holds_headings_parameters_and_exceedances(handover_report):
+    rendered, assessments, params = handover_report
+    reader, text = pdf_text(rendered.pdf_path)
+    flat = re.sub(r"\s+", " ", text)
+    for heading in HEADINGS:
+        assert heading in flat, heading
+    assert "0.45" in flat and "41.94" in flat and f"{params.alpha_per_m:.4g}" in flat
+    for a in assessments:
+        for row in a.exceedances.itertuples():
+            assert f"{row.start_s:.2f}" in flat and f"{row.peak:.3f}" in flat
+    # the document id on every page
+    pages = [p.extract_text() for p in reader.pages]
+    assert len(pages) > 5 and all("DRA-CELL-UR10-A-R1" in p for p in pages)
+    assert all(re.search(r"Page \d+ of \d+", p) for p in pages)
+
+
+def test_every_figure_present_and_non_empty(handover_report):
+    rendered, _, _ = handover_report
+    html = rendered.html_path.read_text()
+    uris = re.findall(r'<img src="data:image/png;base64,([^"]+)"', html)
+    assert len(uris) >= 3 + 2 * 4 + 1
+    assert all(len(u) > 2000 for u in uris)
+    assert "http://" not in html.split("<body>")[1].split("References")[0]
