@@ -45,7 +45,9 @@ def tiled_scene(frames: int):
     period = float(t0[-1] - t0[0] + np.median(np.diff(t0)))
     t = (t0[None, :] + period * np.arange(reps)[:, None]).reshape(-1)[:frames]
     q = np.tile(base.robot.q_rad, (reps, 1))[:frames]
-    qd = np.tile(base.robot.qd_rad_s, (reps, 1))[:frames] if base.robot.qd_rad_s is not None else None
+    qd = None
+    if base.robot.qd_rad_s is not None:
+        qd = np.tile(base.robot.qd_rad_s, (reps, 1))[:frames]
     robot = RobotStream(t_s=t, joint_names=base.robot.joint_names, q_rad=q, qd_rad_s=qd)
 
     def tile(df: pd.DataFrame | None) -> pd.DataFrame | None:
@@ -102,9 +104,11 @@ def reference_fps(cell, scene, frames: int = 200) -> float:
             a = pose.rotation @ caps.a[c] + pose.translation
             b = pose.rotation @ caps.b[c] + pose.translation
             for h in range(len(body.names)):
-                d = float(
-                    segment_distance(kp[body.from_index[h]], kp[body.to_index[h]], a, b)[0]
-                ) - body.radius_m[h] - caps.radius_m[c]
+                d = (
+                    float(segment_distance(kp[body.from_index[h]], kp[body.to_index[h]], a, b)[0])
+                    - body.radius_m[h]
+                    - caps.radius_m[c]
+                )
                 if d < best[0]:
                     best = (d, h, c)
         fid = frame_ids[caps.owner[best[2]]]
@@ -146,27 +150,38 @@ def main() -> None:
     scene = tiled_scene(args.frames)
     seconds = time_assess(cell, scene)
     fps = args.frames / seconds
-    print(f"capsule mode: {args.frames} frames in {seconds:.2f} s = {fps:,.0f} frames/s "
-          f"(target >= 100,000)")
+    print(
+        f"capsule mode: {args.frames} frames in {seconds:.2f} s = {fps:,.0f} frames/s "
+        f"(target >= 100,000)"
+    )
     ref = reference_fps(cell, scene)
-    print(f"per-frame reference (pinocchio loop + per-pair distance): {ref:,.0f} frames/s; "
-          f"speed-up {fps / ref:,.0f}x")
+    print(
+        f"per-frame reference (pinocchio loop + per-pair distance): {ref:,.0f} frames/s; "
+        f"speed-up {fps / ref:,.0f}x"
+    )
     if not args.skip_mesh:
+        geometry = cell.spec.geometry.model_copy(update={"robot": "mesh"})
         mesh_cell = dataclasses.replace(
-            cell, spec=cell.spec.model_copy(update={"geometry": cell.spec.geometry.model_copy(update={"robot": "mesh"})})
+            cell, spec=cell.spec.model_copy(update={"geometry": geometry})
         )
         mesh_scene = tiled_scene(args.mesh_frames)
         seconds = time_assess(mesh_cell, mesh_scene, repeat=1)
-        print(f"mesh mode: {args.mesh_frames} frames in {seconds:.2f} s = "
-              f"{args.mesh_frames / seconds:,.0f} frames/s (target >= 2,000)")
+        print(
+            f"mesh mode: {args.mesh_frames} frames in {seconds:.2f} s = "
+            f"{args.mesh_frames / seconds:,.0f} frames/s (target >= 2,000)"
+        )
     if not args.skip_memory:
         out = subprocess.run(
             [sys.executable, __file__, "--memory-child", str(args.memory_frames)],
-            capture_output=True, text=True, check=True,
+            capture_output=True,
+            text=True,
+            check=True,
         ).stdout.split()
         peak, before, elapsed = float(out[0]), float(out[1]), float(out[2])
-        print(f"memory: {args.memory_frames} frames: peak RSS {peak:,.0f} MB (scene in memory "
-              f"before assess: {before:,.0f} MB; target <= 1,500 MB); assess took {elapsed:.1f} s")
+        print(
+            f"memory: {args.memory_frames} frames: peak RSS {peak:,.0f} MB (scene in memory "
+            f"before assess: {before:,.0f} MB; target <= 1,500 MB); assess took {elapsed:.1f} s"
+        )
 
 
 if __name__ == "__main__":

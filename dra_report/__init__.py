@@ -30,7 +30,18 @@ _EXPORTS = {
     "Assessment": "dra_report.assessment",
 }
 
-__all__ = ["__version__", *sorted(_EXPORTS)]
+__all__ = [
+    "Assessment",
+    "Cell",
+    "Parameters",
+    "Scene",
+    "__version__",
+    "assess",
+    "derive_parameters",
+    "load_cell",
+    "load_scene",
+    "save_scene",
+]
 
 
 def __getattr__(name: str) -> Any:

@@ -129,10 +129,11 @@ class Assessment:
 def head_yaw_deviation_deg(
     forward: np.ndarray, head_m: np.ndarray, tcp_m: np.ndarray
 ) -> np.ndarray:
-    """PHH: angle (deg, [0, 180]) between the horizontal projections (x-y plane, z up) of the
-    head's forward vector and of the vector from the head to the TCP (METHOD.md section 1).
+    """Head yaw deviation PHH (deg, in [0, 180]), METHOD.md section 1.
 
-    NaN where either projection has no length or an input is NaN.
+    The angle between the horizontal projections (x-y plane, z up) of the head's forward
+    vector and of the vector from the head to the TCP. NaN where either projection has no
+    length or an input is NaN.
     """
     ref = tcp_m[..., :2] - head_m[..., :2]
     fwd = forward[..., :2]
@@ -451,7 +452,7 @@ def assess(
     if n_p == 0:  # nobody in the scene: every frame flagged, every indicator unknown
         t = scene.robot.t_s + scene.meta.time_offset_s.robot
 
-    timeline, frame_person = _frame_values(
+    timeline, _ = _frame_values(
         t, per, human_idx, link_idx, quality, persons, body, robot.link_names
     )
     per_person = _per_person_table(t, per, persons) if n_p > 1 else None

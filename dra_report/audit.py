@@ -8,6 +8,7 @@ relative to the working folder where possible.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib.metadata
 import platform
@@ -59,10 +60,8 @@ def display_name(path: Path) -> str:
             return "package://" + path.relative_to(root.resolve()).as_posix()
     roots = [PACKAGE_DIR, PACKAGE_DIR.parent / "templates", PACKAGE_DIR.parent / "hazard_catalog"]
     for name in ("templates", "hazard_catalog"):
-        try:
+        with contextlib.suppress(FileNotFoundError):
             roots.append(data_dir(name))
-        except FileNotFoundError:
-            pass
     for root in roots:
         root = root.resolve()
         if path.is_relative_to(root):
@@ -80,8 +79,9 @@ def file_records(role: str, paths: Iterable[Path]) -> list[FileRecord]:
     for p in paths:
         path = Path(p)
         if path.is_file() and path.resolve() not in seen:
-            seen[path.resolve()] = FileRecord(role, display_name(path), path.stat().st_size,
-                                              sha256_file(path))
+            seen[path.resolve()] = FileRecord(
+                role, display_name(path), path.stat().st_size, sha256_file(path)
+            )
     return sorted(seen.values(), key=lambda r: r.name)
 
 
@@ -95,8 +95,10 @@ def _robot_files(cell: Cell) -> tuple[list[Path], list[Path]]:
 
 
 def input_files(cell: Cell, assessments: Sequence[Assessment]) -> list[FileRecord]:
-    """Every input file of a run: cell, URDF, collision meshes, skeletons, scenes, catalog and
-    templates."""
+    """Every input file of a run.
+
+    The cell, URDF, collision meshes, skeletons, scene files, catalog and templates.
+    """
     urdf, meshes = _robot_files(cell)
     records = file_records("cell", [cell.path])
     records += file_records("URDF", urdf)
@@ -115,8 +117,19 @@ def input_files(cell: Cell, assessments: Sequence[Assessment]) -> list[FileRecor
 def software_versions() -> dict[str, str]:
     """Versions of dra_report, Python and the libraries behind the numbers and the report."""
     versions = {"dra_report": __version__, "Python": platform.python_version()}
-    for dist in ("numpy", "pandas", "pin", "coal", "example-robot-data", "pydantic", "PyYAML",
-                 "Jinja2", "matplotlib", "weasyprint", "pyarrow"):
+    for dist in (
+        "numpy",
+        "pandas",
+        "pin",
+        "coal",
+        "example-robot-data",
+        "pydantic",
+        "PyYAML",
+        "Jinja2",
+        "matplotlib",
+        "weasyprint",
+        "pyarrow",
+    ):
         try:
             versions[dist] = importlib.metadata.version(dist)
         except importlib.metadata.PackageNotFoundError:

@@ -162,7 +162,9 @@ def _report_meta(args: argparse.Namespace) -> Any:
     )
 
 
-def _assess_and_write(args: argparse.Namespace, cell_path: Path, scene_paths: Sequence[Path]) -> int:
+def _assess_and_write(
+    args: argparse.Namespace, cell_path: Path, scene_paths: Sequence[Path]
+) -> int:
     """Assess every scene, write timelines, exceedances and the report into ``args.out``."""
     from dra_report.assessment import assess
     from dra_report.cell import load_cell
@@ -182,19 +184,27 @@ def _assess_and_write(args: argparse.Namespace, cell_path: Path, scene_paths: Se
         result = assess(cell, scene, parameters=params, progress=_Progress(name))
         write_assessment(result, out / name)
         results.append(result)
-        print(format_summary(name, result.summary(), result.coverage["any"], len(result.exceedances)))
+        print(
+            format_summary(name, result.summary(), result.coverage["any"], len(result.exceedances))
+        )
     if not args.no_report:
         from dra_report.report import write_report
 
-        rendered = write_report(out, cell, params, results, meta=_report_meta(args), pdf=not args.no_pdf)
-        print(f"report: {rendered.html_path}" + (f", {rendered.pdf_path}" if rendered.pdf_path else ""))
+        rendered = write_report(
+            out, cell, params, results, meta=_report_meta(args), pdf=not args.no_pdf
+        )
+        print(
+            f"report: {rendered.html_path}"
+            + (f", {rendered.pdf_path}" if rendered.pdf_path else "")
+        )
     print(f"results written to {out}")
     return EXIT_OK
 
 
 def _add_output_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--force", action="store_true",
-                   help="replace the content of an existing output folder")
+    p.add_argument(
+        "--force", action="store_true", help="replace the content of an existing output folder"
+    )
     p.add_argument("--no-pdf", action="store_true", help="write report.html only")
     p.add_argument("--no-report", action="store_true", help="write the tables only, no report")
     g = p.add_argument_group("report metadata (default: the cell file's cell: section)")
@@ -237,20 +247,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(handler=cmd_derive)
 
-    p = sub.add_parser("assess", help="assess recorded scenes and write timelines and exceedances",
-                       description="Run scenes through the hazard indicators of a cell and write, "
-                       "per scene, the timeline, the exceedances and a summary (CSV and Parquet).")
+    p = sub.add_parser(
+        "assess",
+        help="assess recorded scenes and write timelines and exceedances",
+        description="Run scenes through the hazard indicators of a cell and write, "
+        "per scene, the timeline, the exceedances and a summary (CSV and Parquet).",
+    )
     p.add_argument("cell", type=Path, metavar="CELL", help="cell YAML file")
     p.add_argument("scenes", type=Path, nargs="+", metavar="SCENE", help="scene folder(s)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     _add_output_options(p)
     p.set_defaults(handler=cmd_assess)
 
-    p = sub.add_parser("demo", help="assess the shipped example cell on the six example scenes",
-                       description="Assess the shipped UR10 example cell on the six shipped "
-                       "example scenes and write the results to DIR.")
-    p.add_argument("--out", type=Path, default=Path("dra-report-demo"), metavar="DIR",
-                   help="output folder (default: %(default)s)")
+    p = sub.add_parser(
+        "demo",
+        help="assess the shipped example cell on the six example scenes",
+        description="Assess the shipped UR10 example cell on the six shipped "
+        "example scenes and write the results to DIR.",
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("dra-report-demo"),
+        metavar="DIR",
+        help="output folder (default: %(default)s)",
+    )
     _add_output_options(p)
     p.set_defaults(handler=cmd_demo)
 

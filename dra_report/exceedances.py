@@ -37,8 +37,9 @@ COLUMNS = (
 
 
 def frame_end_times(t_s: NDArray[np.float64]) -> NDArray[np.float64]:
-    """End of the interval each frame stands for: the next frame's time, and for the last
-    frame its time plus the median sample interval.
+    """End of the interval each frame stands for (s).
+
+    The next frame's time; for the last frame its time plus the median sample interval.
     """
     t_s = np.asarray(t_s, dtype=np.float64)
     if t_s.size == 0:
@@ -101,7 +102,12 @@ def find_exceedances(
     }
     labels = {
         col: timeline[col].astype(object).to_numpy()
-        for col in ("closest_body_part", "closest_link", "person", *(f"person_{i}" for i in indicators))
+        for col in (
+            "closest_body_part",
+            "closest_link",
+            "person",
+            *(f"person_{i}" for i in indicators),
+        )
         if col in timeline
     }
     rows = []

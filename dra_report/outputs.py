@@ -33,8 +33,13 @@ def prepare_output_dir(path: Path, *, force: bool) -> Path:
         if not force:
             raise InputError(
                 path,
-                [Problem("--out", "folder exists and is not empty; choose another folder or "
-                         "pass --force to replace its content")],
+                [
+                    Problem(
+                        "--out",
+                        "folder exists and is not empty; choose another folder or "
+                        "pass --force to replace its content",
+                    )
+                ],
             )
         shutil.rmtree(path)
     path.mkdir(parents=True, exist_ok=True)

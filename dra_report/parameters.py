@@ -237,8 +237,8 @@ def derive_parameters(cell: Cell) -> Parameters:
                 "R",
                 r.value_m,
                 "m",
-                f"R = max_q |p_{spec.robot.tcp_frame}(q) - o_{r.from_joint}(q)|, q within the joint "
-                "limits",
+                f"R = max_q |p_{spec.robot.tcp_frame}(q) - o_{r.from_joint}(q)|, "
+                "q within the joint limits",
                 f"R = {_fmt(r.value_m)} m ({r.method})",
                 (reach_in,),
                 "METHOD.md 3",
@@ -413,7 +413,8 @@ def derive_parameters(cell: Cell) -> Parameters:
                 c_deg,
                 "deg",
                 "c = PHH_sat / sqrt(ln(1/epsilon_PHH)), so that r_PHH(PHH_sat) = 1 - epsilon_PHH",
-                f"c = {_fmt(sat_in.value)} deg / sqrt(ln(1/{_fmt(eps_p.value)})) = {_fmt(c_deg)} deg",
+                f"c = {_fmt(sat_in.value)} deg / sqrt(ln(1/{_fmt(eps_p.value)})) = "
+                f"{_fmt(c_deg)} deg",
                 (sat_in, eps_p),
                 "paper Eq. 9 solved at PHH_sat; METHOD.md 3",
             )

@@ -92,7 +92,7 @@ def fmt_number(value: Any, digits: int = 3) -> str:
     x = float(value)
     if math.isnan(x):
         return "-"
-    return f"{x:.{digits}g}" if abs(x) < 10 ** digits else f"{x:.0f}"
+    return f"{x:.{digits}g}" if abs(x) < 10**digits else f"{x:.0f}"
 
 
 def fmt_fixed(value: Any, decimals: int = 2) -> str:
@@ -131,32 +131,89 @@ def _limits_rows(cell: Cell, params: Parameters) -> list[dict[str, Any]]:
     robot = cell.robot
     src = "cell file"
     rows = [
-        {"item": "Robot model (URDF)", "value": display_name(cell.urdf_path), "unit": "",
-         "source": f"{src}: robot.urdf"},
-        {"item": "Moving joints", "value": ", ".join(robot.joint_names), "unit": "",
-         "source": "URDF"},
-        {"item": "Base frame (scene frame)", "value": robot.base_frame, "unit": "",
-         "source": f"{src}: robot.base_frame"},
-        {"item": "TCP frame", "value": robot.tcp_frame, "unit": "", "source": f"{src}: robot.tcp_frame"},
-        {"item": "Stopping time T_stop", "value": fmt_number(spec.robot.stopping_time_s), "unit": "s",
-         "source": f"{src}: robot.stopping_time_s"},
-        {"item": "Payload", "value": fmt_number(spec.robot.payload_kg), "unit": "kg",
-         "source": f"{src}: robot.payload_kg" if cell.user_set("robot.payload_kg") else "default"},
+        {
+            "item": "Robot model (URDF)",
+            "value": display_name(cell.urdf_path),
+            "unit": "",
+            "source": f"{src}: robot.urdf",
+        },
+        {
+            "item": "Moving joints",
+            "value": ", ".join(robot.joint_names),
+            "unit": "",
+            "source": "URDF",
+        },
+        {
+            "item": "Base frame (scene frame)",
+            "value": robot.base_frame,
+            "unit": "",
+            "source": f"{src}: robot.base_frame",
+        },
+        {
+            "item": "TCP frame",
+            "value": robot.tcp_frame,
+            "unit": "",
+            "source": f"{src}: robot.tcp_frame",
+        },
+        {
+            "item": "Stopping time T_stop",
+            "value": fmt_number(spec.robot.stopping_time_s),
+            "unit": "s",
+            "source": f"{src}: robot.stopping_time_s",
+        },
+        {
+            "item": "Payload",
+            "value": fmt_number(spec.robot.payload_kg),
+            "unit": "kg",
+            "source": f"{src}: robot.payload_kg"
+            if cell.user_set("robot.payload_kg")
+            else "default",
+        },
     ]
     if spec.robot.reaction_time_s is not None:
-        rows.append({"item": "Reaction time T_r", "value": fmt_number(spec.robot.reaction_time_s),
-                     "unit": "s", "source": f"{src}: robot.reaction_time_s"})
+        rows.append(
+            {
+                "item": "Reaction time T_r",
+                "value": fmt_number(spec.robot.reaction_time_s),
+                "unit": "s",
+                "source": f"{src}: robot.reaction_time_s",
+            }
+        )
     reach = params.derivation("reach_m")
-    rows.append({"item": "Reach R", "value": fmt_number(params.reach_m, 4), "unit": "m",
-                 "source": f"{reach.inputs[0].source}: {reach.inputs[0].detail}"})
+    rows.append(
+        {
+            "item": "Reach R",
+            "value": fmt_number(params.reach_m, 4),
+            "unit": "m",
+            "source": f"{reach.inputs[0].source}: {reach.inputs[0].detail}",
+        }
+    )
     for name in ("v_min_mps", "v_max_mps"):
         d = params.derivation(name)
-        rows.append({"item": f"Speed limit {d.symbol}", "value": fmt_number(d.value), "unit": "m/s",
-                     "source": f"{d.inputs[0].source}: {d.inputs[0].detail}"})
-    rows.append({"item": "Joint velocity limits", "value": ", ".join(
-        fmt_number(v) for v in robot.velocity_limits_rad_s), "unit": "rad/s", "source": "URDF"})
-    rows.append({"item": "Robot surface model", "value": spec.geometry.robot, "unit": "",
-                 "source": f"{src}: geometry.robot" if cell.user_set("geometry.robot") else "default"})
+        rows.append(
+            {
+                "item": f"Speed limit {d.symbol}",
+                "value": fmt_number(d.value),
+                "unit": "m/s",
+                "source": f"{d.inputs[0].source}: {d.inputs[0].detail}",
+            }
+        )
+    rows.append(
+        {
+            "item": "Joint velocity limits",
+            "value": ", ".join(fmt_number(v) for v in robot.velocity_limits_rad_s),
+            "unit": "rad/s",
+            "source": "URDF",
+        }
+    )
+    rows.append(
+        {
+            "item": "Robot surface model",
+            "value": spec.geometry.robot,
+            "unit": "",
+            "source": f"{src}: geometry.robot" if cell.user_set("geometry.robot") else "default",
+        }
+    )
     return rows
 
 
@@ -179,14 +236,26 @@ def _exceedance_rows(assessments: Sequence[Assessment], catalog: Any) -> list[di
         mapped = map_exceedances(a.exceedances, _region_of_parts(a), catalog=catalog)
         region = _region_of_parts(a)
         for r in mapped.itertuples():
-            rows.append({
-                "scene": a.scene.meta.name, "indicator": r.indicator, "level": r.level,
-                "threshold": r.threshold, "start_s": r.start_s, "end_s": r.end_s,
-                "duration_s": r.duration_s, "peak": r.peak, "peak_t": r.peak_t,
-                "person": r.person, "body_part": r.body_part,
-                "region": region.get(str(r.body_part), "") if isinstance(r.body_part, str) else "",
-                "link": r.link, "hazards": r.hazards.split(";") if r.hazards else [],
-            })
+            rows.append(
+                {
+                    "scene": a.scene.meta.name,
+                    "indicator": r.indicator,
+                    "level": r.level,
+                    "threshold": r.threshold,
+                    "start_s": r.start_s,
+                    "end_s": r.end_s,
+                    "duration_s": r.duration_s,
+                    "peak": r.peak,
+                    "peak_t": r.peak_t,
+                    "person": r.person,
+                    "body_part": r.body_part,
+                    "region": region.get(str(r.body_part), "")
+                    if isinstance(r.body_part, str)
+                    else "",
+                    "link": r.link,
+                    "hazards": r.hazards.split(";") if r.hazards else [],
+                }
+            )
     return rows
 
 
@@ -196,24 +265,38 @@ def _scene_context(a: Assessment, figures: list[Any]) -> dict[str, Any]:
     duration = float(t[-1] - t[0]) if len(t) > 1 else 0.0
     quality = tl["data_quality"].astype(str).value_counts()
     ex = a.exceedances
-    counts = {
-        (ind, lvl): int(((ex.indicator == ind) & (ex.level == lvl)).sum()) for ind in INDICATOR_TITLES
-        for lvl in ("warning", "critical")
-    } if not ex.empty else {}
+    counts = (
+        {
+            (ind, lvl): int(((ex.indicator == ind) & (ex.level == lvl)).sum())
+            for ind in INDICATOR_TITLES
+            for lvl in ("warning", "critical")
+        }
+        if not ex.empty
+        else {}
+    )
     summary = [
-        {**row, "title": INDICATOR_TITLES[row["indicator"]],
-         "n_warning": counts.get((row["indicator"], "warning"), 0),
-         "n_critical": counts.get((row["indicator"], "critical"), 0)}
+        {
+            **row,
+            "title": INDICATOR_TITLES[row["indicator"]],
+            "n_warning": counts.get((row["indicator"], "warning"), 0),
+            "n_critical": counts.get((row["indicator"], "critical"), 0),
+        }
         for row in a.summary().to_dict("records")
     ]
     peak_i = int(np.nanargmax(tl["r_total"].to_numpy())) if tl["r_total"].notna().any() else None
     peak = None
     if peak_i is not None:
         row = tl.iloc[peak_i]
-        peak = {"t": row["t"], "r_total": row["r_total"], "person": row["person"],
-                "body_part": row["closest_body_part"], "link": row["closest_link"],
-                "distance_m": row["distance_m"], "speed_mps": row["speed_mps"],
-                "phh_deg": row["phh_deg"]}
+        peak = {
+            "t": row["t"],
+            "r_total": row["r_total"],
+            "person": row["person"],
+            "body_part": row["closest_body_part"],
+            "link": row["closest_link"],
+            "distance_m": row["distance_m"],
+            "speed_mps": row["speed_mps"],
+            "phh_deg": row["phh_deg"],
+        }
     return {
         "name": a.scene.meta.name,
         "anchor": f"scene-{a.scene.meta.name}",
@@ -230,8 +313,13 @@ def _scene_context(a: Assessment, figures: list[Any]) -> dict[str, Any]:
         "peak": peak,
         "quality": [{"flag": k, "frames": int(v)} for k, v in quality.items() if k != "ok"],
         "gaps": [
-            {"person": g.person, "keypoint": g.keypoint or "head orientation",
-             "start_s": g.start_s, "end_s": g.end_s, "duration_s": g.end_s - g.start_s}
+            {
+                "person": g.person,
+                "keypoint": g.keypoint or "head orientation",
+                "start_s": g.start_s,
+                "end_s": g.end_s,
+                "duration_s": g.end_s - g.start_s,
+            }
             for g in a.gaps
         ],
         "warnings": [str(w) for w in a.scene.warnings],
@@ -247,13 +335,19 @@ def _hazard_rows(catalog: Any, exceedances: list[dict[str, Any]]) -> list[dict[s
     rows = []
     for h in catalog.hazards:
         group = catalog.group(h.iso12100_group)
-        rows.append({
-            "id": h.id, "title": h.title, "description": h.description,
-            "group": f"{group.number} {group.name}", "indicators": list(h.indicators),
-            "regions": list(h.body_regions), "references": list(h.references),
-            "consequences": list(getattr(h, "consequences", ()) or ()),
-            "evidence": evidenced.get(h.id, 0),
-        })
+        rows.append(
+            {
+                "id": h.id,
+                "title": h.title,
+                "description": h.description,
+                "group": f"{group.number} {group.name}",
+                "indicators": list(h.indicators),
+                "regions": list(h.body_regions),
+                "references": list(h.references),
+                "consequences": list(getattr(h, "consequences", ()) or ()),
+                "evidence": evidenced.get(h.id, 0),
+            }
+        )
     return rows
 
 
@@ -299,7 +393,9 @@ def build_context(
         "method_figures": method_figures,
         "hazards": _hazard_rows(catalog, exceedances),
         "references": catalog.references,
-        "scenes": [_scene_context(a, scene_figures.get(a.scene.meta.name, [])) for a in assessments],
+        "scenes": [
+            _scene_context(a, scene_figures.get(a.scene.meta.name, [])) for a in assessments
+        ],
         "comparisons": comparisons,
         "exceedances": exceedances,
         "inputs": input_files(cell, assessments),
@@ -330,7 +426,7 @@ def safe_url_fetcher(url: str, timeout: int = 10, ssl_context: Any = None) -> di
     if url.startswith("data:"):
         return dict(weasyprint.default_url_fetcher(url, timeout=timeout))
     if url.startswith("file://"):
-        path = Path(url[len("file://"):]).resolve()
+        path = Path(url[len("file://") :]).resolve()
         allowed = [PACKAGE_DIR.resolve(), data_dir("templates").resolve()]
         if any(path.is_relative_to(root) for root in allowed) and path.is_file():
             return {"string": path.read_bytes(), "mime_type": None, "filename": path.name}
@@ -358,8 +454,11 @@ def comparison_pairs(assessments: Sequence[Assessment]) -> list[tuple[str, Asses
         m = a.scene.meta
         if m.condition in ("dangerous", "non_dangerous"):
             by.setdefault(m.scenario, {}).setdefault(m.condition, a)
-    return [(s, c["dangerous"], c["non_dangerous"]) for s, c in by.items()
-            if "dangerous" in c and "non_dangerous" in c]
+    return [
+        (s, c["dangerous"], c["non_dangerous"])
+        for s, c in by.items()
+        if "dangerous" in c and "non_dangerous" in c
+    ]
 
 
 def write_report(
@@ -383,16 +482,27 @@ def write_report(
     method_figs = plots.method_figures(params, cell.spec.thresholds)
     scene_figs = {a.scene.meta.name: plots.scene_figures(a) for a in assessments}
     comparisons = [
-        {"scenario": scenario, "dangerous": d.scene.meta.name, "safe": s.scene.meta.name,
-         "figures": plots.comparison_figures(d, s)}
+        {
+            "scenario": scenario,
+            "dangerous": d.scene.meta.name,
+            "safe": s.scene.meta.name,
+            "figures": plots.comparison_figures(d, s),
+        }
         for scenario, d, s in comparison_pairs(assessments)
     ]
     plotting = time.perf_counter() - start
     if progress:
         progress(f"figures drawn in {plotting:.1f} s")
     start = time.perf_counter()
-    context = build_context(cell, params, assessments, meta=meta, method_figures=method_figs,
-                            scene_figures=scene_figs, comparisons=comparisons)
+    context = build_context(
+        cell,
+        params,
+        assessments,
+        meta=meta,
+        method_figures=method_figs,
+        scene_figures=scene_figs,
+        comparisons=comparisons,
+    )
     html = render_html(context)
     html_path = out_dir / "report.html"
     html_path.write_text(html, encoding="utf-8")

@@ -35,7 +35,9 @@ def example_cell() -> Path:
 def example_scenes() -> list[Path]:
     """The shipped example scene folders, sorted by name."""
     root = data_dir("examples") / "scenes"
-    return sorted(p for p in root.iterdir() if (p / "scene.yaml").is_file()) if root.is_dir() else []
+    if not root.is_dir():
+        return []
+    return sorted(p for p in root.iterdir() if (p / "scene.yaml").is_file())
 
 
 def skeletons_dir() -> Path:

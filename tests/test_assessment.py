@@ -80,12 +80,16 @@ def test_joint_velocities_from_central_differences(write_cell, robot):
     np.testing.assert_allclose(tl.speed_mps, OMEGA * np.linalg.norm(tcp_xy(robot)), rtol=1e-9)
 
 
-@pytest.mark.parametrize(("facing", "expected_deg", "expected_r"), [("towards", 0.0, 0.0), ("away", 180.0, 1.0)])
+@pytest.mark.parametrize(
+    ("facing", "expected_deg", "expected_r"), [("towards", 0.0, 0.0), ("away", 180.0, 1.0)]
+)
 def test_head_towards_and_away_from_tcp(example_cell, robot, facing, expected_deg, expected_r):
     t, q = still(robot)
     pos = (-0.8, 0.9)
     yaw = yaw_towards(pos, tcp_xy(robot)) + (0.0 if facing == "towards" else math.pi)
-    tl = assess(example_cell, make_scene(t, q, robot.joint_names, {"1": standing(*pos, yaw, FLOOR_Z)})).timeline
+    tl = assess(
+        example_cell, make_scene(t, q, robot.joint_names, {"1": standing(*pos, yaw, FLOOR_Z)})
+    ).timeline
     np.testing.assert_allclose(tl.phh_deg, expected_deg, atol=1e-6)
     np.testing.assert_allclose(tl.r_phh, expected_r, atol=1e-9)
 
@@ -102,7 +106,9 @@ def test_robot_moving_at_and_away_from_person(example_cell, robot, omega, sign):
     _, tcp3 = robot.tcp_pose(np.zeros(6))
     pos = tcp + 0.6 * tangent
     person = standing(*pos, yaw_towards(pos, tcp), z=float(tcp3[0, 2]) - 0.95)  # hips at TCP height
-    tl = assess(example_cell, make_scene(t, q, robot.joint_names, {"1": person}, qd_rad_s=qd)).timeline
+    tl = assess(
+        example_cell, make_scene(t, q, robot.joint_names, {"1": person}, qd_rad_s=qd)
+    ).timeline
     assert (sign * tl.cos_theta > 0.9).all(), tl.cos_theta.describe()
 
 
@@ -120,7 +126,9 @@ def test_frame_value_is_maximum_over_persons(example_cell, robot):
     assert (tl.person_distance == "near").all() and (tl.person_phh == "near").all()
     near = pp[pp.person == "near"].reset_index(drop=True)
     np.testing.assert_allclose(tl.r_distance, near.r_distance)
-    np.testing.assert_allclose(tl.distance_m, np.minimum(near.distance_m, pp[pp.person == "far"].distance_m.to_numpy()))
+    np.testing.assert_allclose(
+        tl.distance_m, np.minimum(near.distance_m, pp[pp.person == "far"].distance_m.to_numpy())
+    )
 
 
 def test_missing_head_keypoints_are_worst_case_and_flagged(example_cell, robot):
@@ -146,7 +154,9 @@ def test_missing_head_ignored_when_cell_says_so(write_cell, robot):
 
 def test_closest_body_part_and_link_reported(example_cell, robot):
     t, q = still(robot)
-    tl = assess(example_cell, make_scene(t, q, robot.joint_names, {"1": standing(-0.8, 0.9, 0.0, FLOOR_Z)})).timeline
+    tl = assess(
+        example_cell, make_scene(t, q, robot.joint_names, {"1": standing(-0.8, 0.9, 0.0, FLOOR_Z)})
+    ).timeline
     assert tl.closest_body_part.notna().all() and tl.closest_link.notna().all()
     assert tl.closest_region.notna().all()
 
@@ -155,7 +165,9 @@ def test_exceedances_carry_attribution(example_cell, robot):
     t, q = still(robot)
     tcp = tcp_xy(robot)
     pos = tcp + np.array([0.3, 0.3])
-    a = assess(example_cell, make_scene(t, q, robot.joint_names, {"7": standing(*pos, 0.0, FLOOR_Z)}))
+    a = assess(
+        example_cell, make_scene(t, q, robot.joint_names, {"7": standing(*pos, 0.0, FLOOR_Z)})
+    )
     ex = a.exceedances
     crit = ex[(ex.indicator == "distance") & (ex.level == "critical")]
     assert len(crit) == 1
@@ -175,7 +187,9 @@ def test_head_yaw_deviation_unit():
 def test_mesh_mode_distance_not_below_capsule_mode(write_cell, example_cell, robot):
     cell = load_cell(write_cell({"geometry": {"robot": "mesh"}}))
     t, q, qd = rotating(robot, seconds=0.4)
-    scene = make_scene(t, q, robot.joint_names, {"1": standing(-0.8, 0.9, 0.0, FLOOR_Z)}, qd_rad_s=qd)
+    scene = make_scene(
+        t, q, robot.joint_names, {"1": standing(-0.8, 0.9, 0.0, FLOOR_Z)}, qd_rad_s=qd
+    )
     mesh = assess(cell, scene).timeline
     caps = assess(example_cell, scene).timeline
     assert (mesh.distance_m >= caps.distance_m - 1e-9).all()

@@ -25,7 +25,7 @@ def test_validate_lists_every_problem(capsys, write_cell):
     path = write_cell(
         {"robot": {"stopping_time_s": -0.1, "tcp_frame": "tool1"}, "limits": {"v_max_mps": 0}}
     )
-    code, out, err = run(capsys, "validate", path)
+    code, _, err = run(capsys, "validate", path)
     assert code == 2
     assert "3 problems" in err
     assert "robot.stopping_time_s: must be > 0, got -0.1" in err

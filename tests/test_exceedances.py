@@ -28,7 +28,8 @@ def timeline(r_total):
 
 
 def test_frame_end_times():
-    np.testing.assert_allclose(frame_end_times(np.array([0.0, 0.1, 0.3])), [0.1, 0.3, 0.45])  # last: + median interval
+    # the last frame lasts the median interval
+    np.testing.assert_allclose(frame_end_times(np.array([0.0, 0.1, 0.3])), [0.1, 0.3, 0.45])
 
 
 def test_single_frame_run_kept_and_lasts_one_interval():

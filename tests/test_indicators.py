@@ -1,5 +1,6 @@
 """The paper's indicator functions at hand-computed points, and their properties."""
 
+import itertools
 import math
 
 import numpy as np
@@ -61,7 +62,7 @@ class TestDistance:
     def test_paper_figure_1_steeper_with_larger_alpha(self):
         d = np.linspace(0.01, 1.0, 50)
         curves = [distance_hazard(d, d_min=0.0, d_reach=10.0, alpha=a) for a in (1, 3, 5, 10)]
-        for flat, steep in zip(curves, curves[1:], strict=False):
+        for flat, steep in itertools.pairwise(curves):
             assert np.all(steep < flat)
 
 
@@ -136,7 +137,7 @@ class TestPhh:
     def test_paper_figure_3_larger_c_is_flatter(self):
         a = np.linspace(1, 89, 40)
         curves = [phh_hazard(a, c_deg=c) for c in (20, 40, 60)]
-        for steep, flat in zip(curves, curves[1:], strict=False):
+        for steep, flat in itertools.pairwise(curves):
             assert np.all(flat < steep)
 
 

@@ -38,7 +38,9 @@ def short_assessment(cell):
     qd[:, 0] = 0.6
     tcp = robot.tcp_pose(np.zeros(6))[1][0]
     person = standing(tcp[0] + 0.4, tcp[1] + 0.4, 0.0, z=-0.9)
-    return assess(cell, make_scene(t, q, robot.joint_names, {"1": person}, qd_rad_s=qd, name="short"))
+    return assess(
+        cell, make_scene(t, q, robot.joint_names, {"1": person}, qd_rad_s=qd, name="short")
+    )
 
 
 @pytest.fixture(scope="module")
@@ -49,27 +51,33 @@ def short(example_cell):
 def context_for(cell, assessments, **meta):
     params = derive_parameters(cell)
     return build_context(
-        cell, params, assessments, meta=ReportMeta(**meta), method_figures=[], scene_figures={},
+        cell,
+        params,
+        assessments,
+        meta=ReportMeta(**meta),
+        method_figures=[],
+        scene_figures={},
         comparisons=[],
     )
 
 
 def test_template_renders_sections_in_order(example_cell, short):
     html = render_html(context_for(example_cell, [short], date="2026-01-02"))
-    positions = [html.find(f"</a>") for _ in HEADINGS]
     heads = [m.group(1) for m in re.finditer(r"<h2[^>]*>\d+ ([^<]+)</h2>", html)]
     assert heads == HEADINGS
     assert "DRA-CELL-UR10-A-R1" in html and "2026-01-02" in html
     assert "d_min = v_ref * T_stop, v_ref = V_max" in html
     assert "verified" in html.lower()
-    assert positions  # the table of contents is there
+    assert '<nav class="toc">' in html
     assert 'href="#scene-short"' in html
 
 
 def test_exceedances_listed_with_catalog_hazards(example_cell, short):
     ctx = context_for(example_cell, [short])
     assert len(ctx["exceedances"]) == len(short.exceedances) > 0
-    crit = [e for e in ctx["exceedances"] if e["indicator"] == "distance" and e["level"] == "critical"]
+    crit = [
+        e for e in ctx["exceedances"] if e["indicator"] == "distance" and e["level"] == "critical"
+    ]
     assert crit and all(e["hazards"] for e in crit)
     html = render_html(ctx)
     for hazard in crit[0]["hazards"]:
@@ -79,7 +87,12 @@ def test_exceedances_listed_with_catalog_hazards(example_cell, short):
 def test_strings_from_cell_are_escaped_and_nothing_is_fetched(write_cell, monkeypatch, tmp_path):
     cell = load_cell(
         write_cell(
-            {"cell": {"name": "<script>alert(1)</script>", "description": '<img src="http://example.invalid/x.png">'}}
+            {
+                "cell": {
+                    "name": "<script>alert(1)</script>",
+                    "description": '<img src="http://example.invalid/x.png">',
+                }
+            }
         )
     )
     a = short_assessment(cell)
@@ -123,7 +136,9 @@ def handover_report(tmp_path_factory, example_cell):
         for name in ("handover_dangerous", "handover_non_dangerous")
     ]
     out = tmp_path_factory.mktemp("report")
-    rendered = write_report(out, example_cell, params, assessments, meta=ReportMeta(date="2026-01-02"))
+    rendered = write_report(
+        out, example_cell, params, assessments, meta=ReportMeta(date="2026-01-02")
+    )
     return rendered, assessments, params
 
 

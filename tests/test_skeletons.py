@@ -191,7 +191,10 @@ def test_unknown_key_in_quaternion_rule(tmp_path):
     with pytest.raises(SkeletonError) as info:
         load_skeleton(_write(tmp_path, data))
     text = str(info.value)
-    assert "head.forward.forward_axes: unknown key 'forward_axes' (did you mean 'forward_axis'?)" in text
+    expected = (
+        "head.forward.forward_axes: unknown key 'forward_axes' (did you mean 'forward_axis'?)"
+    )
+    assert expected in text
     assert "head.forward.forward_axis: required key is missing" in text
 
 

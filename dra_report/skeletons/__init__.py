@@ -112,9 +112,6 @@ class _SkeletonFile(BaseModel):
     head: _HeadFile
 
 
-
-
-
 # --------------------------------------------------------------------------- the model
 
 
