@@ -69,3 +69,72 @@ def test_console_script_help_and_version():
         )
         assert proc.returncode == 0, proc.stderr
         assert proc.stdout.strip()
+
+
+def example_scene(name="handover_non_dangerous"):
+    from tests.conftest import EXAMPLE_SCENES
+
+    return EXAMPLE_SCENES / name
+
+
+def test_assess_writes_tables_and_refuses_to_overwrite(capsys, tmp_path):
+    out = tmp_path / "out"
+    code, stdout, err = run(
+        capsys, "assess", EXAMPLE_CELL, example_scene(), "--out", out, "--no-report"
+    )
+    assert code == 0, err
+    folder = out / "handover_non_dangerous"
+    for stem in ("timeline", "exceedances", "summary"):
+        assert (folder / f"{stem}.csv").is_file() and (folder / f"{stem}.parquet").is_file()
+    assert "total" in stdout and "coverage" in stdout
+    marker = out / "mine.txt"
+    marker.write_text("user data")
+    code, _, err = run(capsys, "assess", EXAMPLE_CELL, example_scene(), "--out", out, "--no-report")
+    assert code == 2 and "--force" in err and marker.read_text() == "user data"
+    code, _, _ = run(
+        capsys, "assess", EXAMPLE_CELL, example_scene(), "--out", out, "--no-report", "--force"
+    )
+    assert code == 0 and not marker.exists()
+
+
+def test_assess_bad_scene_is_exit_2_and_writes_nothing(capsys, tmp_path):
+    bad = tmp_path / "bad_scene"
+    bad.mkdir()
+    out = tmp_path / "out"
+    code, _, err = run(capsys, "assess", EXAMPLE_CELL, bad, "--out", out)
+    assert code == 2 and "scene.yaml" in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_assess_bad_date(capsys, tmp_path):
+    code, _, err = run(
+        capsys,
+        "assess",
+        EXAMPLE_CELL,
+        example_scene(),
+        "--out",
+        tmp_path / "o",
+        "--date",
+        "13/12/2026",
+    )
+    assert code == 2 and "--date" in err
+
+
+def test_timeline_files_are_deterministic(capsys, tmp_path):
+    for name in ("a", "b"):
+        assert (
+            run(
+                capsys,
+                "assess",
+                EXAMPLE_CELL,
+                example_scene(),
+                "--out",
+                tmp_path / name,
+                "--no-report",
+            )[0]
+            == 0
+        )
+    for stem in ("timeline.csv", "exceedances.csv", "timeline.parquet"):
+        a = (tmp_path / "a" / "handover_non_dangerous" / stem).read_bytes()
+        b = (tmp_path / "b" / "handover_non_dangerous" / stem).read_bytes()
+        assert a == b, stem
