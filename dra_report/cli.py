@@ -275,6 +275,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_output_options(p)
     p.set_defaults(handler=cmd_demo)
 
+    from dra_report.importers.cli import register_cli
+
+    register_cli(sub)
+
     return parser
 
 

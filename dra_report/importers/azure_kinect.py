@@ -1,0 +1,349 @@
+"""Azure Kinect Body Tracking SDK offline JSON (the SDK sample's offline processor).
+
+Top level ``joint_names`` (the 32 joints, :data:`~dra_report.importers.rosbag.AZURE_KINECT_JOINTS`
+order), ``bone_list`` and ``frames[]``; each frame has ``timestamp_usec``, ``frame_id``,
+``num_bodies`` and ``bodies[]``; each body ``body_id``, ``joint_positions`` (32 x [x, y, z] in
+millimetres, depth camera frame) and ``joint_orientations`` (32 x [w, x, y, z]).
+
+Positions are converted from millimetres to metres and mapped into the robot base frame with a
+camera-to-base transform (``--transform``, :mod:`dra_report.importers.transform`). Joints are
+matched by the names in ``joint_names`` (``K4ABT_JOINT_`` prefixes and case ignored).
+
+Head orientation (optional, ``head_orientation=True``): the HEAD joint's orientation, rotated
+into the base frame, is written as ``head.csv``. Which axis of the Azure Kinect HEAD joint
+frame points forward (out of the face) is not stated by the SDK documentation beyond its
+joint-axes figure, and the joint frames are not aligned with the anatomical axes; so the
+quaternions are passed on unchanged and a skeleton must declare ``forward_axis`` (the
+``quaternion`` head rule) to use them. The shipped ``azure_kinect_32`` skeleton uses the
+keypoint rule (``NOSE - midpoint(EAR_LEFT, EAR_RIGHT)``) and ignores ``head.csv``.
+
+Time: ``timestamp_usec`` is device time (microseconds since the camera started); ``t = 0``
+at the first frame unless ``time_origin`` says otherwise.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from dra_report.errors import InputError, Problem
+from dra_report.importers.result import (
+    CLOCK_AZURE_KINECT,
+    MILLIMETRE_MEDIAN_LIMIT_M,
+    Dropped,
+    ImportReport,
+    ImportResult,
+    StreamSummary,
+    TopicSummary,
+    check_metres,
+    median_rate_hz,
+    resolve_time_origin,
+)
+from dra_report.importers.rosbag import AZURE_KINECT_JOINTS
+from dra_report.importers.transform import RigidTransform
+
+__all__ = ["read_azure_kinect"]
+
+_PREFIX = "K4ABT_JOINT_"
+
+
+def _joint_map(path: Path, names: Any) -> np.ndarray:
+    """Index of each of the file's joints in the skeleton order."""
+    if names is None:
+        return np.arange(len(AZURE_KINECT_JOINTS))
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise InputError(path, [Problem("joint_names", "must be a list of joint names")])
+    problems = []
+    index = []
+    for i, name in enumerate(names):
+        key = name.strip().upper()
+        key = key[len(_PREFIX) :] if key.startswith(_PREFIX) else key
+        if key not in AZURE_KINECT_JOINTS:
+            problems.append(
+                Problem(
+                    f"joint_names[{i}]",
+                    f"unknown joint '{name}'; Azure Kinect joints: "
+                    + ", ".join(AZURE_KINECT_JOINTS),
+                )
+            )
+        else:
+            index.append(AZURE_KINECT_JOINTS.index(key))
+    if problems:
+        raise InputError(path, problems)
+    return np.asarray(index, dtype=np.int64)
+
+
+def read_azure_kinect(
+    path: str | Path,
+    *,
+    transform: RigidTransform | None,
+    base_frame: str = "base",
+    time_origin: str | float = "first",
+    head_orientation: bool = False,
+) -> ImportResult:
+    """Read an Azure Kinect Body Tracking offline JSON file.
+
+    Args:
+        path: the JSON file.
+        transform: depth camera frame to robot base frame (required unless the positions are
+            wanted in the camera frame: pass :meth:`RigidTransform.identity`).
+        base_frame: the robot base frame name (recorded in the result).
+        time_origin: ``first``, ``keep`` or seconds of device time to subtract.
+        head_orientation: also return the HEAD joint orientations as head quaternions.
+
+    Returns:
+        The people (and optionally head quaternions) and the import report.
+
+    Raises:
+        InputError: missing, truncated or invalid JSON; missing keys; unknown joint names;
+            joint arrays of the wrong shape; positions that are not millimetres.
+    """
+    path = Path(path)
+    source = str(path)
+    if not path.is_file():
+        raise InputError(path, [Problem("", "body tracking file not found")])
+    if transform is None:
+        raise InputError(
+            path,
+            [
+                Problem(
+                    "",
+                    "positions are in the depth camera frame: give the camera-to-robot-"
+                    "base transform with --transform FILE",
+                )
+            ],
+        )
+    try:
+        with path.open("rb") as handle:
+            document = json.load(handle)
+    except json.JSONDecodeError as exc:
+        truncated = exc.pos >= path.stat().st_size - 2
+        hint = " (the file ends early: truncated?)" if truncated else " (corrupted?)"
+        raise InputError(
+            path,
+            [Problem(f"line {exc.lineno}, column {exc.colno}", f"not valid JSON: {exc.msg}{hint}")],
+        ) from None
+    except UnicodeDecodeError as exc:
+        raise InputError(path, [Problem("", f"not a text file ({exc}); corrupted?")]) from None
+    if not isinstance(document, dict) or "frames" not in document:
+        keys = ", ".join(document) if isinstance(document, dict) else type(document).__name__
+        raise InputError(
+            path,
+            [
+                Problem(
+                    "frames",
+                    f"missing; found: {keys}; expected joint_names, bone_list, frames "
+                    "(Body Tracking SDK offline processor output)",
+                )
+            ],
+        )
+    joint_index = _joint_map(path, document.get("joint_names"))
+    n_joints = len(joint_index)
+    frames = document["frames"]
+    if not isinstance(frames, list):
+        raise InputError(path, [Problem("frames", "must be a list of frames")])
+
+    t_us: list[int] = []
+    body_ids: list[int] = []
+    positions: list[Any] = []
+    orientations: list[Any] = []
+    problems: list[Problem] = []
+    frame_times: list[int] = []
+    empty_frames = 0
+    for i, frame in enumerate(frames):
+        where = f"frames[{i}]"
+        if not isinstance(frame, dict) or "timestamp_usec" not in frame or "bodies" not in frame:
+            problems.append(Problem(where, "each frame needs timestamp_usec and bodies"))
+            continue
+        stamp = frame["timestamp_usec"]
+        if not isinstance(stamp, int | float):
+            problems.append(Problem(f"{where}.timestamp_usec", f"'{stamp}' is not a number"))
+            continue
+        frame_times.append(int(stamp))
+        bodies = frame["bodies"] or []
+        if not bodies:
+            empty_frames += 1
+        for j, body in enumerate(bodies):
+            bwhere = f"{where}.bodies[{j}]"
+            try:
+                body_id = int(body["body_id"])
+                jp = body["joint_positions"]
+                jo = body.get("joint_orientations")
+            except (KeyError, TypeError, ValueError):
+                problems.append(Problem(bwhere, "needs body_id and joint_positions"))
+                continue
+            if len(jp) != n_joints or (jo is not None and len(jo) != n_joints):
+                problems.append(
+                    Problem(
+                        bwhere,
+                        f"{len(jp)} joint positions / "
+                        f"{len(jo) if jo is not None else 0} orientations; expected {n_joints}",
+                    )
+                )
+                continue
+            t_us.append(int(stamp))
+            body_ids.append(body_id)
+            positions.append(jp)
+            orientations.append(jo if jo is not None else [[np.nan] * 4] * n_joints)
+        if len(problems) >= 10:
+            break
+    if problems:
+        raise InputError(path, problems)
+    if not body_ids:
+        raise InputError(path, [Problem("frames", f"no body in any of the {len(frames)} frames")])
+    try:
+        xyz_mm = np.asarray(positions, dtype=np.float64)  # (B, J, 3)
+        q = np.asarray(orientations, dtype=np.float64)  # (B, J, 4)
+    except ValueError as exc:
+        raise InputError(
+            path, [Problem("joint_positions", f"not all [x, y, z] numbers: {exc}")]
+        ) from None
+    if xyz_mm.shape[-1:] != (3,) or q.shape[-1:] != (4,):
+        raise InputError(
+            path,
+            [
+                Problem(
+                    "joint_positions",
+                    "each joint position must be [x, y, z] and each orientation [w, x, y, z]",
+                )
+            ],
+        )
+    finite = np.isfinite(xyz_mm).all(axis=-1)
+    if finite.any():
+        median = float(np.median(np.abs(xyz_mm[finite])))
+        if median < MILLIMETRE_MEDIAN_LIMIT_M:
+            raise InputError(
+                path,
+                [
+                    Problem(
+                        "joint_positions",
+                        f"median |x|, |y|, |z| is {median:.4g}: looks like metres; the Body "
+                        "Tracking SDK writes millimetres (convert the file back or check its "
+                        "source)",
+                    )
+                ],
+            )
+    xyz_m = transform.apply(xyz_mm / 1000.0)
+    check_metres(source, "joint_positions", xyz_m)
+
+    times = np.asarray(t_us, dtype=np.int64)
+    ids = np.asarray(body_ids, dtype=np.int64)
+    dropped: list[Dropped] = []
+    order = np.lexsort((ids, times))
+    times, ids, xyz_m, q = times[order], ids[order], xyz_m[order], q[order]
+    same = np.zeros(len(times), dtype=bool)
+    same[1:] = (times[1:] == times[:-1]) & (ids[1:] == ids[:-1])
+    if same.any():
+        dropped.append(
+            Dropped(
+                "frames",
+                int(same.sum()),
+                "bodies",
+                "same timestamp_usec and body_id as another body (first kept)",
+            )
+        )
+        keep = ~same
+        times, ids, xyz_m, q = times[keep], ids[keep], xyz_m[keep], q[keep]
+    missing = ~np.isfinite(xyz_m).all(axis=-1)
+    if missing.any():
+        dropped.append(Dropped("joint_positions", int(missing.sum()), "joints", "NaN or infinite"))
+
+    try:
+        origin_s, origin_note = resolve_time_origin(time_origin, min(frame_times) / 1e6)
+    except ValueError as exc:
+        raise InputError(path, [Problem("--time-origin", str(exc))]) from None
+    origin_us = min(frame_times) if time_origin == "first" else round(origin_s * 1e6)
+    t_s = (times - origin_us) / 1e6
+    n_bodies = len(ids)
+    valid = ~missing.reshape(-1)
+    person = ids.astype(str)
+    human = pd.DataFrame(
+        {
+            "t": np.repeat(t_s, n_joints)[valid],
+            "person": np.repeat(person, n_joints)[valid],
+            "keypoint": pd.Categorical.from_codes(
+                np.tile(joint_index, n_bodies)[valid], categories=list(AZURE_KINECT_JOINTS)
+            ),
+            "x": xyz_m[..., 0].reshape(-1)[valid],
+            "y": xyz_m[..., 1].reshape(-1)[valid],
+            "z": xyz_m[..., 2].reshape(-1)[valid],
+        }
+    )
+    human = human.sort_values(["t", "person"], kind="stable").reset_index(drop=True)
+    head = None
+    notes = [
+        f"clock: Azure Kinect device time; {origin_note}",
+        f"camera to base: {transform.describe()}",
+        "positions converted from millimetres to metres",
+    ]
+    head_index = AZURE_KINECT_JOINTS.index("HEAD")
+    if head_orientation and head_index in joint_index:
+        k = int(np.flatnonzero(joint_index == head_index)[0])
+        qh = transform.rotate_quaternions(q[:, k, :])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            qh = qh / np.linalg.norm(qh, axis=1, keepdims=True)
+        qh = np.where(qh[:, :1] < 0, -qh, qh)
+        ok = np.isfinite(qh).all(axis=1)
+        head = pd.DataFrame(
+            {
+                "t": t_s[ok],
+                "person": person[ok],
+                "qw": qh[ok, 0],
+                "qx": qh[ok, 1],
+                "qy": qh[ok, 2],
+                "qz": qh[ok, 3],
+            }
+        )
+        notes.append(
+            "head.csv from the HEAD joint orientation (Azure Kinect joint frame; which axis is "
+            "forward is not documented; azure_kinect_32 uses the keypoint rule and ignores it)"
+        )
+    unique_t = np.unique(t_s)
+    persons = tuple(str(p) for p in sorted(set(ids.tolist())))
+    fields = ["frames"] + [k for k in ("joint_names", "bone_list") if k in document]
+    topics = [
+        TopicSummary(
+            "frames",
+            "body tracking frames",
+            len(frames),
+            median_rate_hz(np.unique(np.asarray(frame_times)) / 1e6),
+            "human",
+        ),
+        TopicSummary(
+            "bodies", f"{n_joints} joints each, mm, depth camera frame", n_bodies, None, "human"
+        ),
+    ]
+    report = ImportReport(
+        source=source,
+        format="azure-kinect: Body Tracking SDK offline JSON",
+        topics=tuple(topics),
+        streams=(
+            StreamSummary(
+                "human",
+                "frames[].bodies[]",
+                len(unique_t),
+                median_rate_hz(unique_t),
+                float(unique_t[0]),
+                float(unique_t[-1]),
+                "timestamp_usec",
+                persons,
+                f"{n_joints} keypoints; keys: {', '.join(fields)}; "
+                f"{empty_frames} frames without body",
+            ),
+        ),
+        dropped=tuple(dropped),
+        notes=tuple(notes),
+    )
+    return ImportResult(
+        robot=None,
+        human=human,
+        head=head,
+        frame=base_frame,
+        clock=CLOCK_AZURE_KINECT,
+        time_origin_s=origin_us / 1e6,
+        report=report,
+    )
