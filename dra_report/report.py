@@ -419,18 +419,34 @@ class RefusedURL(ValueError):
     """WeasyPrint asked for a resource outside data URIs and dra_report's own files."""
 
 
-def safe_url_fetcher(url: str, timeout: int = 10, ssl_context: Any = None) -> dict[str, Any]:
-    """WeasyPrint URL fetcher: data URIs and dra_report's own files only, never the network."""
-    import weasyprint
+def check_url(url: str) -> None:
+    """Allow data URIs and files inside dra_report's own folders; refuse everything else.
 
+    Raises:
+        RefusedURL: any other URL (network, other files).
+    """
     if url.startswith("data:"):
-        return dict(weasyprint.default_url_fetcher(url, timeout=timeout))
+        return
     if url.startswith("file://"):
-        path = Path(url[len("file://") :]).resolve()
+        from urllib.parse import unquote, urlparse
+
+        path = Path(unquote(urlparse(url).path)).resolve()
         allowed = [PACKAGE_DIR.resolve(), data_dir("templates").resolve()]
         if any(path.is_relative_to(root) for root in allowed) and path.is_file():
-            return {"string": path.read_bytes(), "mime_type": None, "filename": path.name}
+            return
     raise RefusedURL(f"dra_report refuses to fetch {url[:80]!r}: reports never reach the network")
+
+
+def safe_url_fetcher() -> Any:
+    """A WeasyPrint URL fetcher that fetches only what :func:`check_url` allows."""
+    from weasyprint.urls import URLFetcher
+
+    class _SafeURLFetcher(URLFetcher):  # type: ignore[misc]
+        def fetch(self, url: str, headers: Any = None) -> Any:
+            check_url(url)
+            return super().fetch(url, headers)
+
+    return _SafeURLFetcher(allowed_protocols=("data", "file"), allow_redirects=False)
 
 
 def write_pdf(html: str, path: Path) -> None:
@@ -441,7 +457,7 @@ def write_pdf(html: str, path: Path) -> None:
 
     logging.getLogger("weasyprint").setLevel(logging.ERROR)
     base = data_dir("templates").resolve().as_uri() + "/"
-    weasyprint.HTML(string=html, base_url=base, url_fetcher=safe_url_fetcher).write_pdf(path)
+    weasyprint.HTML(string=html, base_url=base, url_fetcher=safe_url_fetcher()).write_pdf(path)
 
 
 # --------------------------------------------------------------------------- orchestration

@@ -12,11 +12,13 @@ from dra_report.report import (
     RefusedURL,
     ReportMeta,
     build_context,
+    check_url,
     render_html,
     safe_url_fetcher,
     write_pdf,
     write_report,
 )
+from tests.conftest import REPO
 from tests.scenes import make_scene, standing
 
 HEADINGS = [
@@ -103,26 +105,41 @@ def test_strings_from_cell_are_escaped_and_nothing_is_fetched(write_cell, monkey
 
     import dra_report.report as report
 
-    original = report.safe_url_fetcher
+    original = report.check_url
 
-    def spy(url, *args, **kwargs):
+    def spy(url):
         fetched.append(url)
-        return original(url, *args, **kwargs)
+        return original(url)
 
-    monkeypatch.setattr(report, "safe_url_fetcher", spy)
+    monkeypatch.setattr(report, "check_url", spy)
     write_pdf(html, tmp_path / "r.pdf")
     assert not [u for u in fetched if not u.startswith("data:")]
 
 
 def test_url_fetcher_refuses_network_and_foreign_files(tmp_path):
+    fetcher = safe_url_fetcher()
     for url in ("http://example.invalid/x.png", "https://example.invalid/", "ftp://x/y"):
         with pytest.raises(RefusedURL):
-            safe_url_fetcher(url)
+            check_url(url)
+        with pytest.raises(RefusedURL):
+            fetcher(url)
     foreign = tmp_path / "secret.txt"
     foreign.write_text("x")
     with pytest.raises(RefusedURL):
-        safe_url_fetcher(foreign.as_uri())
-    assert safe_url_fetcher("data:text/plain;base64,aGk=")["string"] == b"hi"
+        fetcher(foreign.as_uri())
+    check_url("data:text/plain;base64,aGk=")
+    check_url((REPO / "templates" / "report.css").as_uri())
+
+
+def test_pdf_with_remote_image_makes_no_request(tmp_path, monkeypatch):
+    import urllib.request
+
+    def no_network(*args, **kwargs):
+        raise AssertionError("the report reached for the network")
+
+    monkeypatch.setattr(urllib.request.OpenerDirector, "open", no_network)
+    write_pdf('<p>x</p><img src="http://example.invalid/x.png">', tmp_path / "r.pdf")
+    assert (tmp_path / "r.pdf").stat().st_size > 0
 
 
 @pytest.fixture(scope="module")
