@@ -58,15 +58,14 @@ def display_name(path: Path) -> str:
     for root in package_dirs():
         if path.is_relative_to(root.resolve()):
             return "package://" + path.relative_to(root.resolve()).as_posix()
-    roots = [PACKAGE_DIR, PACKAGE_DIR.parent / "templates", PACKAGE_DIR.parent / "hazard_catalog"]
-    for name in ("templates", "hazard_catalog"):
+    roots: list[tuple[str, Path]] = []
+    for name in ("templates", "hazard_catalog", "examples"):
         with contextlib.suppress(FileNotFoundError):
-            roots.append(data_dir(name))
-    for root in roots:
-        root = root.resolve()
+            roots.append((f"{name}/", data_dir(name).resolve()))
+    roots.append(("", PACKAGE_DIR.resolve()))  # after the data folders, which may lie inside it
+    for prefix, root in roots:
         if path.is_relative_to(root):
-            top = root.name if root != PACKAGE_DIR else "dra_report"
-            return f"dra_report:{top}/{path.relative_to(root).as_posix()}"
+            return f"dra_report:{prefix}{path.relative_to(root).as_posix()}"
     try:
         return path.relative_to(Path.cwd().resolve()).as_posix()
     except ValueError:

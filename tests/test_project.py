@@ -43,3 +43,54 @@ def test_wheel_contains_templates_catalog_and_skeletons(tmp_path):
     assert any(n.startswith("dra_report/_data/hazard_catalog/") for n in names)
     assert any(n.startswith("dra_report/_data/templates/") for n in names)
     assert "dra_report/skeletons/azure_kinect_32.yaml" in names
+
+
+@pytest.mark.slow
+def test_demo_runs_from_installed_wheel(tmp_path):
+    """The wheel (not the source tree) carries everything the demo needs."""
+    wheels = tmp_path / "wheels"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(REPO)],
+        check=True,
+    )
+    target = tmp_path / "site"
+    wheel = next(wheels.glob("dra_report-*.whl"))
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--no-deps",
+            "-q",
+            "--target",
+            str(target),
+            str(wheel),
+        ],
+        check=True,
+    )
+    run_dir = tmp_path / "elsewhere"
+    run_dir.mkdir()
+    env = {**__import__("os").environ, "PYTHONPATH": str(target)}
+    where = subprocess.run(
+        [sys.executable, "-c", "import dra_report; print(dra_report.__file__)"],
+        cwd=run_dir,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    assert where.startswith(str(target))
+    proc = subprocess.run(
+        [sys.executable, "-m", "dra_report.cli", "demo", "--out", "demo"],
+        cwd=run_dir,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    out = run_dir / "demo"
+    assert (out / "report.html").stat().st_size > 100_000
+    assert (out / "report.pdf").read_bytes()[:4] == b"%PDF"
+    assert len([p for p in out.iterdir() if p.is_dir()]) == 6
