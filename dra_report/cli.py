@@ -201,6 +201,130 @@ def _assess_and_write(
     return EXIT_OK
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    """``dra-report compare CELL_A CELL_B [CELL ...] --scene SCENE... --out DIR``."""
+    from dra_report.cell import load_cell
+    from dra_report.compare import compare
+    from dra_report.outputs import (
+        prepare_output_dir,
+        scene_output_names,
+        write_assessment,
+        write_table,
+    )
+    from dra_report.scene import load_scene
+
+    cells = [load_cell(path) for path in args.cells]
+    scenes = [load_scene(path) for path in args.scene]
+    result = compare(cells, scenes)  # derivation errors surface before anything is written
+    out = prepare_output_dir(args.out, force=args.force)
+    write_table(result.differences, out / "differences")
+    write_table(result.figures, out / "key_figures")
+    write_table(result.exceedances, out / "exceedance_counts")
+    cell_dirs = scene_output_names(list(result.labels))
+    scene_dirs = scene_output_names(result.scene_names)
+    for cell_dir, row in zip(cell_dirs, result.assessments, strict=True):
+        for scene_dir, assessment in zip(scene_dirs, row, strict=True):
+            write_assessment(assessment, out / cell_dir / scene_dir)
+    for sentence in result.sentences:
+        print(sentence)
+    if not args.no_report:
+        from dra_report.report import write_comparison_report
+
+        rendered = write_comparison_report(
+            out, result, meta=_report_meta(args), pdf=not args.no_pdf
+        )
+        print(
+            f"report: {rendered.html_path}"
+            + (f", {rendered.pdf_path}" if rendered.pdf_path else "")
+        )
+    print(f"results written to {out}")
+    return EXIT_OK
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``dra-report sweep CELL --set KEY=V1,V2,... [--set ...] --scene SCENE... --out DIR``."""
+    import yaml
+
+    from dra_report.assessment import assess
+    from dra_report.cell import load_cell
+    from dra_report.compare import parse_set, sweep_table, sweep_variants
+    from dra_report.outputs import (
+        prepare_output_dir,
+        scene_output_names,
+        write_assessment,
+        write_table,
+    )
+    from dra_report.parameters import derive_parameters
+    from dra_report.scene import load_scene
+
+    base = load_cell(args.cell)
+    axes = [parse_set(text) for text in args.set]
+    scenes = [load_scene(path) for path in args.scene]
+    variant_dir = args.out / "variants"
+    sweep_variants(base, axes, variant_dir.absolute())  # checks the keys before writing
+    out = prepare_output_dir(args.out, force=args.force)
+    variant_dir = out / "variants"
+    variant_dir.mkdir()
+    variants = sweep_variants(base, axes, variant_dir)
+    files, cells, problems = [], [], []
+    for v in variants:
+        path = variant_dir / f"{v.name}.yaml"
+        header = (
+            f"# Variant of {base.path.name} written by dra-report sweep: "
+            + ", ".join(f"{k} = {x:g}" for k, x in v.settings)
+            + "\n"
+        )
+        path.write_text(header + yaml.safe_dump(v.data, sort_keys=False), encoding="utf-8")
+        files.append(f"variants/{path.name}")
+        try:
+            cell = load_cell(path)
+            derive_parameters(cell)
+            cells.append(cell)
+        except DraError as exc:
+            text = str(exc)
+            problems.append(text if str(path) in text else f"{path}: {text}")
+    if problems:
+        raise DraError("variants that cannot be assessed:\n" + "\n".join(problems))
+    all_results = []
+    scene_dirs = scene_output_names([s.meta.name for s in scenes])
+    for v, cell in zip(variants, cells, strict=True):
+        params = derive_parameters(cell)
+        row = [assess(cell, scene, parameters=params) for scene in scenes]
+        for scene_dir, result in zip(scene_dirs, row, strict=True):
+            write_assessment(result, out / v.name / scene_dir)
+        all_results.append(row)
+        print(
+            f"{v.name}: "
+            + ", ".join(
+                f"{r.scene.meta.name} total max {r.timeline['r_total'].max():.3f}" for r in row
+            )
+        )
+    table = sweep_table(variants, all_results)
+    write_table(table, out / "sweep")
+    if not args.no_report:
+        from dra_report.report import write_sweep_report
+
+        flat = [a for row in all_results for a in row]
+        rendered = write_sweep_report(
+            out,
+            base,
+            [a.key for a in axes],
+            variants,
+            files,
+            cells,
+            table,
+            flat,
+            meta=_report_meta(args),
+            pdf=not args.no_pdf,
+        )
+        print(
+            f"report: {rendered.html_path}"
+            + (f", {rendered.pdf_path}" if rendered.pdf_path else "")
+        )
+    print(f"results written to {out}")
+    return EXIT_OK
+
+
 def _add_output_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--force", action="store_true", help="replace the content of an existing output folder"
@@ -274,6 +398,53 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_output_options(p)
     p.set_defaults(handler=cmd_demo)
+
+    p = sub.add_parser(
+        "compare",
+        help="compare cell configurations on the same scenes",
+        description="Run the same scenes through each cell file and write a comparison report: "
+        "what differs between the cells, key figures with deltas against the first cell, "
+        "overlaid time series and exceedance counts, and the outcome in plain sentences.",
+    )
+    p.add_argument("cells", type=Path, nargs="+", metavar="CELL", help="two or more cell files")
+    p.add_argument(
+        "--scene",
+        type=Path,
+        action="append",
+        required=True,
+        metavar="SCENE",
+        help="scene folder (repeat for several)",
+    )
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    _add_output_options(p)
+    p.set_defaults(handler=cmd_compare)
+
+    p = sub.add_parser(
+        "sweep",
+        help="assess variants of a cell over one or two numeric keys",
+        description="Assess variants of a cell file in which one or two numeric keys take the "
+        "given values (e.g. --set robot.stopping_time_s=0.3,0.45,0.6), write each variant as a "
+        "cell file that can be rerun alone, and plot the key figures against the values.",
+    )
+    p.add_argument("cell", type=Path, metavar="CELL", help="base cell file")
+    p.add_argument(
+        "--set",
+        action="append",
+        required=True,
+        metavar="KEY=V1,V2,...",
+        help="a numeric cell key and its values (once or twice)",
+    )
+    p.add_argument(
+        "--scene",
+        type=Path,
+        action="append",
+        required=True,
+        metavar="SCENE",
+        help="scene folder (repeat for several)",
+    )
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    _add_output_options(p)
+    p.set_defaults(handler=cmd_sweep)
 
     from dra_report.importers.cli import register_cli
 

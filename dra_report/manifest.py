@@ -227,7 +227,7 @@ Sha256 = Annotated[str, Field(pattern=r"^[0-9a-f]{64}$")]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 class _Command(_Strict):
@@ -884,36 +884,42 @@ def append_log_entry(
         time_utc: the time of the entry (default: now), ISO 8601 UTC.
         user: who ran it (default: the login name, ``unknown`` when there is none).
 
+    Raises:
+        LogError: the log cannot be created or appended to.
+
     Returns:
         The entry written: ``seq`` (1, 2, ...), ``time_utc``, ``user``, ``kind``, ``cells``
         (``[{"id", "revision"}]``), ``output``, ``manifest_sha256``, ``prev_sha256`` (SHA-256
         of the previous line, 64 zeros for the first) and ``entry_sha256``.
     """
     log_path = Path(log_path)
-    log_path.parent.mkdir(parents=True, exist_ok=True)
     rel = _posix_relpath(Path(output_dir).resolve(), log_path.resolve().parent)
-    with log_path.open("a+b") as fh, _locked(fh):
-        fh.seek(0)
-        data = fh.read()
-        last = _last_line(data)
-        seq = _next_seq(data)
-        entry: dict[str, Any] = {
-            "seq": seq,
-            "time_utc": time_utc or _utc_now(),
-            "user": user if user is not None else _current_user(),
-            "kind": kind,
-            "cells": [{"id": str(i), "revision": str(r)} for i, r in cells],
-            "output": rel if rel is not None else Path(output_dir).name,
-            "manifest_sha256": manifest_sha256,
-            "prev_sha256": _sha_text(last) if last is not None else ZERO_HASH,
-        }
-        entry["entry_sha256"] = entry_hash(entry)
-        line = _dumps_line(entry).encode("utf-8") + b"\n"
-        if data and not data.endswith(b"\n"):
-            line = b"\n" + line  # a partial last line stays a line of its own
-        fh.write(line)
-        fh.flush()
-        os.fsync(fh.fileno())
+    try:
+        log_path.parent.mkdir(parents=True, exist_ok=True)
+        with log_path.open("a+b") as fh, _locked(fh):
+            fh.seek(0)
+            data = fh.read()
+            last = _last_line(data)
+            seq = _next_seq(data)
+            entry: dict[str, Any] = {
+                "seq": seq,
+                "time_utc": time_utc or _utc_now(),
+                "user": user if user is not None else _current_user(),
+                "kind": kind,
+                "cells": [{"id": str(i), "revision": str(r)} for i, r in cells],
+                "output": rel if rel is not None else Path(output_dir).name,
+                "manifest_sha256": manifest_sha256,
+                "prev_sha256": _sha_text(last) if last is not None else ZERO_HASH,
+            }
+            entry["entry_sha256"] = entry_hash(entry)
+            line = _dumps_line(entry).encode("utf-8") + b"\n"
+            if data and not data.endswith(b"\n"):
+                line = b"\n" + line  # a partial last line stays a line of its own
+            fh.write(line)
+            fh.flush()
+            os.fsync(fh.fileno())
+    except OSError as exc:
+        raise LogError(log_path, [Problem("", f"cannot append to the log: {exc}")]) from None
     return entry
 
 
@@ -983,8 +989,8 @@ def verify_log(path: Path) -> list[LogProblem]:
     Finds a malformed line, an entry edited in place (its content no longer matches its
     ``entry_sha256``), a removed entry (a gap in ``seq``), a reordered entry (``seq`` going
     back), and an entry rewritten with a recomputed hash (the next line's ``prev_sha256`` no
-    longer matches). Removing the last entries leaves no trace in the log itself: compare the
-    last entry with a copy kept elsewhere (or the manifests' hashes) for that.
+    longer matches). Removing the last entries leaves no trace in the log itself;
+    :func:`verify` notes an output folder whose run has no entry in its log.
 
     Args:
         path: the JSON Lines log.
@@ -1070,17 +1076,19 @@ def verify_log(path: Path) -> list[LogProblem]:
             n == 1 and entry["seq"] == 1
         )
         explained = n - 1 in edited or n in reordered or n - 1 in reordered or n in gap_before
-        if consecutive and not explained:
-            target = n - 1 if n > 1 else 1
-            subject = _describe(previous) if previous is not None else _describe(entry)
-            problems.append(
-                LogProblem(
-                    target,
-                    "chain broken",
-                    f"{subject} does not match the hash recorded by the entry after it: one of "
-                    "them was rewritten with a recomputed entry hash",
-                )
+        if not consecutive or explained:
+            continue
+        if previous is None:
+            message = (
+                f"{_describe(entry)}: the first entry's previous hash is not 64 zeros: the start "
+                "of the log was rewritten"
             )
+        else:
+            message = (
+                f"{_describe(previous)} does not match the hash recorded by the entry after "
+                "it: one of them was rewritten with a recomputed entry hash"
+            )
+        problems.append(LogProblem(max(n - 1, 1), "chain broken", message))
     return sorted(problems, key=lambda p: p.line)
 
 

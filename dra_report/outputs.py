@@ -46,6 +46,11 @@ def prepare_output_dir(path: Path, *, force: bool) -> Path:
     return path
 
 
+def write_table(table: pd.DataFrame, stem: Path) -> list[Path]:
+    """Write ``table`` as ``<stem>.csv`` and ``<stem>.parquet``; returns both paths."""
+    return _write_table(table, stem)
+
+
 def _write_table(table: pd.DataFrame, stem: Path) -> list[Path]:
     csv, parquet = stem.with_suffix(".csv"), stem.with_suffix(".parquet")
     table.to_csv(csv, index=False, lineterminator="\n")

@@ -1279,3 +1279,132 @@ def comparison_figures(dangerous: Assessment, safe: Assessment) -> list[Figure]:
                 caption,
             )
         ]
+
+
+# --------------------------------------------------------------------------- configurations
+
+_CONFIG_COLOURS = ("blue", "vermillion", "green", "orange", "purple", "sky_blue", "black")
+
+
+def configuration_overlay(runs: Sequence[tuple[str, Assessment]]) -> Figure:
+    """One scene assessed in several cells: every indicator over time, one line per cell.
+
+    Args:
+        runs: (cell label, assessment of the scene in that cell); the first is the reference.
+
+    Returns:
+        ``configurations-<scene>`` (one figure with four panels sharing t).
+    """
+    scene = runs[0][1].scene.meta.name
+    palette = [OKABE_ITO[c] for c in _CONFIG_COLOURS if c in OKABE_ITO] or [_DARK]
+    styled = [
+        (
+            a,
+            label,
+            {
+                "color": palette[i % len(palette)],
+                "ls": _DASHES[i % len(_DASHES)] if i else "-",
+                "lw": 1.1,
+            },
+        )
+        for i, (label, a) in enumerate(runs)
+    ]
+    order = ("total", "distance", "velocity", "phh")
+    with _figure(13.5) as fig:
+        _margins(fig, left=1.6, right=1.6, top=0.9, bottom=1.0, hspace=0.22)
+        axes = _indicator_panels(fig, styled, order, exceedances=False)
+        axes[-1].set_xlabel("time t (s)")
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(
+            handles,
+            labels,
+            loc="upper center",
+            ncols=min(4, len(runs)),
+            fontsize=7,
+            bbox_to_anchor=(0.5, 1.0),
+            handlelength=3.0,
+        )
+        parts = [
+            f"{label}: total max {_fmt(_nan_max(a.timeline['r_total'].to_numpy(dtype=np.float64)))}"
+            for label, a in runs
+        ]
+        caption = (
+            f"Scene {scene} assessed in each cell configuration: total, distance, velocity and "
+            f"head-orientation hazard over time, one line per cell (bands: the first cell's "
+            f"warning and critical levels); " + "; ".join(parts) + "."
+        )
+        return _render(
+            fig, f"configurations-{_slug(scene)}", f"{scene}: cell configurations", caption
+        )
+
+
+def sweep_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
+    """Key figures of a parameter sweep against the swept value(s).
+
+    Args:
+        table: :func:`dra_report.compare.sweep_table` (one row per variant, scene, indicator).
+        keys: the swept cell keys (one or two); with two, one line per value of the second.
+
+    Returns:
+        ``sweep-<scene>`` per scene: maximum of every indicator and time at or above the
+        critical level of the total, against the first swept key.
+    """
+    figures = []
+    x_key = keys[0]
+    group_key = keys[1] if len(keys) > 1 else None
+    for scene in dict.fromkeys(table["scene"]):
+        sub = table[table["scene"] == scene]
+        with _figure(9.0) as fig:
+            _margins(fig, left=1.5, right=0.5, top=0.9, bottom=1.2, wspace=0.3)
+            ax_max, ax_time = fig.subplots(1, 2)
+            groups = [(None, sub)] if group_key is None else list(sub.groupby(group_key, sort=True))
+            for gi, (gval, gsub) in enumerate(groups):
+                ls = _DASHES[gi % len(_DASHES)] if gi else "-"
+                suffix = "" if gval is None else f", {group_key.split('.')[-1]} = {gval:g}"
+                for name in INDICATOR_STYLE:
+                    rows = gsub[gsub["indicator"] == name].sort_values(x_key)
+                    symbol, _, colour = INDICATOR_STYLE[name]
+                    ax_max.plot(
+                        rows[x_key],
+                        rows["max"],
+                        marker="o",
+                        ms=3,
+                        color=colour,
+                        ls=ls,
+                        label=f"{symbol}{suffix}",
+                    )
+                rows = gsub[gsub["indicator"] == "total"].sort_values(x_key)
+                ax_time.plot(
+                    rows[x_key],
+                    rows["time_critical_s"],
+                    marker="o",
+                    ms=3,
+                    ls=ls,
+                    color=_LEVEL["critical"],
+                    label=f"critical{suffix}",
+                )
+                ax_time.plot(
+                    rows[x_key],
+                    rows["time_warning_s"],
+                    marker="s",
+                    ms=3,
+                    ls=ls,
+                    color=_LEVEL["warning"],
+                    label=f"warning{suffix}",
+                )
+            ax_max.set_ylim(-0.02, 1.05)
+            ax_max.set_ylabel("maximum of the indicator (–)")
+            ax_time.set_ylabel("time of R_total at or above level (s)")
+            for ax in (ax_max, ax_time):
+                ax.set_xlabel(x_key)
+                ax.legend(fontsize=6)
+            fig.suptitle(f"{scene}: sweep of {', '.join(keys)}", fontsize=8)
+            caption = (
+                f"Scene {scene}: the maximum of every indicator (left) and the time the total "
+                f"hazard spends at or above the warning and critical levels (right), against "
+                f"{x_key}"
+                + (f", one line style per value of {group_key}" if group_key else "")
+                + "."
+            )
+            figures.append(_render(fig, f"sweep-{_slug(scene)}", f"{scene}: sweep", caption))
+    return figures

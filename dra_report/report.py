@@ -119,9 +119,9 @@ def template_environment(folder: Path | None = None) -> jinja2.Environment:
 # --------------------------------------------------------------------------- context
 
 
-def document_id(cell: Cell, revision: str) -> str:
-    """The report's document id: ``DRA-<cell id>-R<revision>``."""
-    return f"DRA-{cell.id}-R{revision}"
+def document_id(cell: Cell, revision: str, prefix: str = "DRA") -> str:
+    """The report's document id: ``<prefix>-<cell id>-R<revision>``."""
+    return f"{prefix}-{cell.id}-R{revision}"
 
 
 def _limits_rows(cell: Cell, params: Parameters) -> list[dict[str, Any]]:
@@ -362,17 +362,63 @@ def build_context(
     comparisons: list[dict[str, Any]],
 ) -> dict[str, Any]:
     """The plain data the report templates render (no computation beyond gathering)."""
+    from dra_report.catalog import load_catalog
+
+    catalog = load_catalog()
+    exceedances = _exceedance_rows(assessments, catalog)
+    return {
+        **common_context(
+            cell, [cell], assessments, meta=meta, title=f"Hazard analysis of {cell.spec.cell.name}"
+        ),
+        "limits": _limits_rows(cell, params),
+        "derivations": params.trace,
+        "params": params,
+        "thresholds": {name: getattr(cell.spec.thresholds, name) for name in INDICATOR_TITLES},
+        "indicator_titles": INDICATOR_TITLES,
+        "geometry": assessments[0].geometry if assessments else {},
+        "method_figures": method_figures,
+        "hazards": _hazard_rows(catalog, exceedances),
+        "scenes": [
+            _scene_context(a, scene_figures.get(a.scene.meta.name, [])) for a in assessments
+        ],
+        "comparisons": comparisons,
+        "exceedances": exceedances,
+        "catalog_verified": catalog.all_verified,
+    }
+
+
+def common_context(
+    cell: Cell,
+    cells: Sequence[Cell],
+    assessments: Sequence[Assessment],
+    *,
+    meta: ReportMeta,
+    title: str,
+    prefix: str = "DRA",
+) -> dict[str, Any]:
+    """Cover, audit trail and references shared by every report kind.
+
+    Args:
+        cell: the cell whose ``cell:`` section fills the cover.
+        cells: every cell whose files went into the result (for the input files).
+        assessments: every assessment (for the scene and skeleton files).
+        meta: cover fields given on the command line.
+        title: the report's title.
+        prefix: first part of the document id (``DRA``, ``DRA-CMP``, ``DRA-SWP``).
+    """
     from dra_report.audit import input_files, software_versions
     from dra_report.catalog import VERIFIED_CAVEAT, load_catalog
 
     info = cell.spec.cell
     revision = meta.revision or info.revision
-    catalog = load_catalog()
-    exceedances = _exceedance_rows(assessments, catalog)
+    inputs: list[Any] = []
+    for c in cells:
+        mine = [a for a in assessments if a.cell is c] or list(assessments)
+        inputs += [r for r in input_files(c, mine) if r not in inputs]
     return {
         "meta": {
-            "document_id": document_id(cell, revision),
-            "title": f"Hazard analysis of {info.name}",
+            "document_id": document_id(cell, revision, prefix),
+            "title": title,
             "cell_id": info.id,
             "cell_name": info.name,
             "description": info.description,
@@ -384,32 +430,21 @@ def build_context(
             "version": __version__,
             "command_line": meta.command_line,
         },
-        "limits": _limits_rows(cell, params),
-        "derivations": params.trace,
-        "params": params,
-        "thresholds": {name: getattr(cell.spec.thresholds, name) for name in INDICATOR_TITLES},
-        "indicator_titles": INDICATOR_TITLES,
-        "geometry": assessments[0].geometry if assessments else {},
-        "method_figures": method_figures,
-        "hazards": _hazard_rows(catalog, exceedances),
-        "references": catalog.references,
-        "scenes": [
-            _scene_context(a, scene_figures.get(a.scene.meta.name, [])) for a in assessments
-        ],
-        "comparisons": comparisons,
-        "exceedances": exceedances,
-        "inputs": input_files(cell, assessments),
+        "inputs": inputs,
         "versions": software_versions(),
         "caveat": VERIFIED_CAVEAT,
-        "catalog_verified": catalog.all_verified,
+        "references": load_catalog().references,
+        "geometry": assessments[0].geometry if assessments else {},
     }
 
 
-def render_html(context: dict[str, Any], *, folder: Path | None = None) -> str:
-    """Render the report's HTML (one self-contained file: CSS inline, figures as data URIs)."""
+def render_html(
+    context: dict[str, Any], *, template: str = REPORT_TEMPLATE, folder: Path | None = None
+) -> str:
+    """Render a report's HTML (one self-contained file: CSS inline, figures as data URIs)."""
     env = template_environment(folder)
     css = (Path(folder or data_dir("templates")) / "report.css").read_text(encoding="utf-8")
-    return env.get_template(REPORT_TEMPLATE).render(css=css, **context)
+    return env.get_template(template).render(css=css, **context)
 
 
 # --------------------------------------------------------------------------- PDF
@@ -477,6 +512,28 @@ def comparison_pairs(assessments: Sequence[Assessment]) -> list[tuple[str, Asses
     ]
 
 
+def write_html_and_pdf(
+    out_dir: Path, stem: str, html: str, *, pdf: bool
+) -> tuple[Path, Path | None, float, float]:
+    """Write ``<stem>.html`` and, unless ``pdf`` is False, ``<stem>.pdf``.
+
+    Returns:
+        The two paths and the seconds spent writing the HTML and the PDF.
+    """
+    start = time.perf_counter()
+    html_path = out_dir / f"{stem}.html"
+    html_path.write_text(html, encoding="utf-8")
+    html_s = time.perf_counter() - start
+    pdf_path = None
+    pdf_s = 0.0
+    if pdf:
+        start = time.perf_counter()
+        pdf_path = out_dir / f"{stem}.pdf"
+        write_pdf(html, pdf_path)
+        pdf_s = time.perf_counter() - start
+    return html_path, pdf_path, html_s, pdf_s
+
+
 def write_report(
     out_dir: Path,
     cell: Cell,
@@ -520,17 +577,140 @@ def write_report(
         comparisons=comparisons,
     )
     html = render_html(context)
-    html_path = out_dir / "report.html"
-    html_path.write_text(html, encoding="utf-8")
-    html_s = time.perf_counter() - start
-    pdf_path = None
-    pdf_s = 0.0
-    if pdf:
-        start = time.perf_counter()
-        pdf_path = out_dir / "report.pdf"
-        write_pdf(html, pdf_path)
-        pdf_s = time.perf_counter() - start
-    return RenderedReport(html_path, pdf_path, Timings(plotting, html_s, pdf_s))
+    render_s = time.perf_counter() - start
+    html_path, pdf_path, html_s, pdf_s = write_html_and_pdf(out_dir, "report", html, pdf=pdf)
+    return RenderedReport(html_path, pdf_path, Timings(plotting, render_s + html_s, pdf_s))
+
+
+# --------------------------------------------------------------------------- comparisons
+
+
+def _value_text(value: Any) -> str:
+    return (
+        fmt_number(value, 4)
+        if isinstance(value, (int, float)) and not isinstance(value, bool)
+        else str(value)
+    )
+
+
+def write_comparison_report(
+    out_dir: Path, comparison: Any, *, meta: ReportMeta, pdf: bool = True
+) -> RenderedReport:
+    """The comparison report of :func:`dra_report.compare.compare` (``comparison.html/.pdf``)."""
+    from dra_report import plots
+
+    start = time.perf_counter()
+    names = comparison.scene_names
+    overlays = [
+        plots.configuration_overlay(
+            [
+                (label, row[j])
+                for label, row in zip(comparison.labels, comparison.assessments, strict=True)
+            ]
+        )
+        for j in range(len(names))
+    ]
+    plotting = time.perf_counter() - start
+    start = time.perf_counter()
+    all_assessments = [a for row in comparison.assessments for a in row]
+    first = comparison.cells[0]
+    labels = list(comparison.labels)
+    context = {
+        **common_context(
+            first,
+            comparison.cells,
+            all_assessments,
+            meta=meta,
+            prefix="DRA-CMP",
+            title=f"Comparison of {len(labels)} cell configurations",
+        ),
+        "labels": labels,
+        "cells": [
+            {"label": lab, "id": c.id, "name": c.spec.cell.name, "file": c.path.name}
+            for lab, c in zip(labels, comparison.cells, strict=True)
+        ],
+        "differences": [
+            {
+                "kind": r["kind"],
+                "key": r["key"],
+                "unit": r["unit"],
+                "per_cell": [_value_text(r[lab]) for lab in labels],
+            }
+            for r in comparison.differences.to_dict("records")
+        ],
+        "sentences": list(comparison.sentences),
+        "scenes": [
+            {
+                "name": name,
+                "figures": comparison.figures[comparison.figures.scene == name].to_dict("records"),
+                "exceedances": comparison.exceedances[comparison.exceedances.scene == name].to_dict(
+                    "records"
+                ),
+                "overlay": overlays[j],
+            }
+            for j, name in enumerate(names)
+        ],
+        "indicator_titles": INDICATOR_TITLES,
+    }
+    html = render_html(context, template="compare.html.j2")
+    render_s = time.perf_counter() - start
+    html_path, pdf_path, html_s, pdf_s = write_html_and_pdf(out_dir, "comparison", html, pdf=pdf)
+    return RenderedReport(html_path, pdf_path, Timings(plotting, render_s + html_s, pdf_s))
+
+
+def write_sweep_report(
+    out_dir: Path,
+    base: Cell,
+    keys: Sequence[str],
+    variants: Sequence[Any],
+    variant_files: Sequence[str],
+    cells: Sequence[Cell],
+    table: pd.DataFrame,
+    assessments: Sequence[Assessment],
+    *,
+    meta: ReportMeta,
+    pdf: bool = True,
+) -> RenderedReport:
+    """The report of a parameter sweep (``sweep.html/.pdf``)."""
+    from dra_report import plots
+    from dra_report.parameters import derive_parameters
+
+    start = time.perf_counter()
+    figures = plots.sweep_figures(table, keys)
+    plotting = time.perf_counter() - start
+    start = time.perf_counter()
+    derived = [derive_parameters(c) for c in cells]
+    context = {
+        **common_context(
+            base,
+            cells,
+            assessments,
+            meta=meta,
+            prefix="DRA-SWP",
+            title=f"Parameter sweep of {base.spec.cell.name}",
+        ),
+        "keys": list(keys),
+        "variants": [
+            {
+                "name": v.name,
+                "file": f,
+                "settings": [_value_text(x) for _, x in v.settings],
+                "d_min_m": p.d_min_m,
+                "alpha_per_m": p.alpha_per_m,
+                "d_reach_m": p.d_reach_m,
+                "c_deg": p.c_deg,
+                "k_v": p.k_v,
+            }
+            for v, f, p in zip(variants, variant_files, derived, strict=True)
+        ],
+        "rows": table.to_dict("records"),
+        "figures": figures,
+        "indicator_titles": INDICATOR_TITLES,
+    }
+    html = render_html(context, template="sweep.html.j2")
+    render_s = time.perf_counter() - start
+    html_path, pdf_path, html_s, pdf_s = write_html_and_pdf(out_dir, "sweep", html, pdf=pdf)
+    return RenderedReport(html_path, pdf_path, Timings(plotting, render_s + html_s, pdf_s))
 
 
 def exceedance_table(rows: list[dict[str, Any]]) -> pd.DataFrame:
