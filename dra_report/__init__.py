@@ -15,6 +15,7 @@ from dra_report._version import __version__
 if TYPE_CHECKING:
     from dra_report.assessment import Assessment, assess
     from dra_report.cell import Cell, load_cell
+    from dra_report.comparison import Comparison, compare
     from dra_report.parameters import Parameters, derive_parameters
     from dra_report.scene import Scene, load_scene, save_scene
 
@@ -27,16 +28,20 @@ _EXPORTS = {
     "save_scene": "dra_report.scene",
     "Scene": "dra_report.scene",
     "assess": "dra_report.assessment",
+    "compare": "dra_report.comparison",
+    "Comparison": "dra_report.comparison",
     "Assessment": "dra_report.assessment",
 }
 
 __all__ = [
     "Assessment",
     "Cell",
+    "Comparison",
     "Parameters",
     "Scene",
     "__version__",
     "assess",
+    "compare",
     "derive_parameters",
     "load_cell",
     "load_scene",

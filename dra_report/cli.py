@@ -204,7 +204,7 @@ def _assess_and_write(
 def cmd_compare(args: argparse.Namespace) -> int:
     """``dra-report compare CELL_A CELL_B [CELL ...] --scene SCENE... --out DIR``."""
     from dra_report.cell import load_cell
-    from dra_report.compare import compare
+    from dra_report.comparison import compare
     from dra_report.outputs import (
         prepare_output_dir,
         scene_output_names,
@@ -247,7 +247,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     from dra_report.assessment import assess
     from dra_report.cell import load_cell
-    from dra_report.compare import parse_set, sweep_table, sweep_variants
+    from dra_report.comparison import parse_set, sweep_table, sweep_variants
     from dra_report.outputs import (
         prepare_output_dir,
         scene_output_names,

@@ -1342,7 +1342,7 @@ def sweep_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
     """Key figures of a parameter sweep against the swept value(s).
 
     Args:
-        table: :func:`dra_report.compare.sweep_table` (one row per variant, scene, indicator).
+        table: :func:`dra_report.comparison.sweep_table` (one row per variant, scene, indicator).
         keys: the swept cell keys (one or two); with two, one line per value of the second.
 
     Returns:

@@ -596,7 +596,7 @@ def _value_text(value: Any) -> str:
 def write_comparison_report(
     out_dir: Path, comparison: Any, *, meta: ReportMeta, pdf: bool = True
 ) -> RenderedReport:
-    """The comparison report of :func:`dra_report.compare.compare` (``comparison.html/.pdf``)."""
+    """The comparison report of :func:`dra_report.compare` (``comparison.html/.pdf``)."""
     from dra_report import plots
 
     start = time.perf_counter()

@@ -7,7 +7,7 @@ import yaml
 
 from dra_report.cell import load_cell
 from dra_report.cli import main
-from dra_report.compare import compare, parse_set, sweep_variants
+from dra_report.comparison import compare, parse_set, sweep_variants
 from dra_report.errors import CellError, InputError
 from dra_report.scene import load_scene
 from tests.conftest import EXAMPLE_CELL, EXAMPLE_SCENES
