@@ -158,7 +158,7 @@ def _report_meta(args: argparse.Namespace) -> Any:
         revision=args.revision or "",
         status=args.status or "",
         date=args.date or "",
-        command_line=shlex.join(["dra-report", *sys.argv[1:]]),
+        command_line=shlex.join(["dra-report", *args.argv]),
     )
 
 
@@ -190,13 +190,29 @@ def _assess_and_write(
     if not args.no_report:
         from dra_report.report import write_report
 
+        from dra_report.manifest import default_log_path, history
+
+        log_path = args.log or default_log_path(out)
         rendered = write_report(
-            out, cell, params, results, meta=_report_meta(args), pdf=not args.no_pdf
+            out,
+            cell,
+            params,
+            results,
+            meta=_report_meta(args),
+            pdf=not args.no_pdf,
+            history=history(log_path, cell.id),
         )
         print(
             f"report: {rendered.html_path}"
             + (f", {rendered.pdf_path}" if rendered.pdf_path else "")
         )
+    from dra_report.audit_cli import record_run
+
+    kind = "demo" if args.command == "demo" else "assess"
+    manifest = record_run(
+        args, kind, out, [cell_path], scene_paths, {cell.id: results}, {cell.id: params}
+    )
+    print(f"manifest: {manifest}")
     print(f"results written to {out}")
     return EXIT_OK
 
@@ -237,6 +253,23 @@ def cmd_compare(args: argparse.Namespace) -> int:
             f"report: {rendered.html_path}"
             + (f", {rendered.pdf_path}" if rendered.pdf_path else "")
         )
+    from dra_report.audit_cli import record_run
+
+    labels = list(result.labels)
+    manifest = record_run(
+        args,
+        "compare",
+        out,
+        dict(zip(labels, args.cells, strict=True)),
+        args.scene,
+        dict(zip(labels, result.assessments, strict=True)),
+        dict(zip(labels, result.parameters, strict=True)),
+        scene_outputs_by_cell={
+            label: [f"{cell_dir}/{s}" for s in scene_dirs]
+            for label, cell_dir in zip(labels, cell_dirs, strict=True)
+        },
+    )
+    print(f"manifest: {manifest}")
     print(f"results written to {out}")
     return EXIT_OK
 
@@ -321,11 +354,27 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             f"report: {rendered.html_path}"
             + (f", {rendered.pdf_path}" if rendered.pdf_path else "")
         )
+    from dra_report.audit_cli import record_run
+
+    manifest = record_run(
+        args,
+        "sweep",
+        out,
+        {v.name: variant_dir / f"{v.name}.yaml" for v in variants},
+        args.scene,
+        {v.name: row for v, row in zip(variants, all_results, strict=True)},
+        {v.name: row[0].parameters for v, row in zip(variants, all_results, strict=True)},
+        scene_outputs_by_cell={v.name: [f"{v.name}/{s}" for s in scene_dirs] for v in variants},
+    )
+    print(f"manifest: {manifest}")
     print(f"results written to {out}")
     return EXIT_OK
 
 
 def _add_output_options(p: argparse.ArgumentParser) -> None:
+    from dra_report.audit_cli import add_log_option
+
+    add_log_option(p)
     p.add_argument(
         "--force", action="store_true", help="replace the content of an existing output folder"
     )
@@ -450,6 +499,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     register_cli(sub)
 
+    from dra_report.audit_cli import register_cli as register_audit_cli
+
+    register_audit_cli(sub)
+
     return parser
 
 
@@ -457,6 +510,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``dra-report`` console command."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = list(argv) if argv is not None else sys.argv[1:]
     handler: Handler = args.handler
     try:
         return handler(args)

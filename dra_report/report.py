@@ -435,6 +435,7 @@ def common_context(
         "caveat": VERIFIED_CAVEAT,
         "references": load_catalog().references,
         "geometry": assessments[0].geometry if assessments else {},
+        "history": [],
     }
 
 
@@ -543,8 +544,12 @@ def write_report(
     meta: ReportMeta,
     pdf: bool = True,
     progress: Callable[[str], None] | None = None,
+    history: Sequence[Any] = (),
 ) -> RenderedReport:
     """Draw the figures, render ``report.html`` and, unless ``pdf`` is False, ``report.pdf``.
+
+    ``history`` holds the cell's earlier runs from the assessment log (its revision history,
+    :func:`dra_report.manifest.history`), listed in the audit trail.
 
     Returns:
         The files written and the seconds spent plotting, rendering HTML and writing the PDF.
@@ -576,6 +581,7 @@ def write_report(
         scene_figures=scene_figs,
         comparisons=comparisons,
     )
+    context["history"] = list(history)
     html = render_html(context)
     render_s = time.perf_counter() - start
     html_path, pdf_path, html_s, pdf_s = write_html_and_pdf(out_dir, "report", html, pdf=pdf)

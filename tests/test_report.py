@@ -189,3 +189,20 @@ def test_every_figure_present_and_non_empty(handover_report):
     assert len(uris) >= 3 + 2 * 4 + 1
     assert all(len(u) > 2000 for u in uris)
     assert "http://" not in html.split("<body>")[1].split("References")[0]
+
+
+def test_revision_history_lists_earlier_runs(tmp_path, capsys):
+    from dra_report.cli import main
+    from tests.conftest import EXAMPLE_CELL, EXAMPLE_SCENES
+
+    scene = EXAMPLE_SCENES / "handover_non_dangerous"
+    log = tmp_path / "audit.jsonl"
+    for name in ("r1", "r2"):
+        args = ["assess", str(EXAMPLE_CELL), str(scene), "--out", str(tmp_path / name), "--no-pdf"]
+        assert main([*args, "--log", str(log)]) == 0, capsys.readouterr().err
+    first = (tmp_path / "r1" / "report.html").read_text()
+    second = (tmp_path / "r2" / "report.html").read_text()
+    assert "No earlier run of this cell" in first
+    assert (
+        "No earlier run of this cell" not in second and "r1" in second.split("Revision history")[1]
+    )
