@@ -126,14 +126,14 @@ def differences_table(
                 {"kind": "input", "key": key, "unit": "", **dict(zip(labels, values, strict=True))}
             )
     for attr, symbol, unit in COMPARED_PARAMETERS:
-        values = [getattr(p, attr) for p in params]
-        if any(not math.isclose(v, values[0], rel_tol=1e-12) for v in values[1:]):
+        numbers = [float(getattr(p, attr)) for p in params]
+        if any(not math.isclose(v, numbers[0], rel_tol=1e-12) for v in numbers[1:]):
             rows.append(
                 {
                     "kind": "derived",
                     "key": symbol,
                     "unit": unit,
-                    **dict(zip(labels, values, strict=True)),
+                    **dict(zip(labels, numbers, strict=True)),
                 }
             )
     return pd.DataFrame(rows, columns=["kind", "key", "unit", *labels])

@@ -1360,7 +1360,7 @@ def sweep_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
             groups = [(None, sub)] if group_key is None else list(sub.groupby(group_key, sort=True))
             for gi, (gval, gsub) in enumerate(groups):
                 ls = _DASHES[gi % len(_DASHES)] if gi else "-"
-                suffix = "" if gval is None else f", {group_key.split('.')[-1]} = {gval:g}"
+                suffix = "" if gval is None else f", {str(group_key).split('.')[-1]} = {gval:g}"
                 for name in INDICATOR_STYLE:
                     rows = gsub[gsub["indicator"] == name].sort_values(x_key)
                     symbol, _, colour = INDICATOR_STYLE[name]

@@ -477,7 +477,7 @@ def safe_url_fetcher() -> Any:
     """A WeasyPrint URL fetcher that fetches only what :func:`check_url` allows."""
     from weasyprint.urls import URLFetcher
 
-    class _SafeURLFetcher(URLFetcher):  # type: ignore[misc]
+    class _SafeURLFetcher(URLFetcher):
         def fetch(self, url: str, headers: Any = None) -> Any:
             check_url(url)
             return super().fetch(url, headers)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import copy
+import os
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -11,6 +13,8 @@ import pytest
 import yaml
 
 matplotlib.use("Agg")
+# The robot capsule fit is cached on disk; tests keep theirs out of the user's cache folder.
+os.environ.setdefault("DRA_REPORT_CACHE_DIR", tempfile.mkdtemp(prefix="dra_report_test_cache_"))
 
 REPO = Path(__file__).resolve().parent.parent
 EXAMPLE_CELL = REPO / "examples" / "ur10_cell.yaml"
