@@ -34,11 +34,34 @@ SCENE = REPO / "examples" / "scenes" / "handover_dangerous"
 CELL = REPO / "examples" / "ur10_cell.yaml"
 
 
-def tiled_scene(frames: int):
-    """The handover example scene repeated in time until it has ``frames`` robot samples."""
+def resampled(base, rate_hz: float):
+    """The scene with its robot stream interpolated onto ``rate_hz`` (the same motion)."""
+    from dra_report.scene import RobotStream
+
+    t0 = base.robot.t_s
+    t = np.arange(t0[0], t0[-1], 1.0 / rate_hz)
+
+    def interp(a):
+        return np.column_stack([np.interp(t, t0, a[:, j]) for j in range(a.shape[1])])
+
+    qd = interp(base.robot.qd_rad_s) if base.robot.qd_rad_s is not None else None
+    robot = RobotStream(
+        t_s=t, joint_names=base.robot.joint_names, q_rad=interp(base.robot.q_rad), qd_rad_s=qd
+    )
+    return dataclasses.replace(base, robot=robot)
+
+
+def tiled_scene(frames: int, robot_rate_hz: float | None = None):
+    """The handover example scene repeated in time until it has ``frames`` robot samples.
+
+    The example's robot stream is at 125 Hz (UR CB3 RTDE); ``robot_rate_hz`` resamples it
+    first (500 Hz: UR e-Series), which shortens the recording and its human stream.
+    """
     from dra_report.scene import RobotStream, load_scene
 
     base = load_scene(SCENE)
+    if robot_rate_hz is not None:
+        base = resampled(base, robot_rate_hz)
     n0 = base.robot.n_samples
     reps = -(-frames // n0)
     t0 = base.robot.t_s
@@ -116,19 +139,22 @@ def reference_fps(cell, scene, frames: int = 200) -> float:
     return frames / (time.perf_counter() - start)
 
 
-def memory_child(frames: int) -> None:
-    """Run in a subprocess: assess ``frames`` frames and print the peak RSS in MB."""
+def memory_child(folder: str) -> None:
+    """Run in a subprocess: load a scene folder, assess it, print peak RSS (MB) and times."""
     from dra_report.assessment import assess
     from dra_report.cell import load_cell
+    from dra_report.scene import load_scene
 
     cell = load_cell(CELL)
-    scene = tiled_scene(frames)
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    start = time.perf_counter()
+    scene = load_scene(folder)
+    loading = time.perf_counter() - start
+    after_load = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     start = time.perf_counter()
     assess(cell, scene)
     elapsed = time.perf_counter() - start
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"{peak:.0f} {before:.0f} {elapsed:.2f}")
+    print(f"{peak:.0f} {after_load:.0f} {elapsed:.2f} {loading:.2f}")
 
 
 def main() -> None:
@@ -138,7 +164,7 @@ def main() -> None:
     parser.add_argument("--memory-frames", type=int, default=1_000_000)
     parser.add_argument("--skip-memory", action="store_true")
     parser.add_argument("--skip-mesh", action="store_true")
-    parser.add_argument("--memory-child", type=int, help=argparse.SUPPRESS)
+    parser.add_argument("--memory-child", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.memory_child:
         memory_child(args.memory_child)
@@ -171,17 +197,31 @@ def main() -> None:
             f"{args.mesh_frames / seconds:,.0f} frames/s (target >= 2,000)"
         )
     if not args.skip_memory:
-        out = subprocess.run(
-            [sys.executable, __file__, "--memory-child", str(args.memory_frames)],
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout.split()
-        peak, before, elapsed = float(out[0]), float(out[1]), float(out[2])
-        print(
-            f"memory: {args.memory_frames} frames: peak RSS {peak:,.0f} MB (scene in memory "
-            f"before assess: {before:,.0f} MB; target <= 1,500 MB); assess took {elapsed:.1f} s"
-        )
+        import tempfile
+
+        from dra_report.scene import save_scene
+
+        for rate in (500.0, 125.0):
+            with tempfile.TemporaryDirectory() as tmp:
+                folder = Path(tmp) / "scene"
+                scene = tiled_scene(args.memory_frames, robot_rate_hz=rate)
+                minutes = (scene.robot.t_s[-1] - scene.robot.t_s[0]) / 60
+                rows = len(scene.human)
+                save_scene(scene, folder, format="parquet")
+                del scene
+                out = subprocess.run(
+                    [sys.executable, __file__, "--memory-child", str(folder)],
+                    capture_output=True,
+                    text=True,
+                    check=True,
+                ).stdout.split()
+            peak, after_load, elapsed, loading = (float(x) for x in out)
+            print(
+                f"memory: {args.memory_frames:,} robot frames at {rate:g} Hz ({minutes:.0f} min, "
+                f"{rows:,} keypoint rows at 30 Hz, Parquet scene): peak RSS {peak:,.0f} MB "
+                f"(target <= 1,500 MB), {after_load:,.0f} MB while loading the scene; "
+                f"load {loading:.1f} s, assess {elapsed:.1f} s"
+            )
 
 
 if __name__ == "__main__":

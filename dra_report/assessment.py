@@ -62,7 +62,7 @@ QUALITY_FLAGS = {
 }
 HEAD_PART = "head"
 INDICATORS = ("distance", "velocity", "phh", "total")
-DEFAULT_CHUNK_FRAMES = 50_000
+DEFAULT_CHUNK_FRAMES = 16_384
 #: Threads over chunks of frames (this project's machines have 2 cores).
 _WORKERS = min(2, os.cpu_count() or 1)
 
@@ -440,7 +440,7 @@ def assess(
         return list(aligned.gaps)
 
     # Chunks are independent and numpy releases the GIL, so two threads use both cores. The
-    # mesh mode calls coal from Python with shared request objects: one thread.
+    # mesh mode calls coal from Python, under the GIL: a second thread does not help it.
     workers = min(_WORKERS, -(-n // step)) if surface.mode == "capsules" else 1
     starts = range(0, n, step)
     gaps: list[GapInterval] = []

@@ -1477,6 +1477,10 @@ class MeshDistance:
                     for gi in self._geometries_of_link[j]:
                         g = int(gi)
                         result.clear()
+                        if best < math.inf:
+                            # coal prunes its BVH traversal against the result's current
+                            # minimum: a pair that cannot beat the best so far costs little.
+                            result.min_distance = best
                         tf_g = coal.Transform3s(g_rot[ci, g], g_pos[ci, g])
                         dist = coal.distance(
                             shapes[h], tf_h, self._objects[g], tf_g, request, result

@@ -375,6 +375,11 @@ def _read_table(path: Path, text_columns: Sequence[str]) -> _Table:
             data = pd.read_parquet(path)
         except Exception as exc:  # pyarrow raises several unrelated types for broken files
             raise SceneError(path, [Problem("", f"cannot read Parquet file: {exc}")]) from None
+        import pyarrow as pa
+
+        # Arrow's allocator keeps the file's decoded buffers for reuse; a long recording would
+        # hold them twice (Arrow and pandas) for the rest of the run.
+        pa.default_memory_pool().release_unused()
         data = data.reset_index(drop=True)
         table = _Table(path.name, data, is_csv=False)
         for column in text_columns:
@@ -544,9 +549,40 @@ def _order_problems(
         table.problem("column t", f"{len(hits) - _MAX_ROWS_LISTED} more timestamps go backwards")
 
 
-def _duplicate_problems(table: _Table, keys: list[str], describe: Callable[[int], str]) -> None:
-    """Rows with the same key values are duplicated samples."""
-    dup = table.data.duplicated(subset=keys, keep=False).to_numpy()
+def _duplicate_mask(columns: Sequence[np.ndarray]) -> np.ndarray:
+    """Rows whose values in all ``columns`` equal those of another row (numeric arrays)."""
+    n = len(columns[0])
+    if n < 2:
+        return np.zeros(n, dtype=bool)
+    order = np.lexsort(tuple(reversed(columns)))
+    same = np.ones(n - 1, dtype=bool)
+    for column in columns:
+        sorted_column = column[order]
+        same &= sorted_column[1:] == sorted_column[:-1]
+    dup_sorted = np.zeros(n, dtype=bool)
+    dup_sorted[1:] |= same
+    dup_sorted[:-1] |= same
+    dup = np.zeros(n, dtype=bool)
+    dup[order] = dup_sorted
+    return dup
+
+
+def _duplicate_problems(
+    table: _Table,
+    keys: list[str],
+    describe: Callable[[int], str],
+    *,
+    codes: Sequence[np.ndarray] | None = None,
+) -> None:
+    """Rows with the same key values are duplicated samples.
+
+    ``codes``: the key columns as numeric arrays (times, category codes), which finds the
+    duplicates with a sort instead of pandas' hashing of every row (much less memory).
+    """
+    if codes is not None:
+        dup = _duplicate_mask(codes)
+    else:
+        dup = table.data.duplicated(subset=keys, keep=False).to_numpy()
     if not dup.any():
         return
     positions = _positions(table)
@@ -639,9 +675,11 @@ def _check_human(table: _Table, skeleton: Skeleton) -> pd.DataFrame | None:
     person = _text(table, "person")
     keypoint = _text(table, "keypoint")
     t = _numeric(table, "t", allow_missing=False)
-    xyz = np.column_stack([_numeric(table, c, allow_missing=True) for c in ("x", "y", "z")])
-    out = {"t": t, "person": person.to_numpy(), "keypoint": keypoint.to_numpy()}
-    out.update({"x": xyz[:, 0], "y": xyz[:, 1], "z": xyz[:, 2]})
+    x, y, z = (_numeric(table, c, allow_missing=True) for c in ("x", "y", "z"))
+    # Categoricals all the way: an object array of strings per row costs gigabytes on long
+    # recordings.
+    out: dict[str, Any] = {"t": t, "person": person.array, "keypoint": keypoint.array}
+    out.update({"x": x, "y": y, "z": z})
     if "confidence" in data.columns:
         confidence = _numeric(table, "confidence", allow_missing=True)
         outside = (confidence < 0) | (confidence > 1)
@@ -675,9 +713,10 @@ def _check_human(table: _Table, skeleton: Skeleton) -> pd.DataFrame | None:
             "limbs that use them are missing in every frame",
         )
 
-    finite = np.isfinite(xyz)
+    step = max(1, len(x) // 1_000_000)
+    finite = np.column_stack([np.isfinite(x), np.isfinite(y), np.isfinite(z)])
     if finite.any():
-        sample = np.abs(xyz[:: max(1, len(xyz) // 1_000_000)])
+        sample = np.abs(np.concatenate([x[::step], y[::step], z[::step]]))
         median = float(np.nanmedian(sample)) if np.isfinite(sample).any() else 0.0
         if median > MILLIMETRE_MEDIAN_LIMIT:
             table.problem(
@@ -701,14 +740,15 @@ def _check_human(table: _Table, skeleton: Skeleton) -> pd.DataFrame | None:
                 f"t = {float(t[i])!r}, person '{out['person'][i]}', keypoint '{out['keypoint'][i]}'"
             )
 
-        _duplicate_problems(table, ["t", "person", "keypoint"], describe)
+        _duplicate_problems(
+            table, ["t", "person", "keypoint"], describe, codes=(t, person_codes, kp_codes)
+        )
     if table.problems:
         return None
-    frame = pd.DataFrame(out)
-    frame["person"] = person.to_numpy()
-    frame["keypoint"] = keypoint.to_numpy()
+    frame = pd.DataFrame(out, copy=False)
     for column in ("person", "keypoint"):
-        frame[column] = frame[column].astype("category")
+        if not isinstance(frame[column].dtype, pd.CategoricalDtype):
+            frame[column] = frame[column].astype("category")
     return frame
 
 
@@ -1197,14 +1237,20 @@ def _split_tracks(
     t: np.ndarray,
     person_codes: np.ndarray,
     channel_codes: np.ndarray,
-    values: np.ndarray,
+    columns: Sequence[np.ndarray],
     n_persons: int,
     n_channels: int,
 ) -> list[tuple[_Track, ...]]:
-    """Split long-format samples into per-person tracks of valid samples."""
-    valid = np.isfinite(values).all(axis=1) & np.isfinite(t)
-    valid &= (person_codes >= 0) & (channel_codes >= 0)
+    """Split long-format samples into per-person tracks of valid samples.
+
+    ``columns`` are the value columns (x, y, z or a quaternion's w, x, y, z), taken one by one
+    so that only the valid rows are ever copied (a long recording has millions of rows).
+    """
+    valid = np.isfinite(t) & (person_codes >= 0) & (channel_codes >= 0)
+    for column in columns:
+        valid &= np.isfinite(column)
     rows = np.flatnonzero(valid)
+    del valid
     group = person_codes[rows] * n_channels + channel_codes[rows]
     t_rows = t[rows]
     if len(rows) < 2 or np.all(np.diff(t_rows) >= 0):
@@ -1214,9 +1260,16 @@ def _split_tracks(
         order = np.argsort(key, kind="stable")
     else:
         order = np.lexsort((t_rows, group))
+    del t_rows
     rows, group = rows[order], group[order]
+    del order
     bounds = np.searchsorted(group, np.arange(n_persons * n_channels + 1))
-    t_sorted, values_sorted = t[rows], values[rows]
+    del group
+    t_sorted = t[rows]
+    values_sorted = np.empty((len(rows), len(columns)))
+    for i, column in enumerate(columns):
+        values_sorted[:, i] = column[rows]
+    del rows
     out: list[tuple[_Track, ...]] = []
     for p in range(n_persons):
         groups: list[tuple[np.ndarray, list[int], list[np.ndarray]]] = []
@@ -1277,7 +1330,7 @@ def human_tracks(scene: Scene, skeleton: Skeleton) -> HumanTracks:
     kp_codes = kp_remap[kp_codes]
 
     t = human["t"].to_numpy(dtype=np.float64) + offsets.human if len(human) else np.zeros(0)
-    xyz = human[["x", "y", "z"]].to_numpy(dtype=np.float64) if len(human) else np.zeros((0, 3))
+    xyz = [human[c].to_numpy(dtype=np.float64) for c in ("x", "y", "z")]  # views, no copy
     tracks = _split_tracks(t, person_codes, kp_codes, xyz, len(persons), skeleton.n_keypoints)
 
     head_tracks: tuple[tuple[_Track, ...], ...] | None = None
@@ -1290,7 +1343,10 @@ def human_tracks(scene: Scene, skeleton: Skeleton) -> HumanTracks:
             norm = np.linalg.norm(q, axis=1, keepdims=True)
             q = np.where(norm > 1e-12, q / norm, np.nan)
         th = head["t"].to_numpy(dtype=np.float64) + offsets.human
-        split = _split_tracks(th, hremap[codes], np.zeros(len(head), np.int64), q, len(persons), 1)
+        columns = [q[:, i] for i in range(4)]
+        split = _split_tracks(
+            th, hremap[codes], np.zeros(len(head), np.int64), columns, len(persons), 1
+        )
         head_tracks = tuple(split)
     return HumanTracks(
         persons=tuple(persons),
