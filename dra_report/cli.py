@@ -142,6 +142,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return _assess_and_write(args, example_cell(), scenes)
 
 
+def _print_report(rendered: Any) -> None:
+    pdf = f", {rendered.pdf_path}" if rendered.pdf_path else ""
+    print(f"report: {rendered.html_path}{pdf}")
+
+
 def _report_meta(args: argparse.Namespace) -> Any:
     import shlex
 
@@ -201,10 +206,7 @@ def _assess_and_write(
             pdf=not args.no_pdf,
             history=history(log_path, cell.id),
         )
-        print(
-            f"report: {rendered.html_path}"
-            + (f", {rendered.pdf_path}" if rendered.pdf_path else "")
-        )
+        _print_report(rendered)
     from dra_report.audit_cli import record_run
 
     kind = "demo" if args.command == "demo" else "assess"
@@ -248,10 +250,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         rendered = write_comparison_report(
             out, result, meta=_report_meta(args), pdf=not args.no_pdf
         )
-        print(
-            f"report: {rendered.html_path}"
-            + (f", {rendered.pdf_path}" if rendered.pdf_path else "")
-        )
+        _print_report(rendered)
     from dra_report.audit_cli import record_run
 
     labels = list(result.labels)
@@ -349,10 +348,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             meta=_report_meta(args),
             pdf=not args.no_pdf,
         )
-        print(
-            f"report: {rendered.html_path}"
-            + (f", {rendered.pdf_path}" if rendered.pdf_path else "")
-        )
+        _print_report(rendered)
     from dra_report.audit_cli import record_run
 
     manifest = record_run(

@@ -23,6 +23,7 @@ from dra_report.importers import (
 )
 from dra_report.importers.transform import RigidTransform, compose_chain
 from dra_report.scene import load_scene
+from tests.formats import AZURE_JOINTS
 
 pytest.importorskip("rosbags")
 
@@ -42,40 +43,7 @@ UR = (
     "wrist_3_joint",
 )
 ALPHABETICAL = tuple(sorted(UR))  # what the UR driver publishes: elbow_joint first
-AK = [
-    "PELVIS",
-    "SPINE_NAVEL",
-    "SPINE_CHEST",
-    "NECK",
-    "CLAVICLE_LEFT",
-    "SHOULDER_LEFT",
-    "ELBOW_LEFT",
-    "WRIST_LEFT",
-    "HAND_LEFT",
-    "HANDTIP_LEFT",
-    "THUMB_LEFT",
-    "CLAVICLE_RIGHT",
-    "SHOULDER_RIGHT",
-    "ELBOW_RIGHT",
-    "WRIST_RIGHT",
-    "HAND_RIGHT",
-    "HANDTIP_RIGHT",
-    "THUMB_RIGHT",
-    "HIP_LEFT",
-    "KNEE_LEFT",
-    "ANKLE_LEFT",
-    "FOOT_LEFT",
-    "HIP_RIGHT",
-    "KNEE_RIGHT",
-    "ANKLE_RIGHT",
-    "FOOT_RIGHT",
-    "HEAD",
-    "NOSE",
-    "EYE_LEFT",
-    "EAR_LEFT",
-    "EYE_RIGHT",
-    "EAR_RIGHT",
-]
+AK = list(AZURE_JOINTS)
 T0_NS = 1_700_000_000_123_456_789
 CAMERA = "depth_camera_link"
 

@@ -16,42 +16,7 @@ from dra_report.skeletons import (
     load_skeleton,
     quaternion_rotate,
 )
-
-# FORMATS.md, in order
-AZURE_JOINTS = [
-    "PELVIS",
-    "SPINE_NAVEL",
-    "SPINE_CHEST",
-    "NECK",
-    "CLAVICLE_LEFT",
-    "SHOULDER_LEFT",
-    "ELBOW_LEFT",
-    "WRIST_LEFT",
-    "HAND_LEFT",
-    "HANDTIP_LEFT",
-    "THUMB_LEFT",
-    "CLAVICLE_RIGHT",
-    "SHOULDER_RIGHT",
-    "ELBOW_RIGHT",
-    "WRIST_RIGHT",
-    "HAND_RIGHT",
-    "HANDTIP_RIGHT",
-    "THUMB_RIGHT",
-    "HIP_LEFT",
-    "KNEE_LEFT",
-    "ANKLE_LEFT",
-    "FOOT_LEFT",
-    "HIP_RIGHT",
-    "KNEE_RIGHT",
-    "ANKLE_RIGHT",
-    "FOOT_RIGHT",
-    "HEAD",
-    "NOSE",
-    "EYE_LEFT",
-    "EAR_LEFT",
-    "EYE_RIGHT",
-    "EAR_RIGHT",
-]
+from tests.formats import AZURE_JOINTS
 
 
 def test_shipped_skeletons_listed():
