@@ -84,32 +84,34 @@ def file_records(role: str, paths: Iterable[Path]) -> list[FileRecord]:
     return sorted(seen.values(), key=lambda r: r.name)
 
 
-def _robot_files(cell: Cell) -> tuple[list[Path], list[Path]]:
-    meshes = []
+def input_paths(cell: Cell, assessments: Sequence[Assessment]) -> list[tuple[str, Path]]:
+    """(role, file) of every input of one cell's runs.
+
+    The cell, URDF, collision meshes, skeletons, scene files, catalog and templates: the one
+    list that the report's audit trail and the manifest both use.
+    """
+    found: list[tuple[str, Path]] = [("cell", cell.path), ("URDF", cell.urdf_path)]
     for geometry in cell.robot.collision_model().geometryObjects:
         mesh = Path(str(geometry.meshPath))
         if mesh.is_file():
-            meshes.append(mesh)
-    return [cell.urdf_path], meshes
+            found.append(("mesh", mesh))
+    found += [("skeleton", a.skeleton.path) for a in assessments if a.skeleton.path is not None]
+    for a in assessments:
+        if a.scene.path is not None:
+            found += [("scene", p) for p in sorted(Path(a.scene.path).iterdir())]
+    found += [("catalog", p) for p in sorted(data_dir("hazard_catalog").glob("*.yaml"))]
+    found += [("template", p) for p in sorted(data_dir("templates").glob("*"))]
+    return found
 
 
 def input_files(cell: Cell, assessments: Sequence[Assessment]) -> list[FileRecord]:
-    """Every input file of a run.
-
-    The cell, URDF, collision meshes, skeletons, scene files, catalog and templates.
-    """
-    urdf, meshes = _robot_files(cell)
-    records = file_records("cell", [cell.path])
-    records += file_records("URDF", urdf)
-    records += file_records("mesh", meshes)
-    records += file_records(
-        "skeleton", [a.skeleton.path for a in assessments if a.skeleton.path is not None]
-    )
-    for a in assessments:
-        if a.scene.path is not None:
-            records += file_records("scene", sorted(a.scene.path.iterdir()))
-    records += file_records("catalog", sorted(data_dir("hazard_catalog").glob("*.yaml")))
-    records += file_records("template", sorted(data_dir("templates").glob("*")))
+    """Every input file of a run (:func:`input_paths`) with size and SHA-256."""
+    records: list[FileRecord] = []
+    by_role: dict[str, list[Path]] = {}
+    for role, path in input_paths(cell, assessments):
+        by_role.setdefault(role, []).append(path)
+    for role, paths in by_role.items():
+        records += file_records(role, paths)
     return records
 
 

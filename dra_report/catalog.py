@@ -40,6 +40,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from dra_report.errors import DerivationError, InputError, Problem, unknown_name_message
 from dra_report.resources import data_dir
+from dra_report.skeletons import REGIONS
 from dra_report.validation import pydantic_problems
 
 __all__ = [
@@ -73,20 +74,7 @@ __all__ = [
 SCHEMA_VERSION = 1
 
 #: The ISO/TS 15066 Annex A body regions, in the order of the standard's body model.
-BODY_REGIONS: tuple[str, ...] = (
-    "skull and forehead",
-    "face",
-    "neck",
-    "back and shoulders",
-    "chest",
-    "abdomen",
-    "pelvis",
-    "upper arms and elbow joints",
-    "lower arms and wrist joints",
-    "hands and fingers",
-    "thighs and knees",
-    "lower legs",
-)
+BODY_REGIONS: tuple[str, ...] = REGIONS
 
 #: The ``body_regions`` value of a hazard that applies wherever the closest body part is.
 ANY_REGION = "any"

@@ -61,13 +61,12 @@ from typing import IO, TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from dra_report.audit import display_name, sha256_file, software_versions
+from dra_report.audit import display_name, input_paths, sha256_file, software_versions
 from dra_report.errors import DraError, InputError, Problem
 from dra_report.resources import PACKAGE_DIR, data_dir, resolve_uri
 
 if TYPE_CHECKING:
     from dra_report.assessment import Assessment
-    from dra_report.cell import Cell
     from dra_report.parameters import Parameters
 
 __all__ = [
@@ -301,30 +300,6 @@ def _inside_folder(value: str) -> str:
 # --------------------------------------------------------------------------- build and write
 
 
-def _robot_files(cell: Cell) -> tuple[list[Path], list[Path]]:
-    meshes = []
-    for geometry in cell.robot.collision_model().geometryObjects:
-        mesh = Path(str(geometry.meshPath))
-        if mesh.is_file():
-            meshes.append(mesh)
-    return [cell.urdf_path], meshes
-
-
-def _input_paths(cell: Cell, assessments: Sequence[Assessment]) -> list[tuple[str, Path]]:
-    """(role, file) of every input of one cell's runs: as :func:`dra_report.audit.input_files`."""
-    urdf, meshes = _robot_files(cell)
-    found: list[tuple[str, Path]] = [("cell", cell.path)]
-    found += [("URDF", p) for p in urdf]
-    found += [("mesh", p) for p in meshes]
-    found += [("skeleton", a.skeleton.path) for a in assessments if a.skeleton.path is not None]
-    for a in assessments:
-        if a.scene.path is not None:
-            found += [("scene", p) for p in sorted(Path(a.scene.path).iterdir())]
-    found += [("catalog", p) for p in sorted(data_dir("hazard_catalog").glob("*.yaml"))]
-    found += [("template", p) for p in sorted(data_dir("templates").glob("*"))]
-    return found
-
-
 def _input_records(found: Sequence[tuple[str, Path]], manifest_dir: Path) -> list[dict[str, Any]]:
     seen: dict[Path, dict[str, Any]] = {}
     for role, p in found:
@@ -451,7 +426,7 @@ def build_manifest(
                 "scenes": scenes,
             }
         )
-        found += _input_paths(cell, assessments)
+        found += input_paths(cell, assessments)
     work = Path.cwd() if cwd is None else Path(cwd)
     return {
         "format": FORMAT,
