@@ -62,7 +62,7 @@ QUALITY_FLAGS = {
 }
 HEAD_PART = "head"
 INDICATORS = ("distance", "velocity", "phh", "total")
-DEFAULT_CHUNK_FRAMES = 16_384
+DEFAULT_CHUNK_FRAMES = 8_192
 #: Threads over chunks of frames (this project's machines have 2 cores).
 _WORKERS = min(2, os.cpu_count() or 1)
 
