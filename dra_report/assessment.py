@@ -439,9 +439,9 @@ def assess(
             complete_all[sl] = aligned.complete[k]
         return list(aligned.gaps)
 
-    # Chunks are independent and numpy releases the GIL, so two threads use both cores. The
-    # mesh mode calls coal from Python, under the GIL: a second thread does not help it.
-    workers = min(_WORKERS, -(-n // step)) if surface.mode == "capsules" else 1
+    # Chunks are independent and numpy releases the GIL, so two threads use both cores (the
+    # mesh mode's coal calls hold the GIL; its numpy work still overlaps).
+    workers = min(_WORKERS, -(-n // step))
     starts = range(0, n, step)
     gaps: list[GapInterval] = []
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:

@@ -1466,12 +1466,13 @@ class MeshDistance:
             )
             for ci in range(lower.shape[0]):
                 flat = lower[ci].reshape(-1)
+                bounds = flat.tolist()  # plain floats: this loop runs per frame
                 best = math.inf
                 found: tuple[int, int, FloatArray, FloatArray, FloatArray] | None = None
-                for k in np.argsort(flat, kind="stable"):
-                    if not flat[k] < best:
+                for k in np.argsort(flat, kind="stable").tolist():
+                    if not bounds[k] < best:
                         break
-                    h, j = divmod(int(k), n_links)
+                    h, j = divmod(k, n_links)
                     shapes[h].halfLength = float(half[ci, h])
                     tf_h = coal.Transform3s(h_rot[ci, h], centre[ci, h])
                     for gi in self._geometries_of_link[j]:
@@ -1502,7 +1503,7 @@ class MeshDistance:
                 out_d[i], out_h[i], out_g[i] = best, h, g
                 out_ph[i], out_pr[i] = p_h, p_r
                 gap = p_h - p_r
-                norm = float(np.linalg.norm(gap))
+                norm = math.sqrt(float(gap @ gap))
                 # coal's normal points from the first object (human) to the second (robot).
                 out_dir[i] = gap / norm if best > 0 and norm > 0 else -normal
         return ClosestPair(out_d, out_h, out_g, out_ph, out_pr, out_dir)
