@@ -1025,6 +1025,23 @@ def fit_capsules(
 # Robot capsules from a pinocchio GeometryModel
 
 
+def _convex_hull(geom: Any) -> Any:
+    """The convex hull of a collision mesh as a coal shape, or None.
+
+    Its distance bounds the mesh distance from below. None for primitives, and when coal was
+    built without qhull.
+    """
+    import coal
+
+    if not isinstance(geom, coal.BVHModelBase):
+        return None
+    try:
+        geom.buildConvexHull(False, "Qt")
+    except Exception:  # coal without qhull: no hull, the pruning falls back to the capsules
+        return None
+    return geom.convex
+
+
 def _geometry_points(geom: Any, n_circle: int = 32) -> tuple[FloatArray, IntArray | None]:
     """Points (in the geometry's frame, m) whose hull holds a coal collision geometry.
 
@@ -1375,7 +1392,8 @@ class MeshDistance:
         self._geometries_of_link = [
             np.flatnonzero(self._link_of_geometry == j) for j in range(len(self.link_names))
         ]
-        self.calls = 0  # coal.distance calls so far (for measuring the pruning)
+        self.calls = 0  # coal.distance calls on the meshes so far (for measuring the pruning)
+        self._hulls = [_convex_hull(geom) for geom in self._objects]
 
     def __call__(
         self,
@@ -1477,12 +1495,19 @@ class MeshDistance:
                     tf_h = coal.Transform3s(h_rot[ci, h], centre[ci, h])
                     for gi in self._geometries_of_link[j]:
                         g = int(gi)
+                        tf_g = coal.Transform3s(g_rot[ci, g], g_pos[ci, g])
+                        hull = self._hulls[g]
+                        if hull is not None and best < math.inf:
+                            # The convex hull holds the mesh, so its distance (a few us, not
+                            # a BVH traversal) is a lower bound of the mesh distance.
+                            result.clear()
+                            if coal.distance(shapes[h], tf_h, hull, tf_g, request, result) >= best:
+                                continue
                         result.clear()
                         if best < math.inf:
                             # coal prunes its BVH traversal against the result's current
                             # minimum: a pair that cannot beat the best so far costs little.
                             result.min_distance = best
-                        tf_g = coal.Transform3s(g_rot[ci, g], g_pos[ci, g])
                         dist = coal.distance(
                             shapes[h], tf_h, self._objects[g], tf_g, request, result
                         )
