@@ -1354,8 +1354,10 @@ class MeshDistance:
     Capsule mode's robot capsules contain the collision meshes, so a capsule distance is a
     lower bound of the mesh distance of its link. Per frame, the (human capsule, link) pairs
     are visited in increasing order of that lower bound, and coal is called only while the
-    lower bound is below the best mesh distance found so far in the frame: the result is the
-    exact minimum over all pairs (for non-negative distances; in penetration coal's signed
+    lower bound is below the best mesh distance found so far in the frame (and, before each
+    mesh call but the first, only while the distance to the mesh's convex hull, a tighter lower
+    bound that costs a few microseconds, is below it too): the result is the exact minimum
+    over all pairs (for non-negative distances; in penetration coal's signed
     distance, which the caller clamps, is reported for the pair found).
 
     Args:
