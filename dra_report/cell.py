@@ -14,12 +14,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from dra_report.errors import CellError, InputError, Problem
 from dra_report.resources import resolve_uri
-from dra_report.validation import pydantic_problems
+from dra_report.validation import pydantic_problems, read_yaml_mapping
 
 if TYPE_CHECKING:
     from dra_report.robot import RobotModel
@@ -214,28 +213,6 @@ class Cell:
         return node is not None
 
 
-def read_yaml_mapping(path: Path, error: type[InputError] = CellError) -> dict[str, Any]:
-    """Read a YAML file that must hold a mapping, with ``yaml.safe_load`` only.
-
-    Raises:
-        InputError: (of class ``error``) missing file, YAML syntax error, not a mapping.
-    """
-    if not path.is_file():
-        raise error(path, [Problem("", "file not found")])
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise error(path, [Problem(where, f"not valid YAML: {problem}")]) from None
-    except UnicodeDecodeError as exc:
-        raise error(path, [Problem("", f"not a UTF-8 text file ({exc.reason})")]) from None
-    if not isinstance(data, dict):
-        raise error(path, [Problem("", f"must be a YAML mapping, got {type(data).__name__}")])
-    return data
-
-
 def _cross_checks(spec: CellSpec) -> list[Problem]:
     """Checks between keys that a single field's constraint cannot express."""
     problems = []
@@ -331,7 +308,7 @@ def load_cell(path: str | Path) -> Cell:
             a missing URDF or unknown frame names are reported with the valid names.
     """
     path = Path(path)
-    data = read_yaml_mapping(path)
+    data = read_yaml_mapping(path, CellError)
     spec, problems = _schema_problems(data)
     # The URDF and frames are checked even when other keys are broken, so one run lists all.
     robot_raw = data.get("robot")

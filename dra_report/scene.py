@@ -45,7 +45,7 @@ from dra_report.skeletons import (
     list_skeletons,
     load_skeleton,
 )
-from dra_report.validation import pydantic_problems
+from dra_report.validation import pydantic_problems, read_yaml_mapping
 
 __all__ = [
     "CONDITIONS",
@@ -246,16 +246,7 @@ class _SceneFile(BaseModel):
 def _read_meta(path: Path) -> SceneMeta:
     if not path.is_file():
         raise SceneError(path.parent, [Problem("", "scene.yaml is missing from the scene folder")])
-    try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        raise SceneError(path, [Problem(where, f"not valid YAML: {exc}")]) from None
-    if not isinstance(raw, dict):
-        raise SceneError(
-            path, [Problem("", f"expected a mapping of keys, found {type(raw).__name__}")]
-        )
+    raw = read_yaml_mapping(path, SceneError)
     try:
         data = _SceneFile.model_validate(raw)
     except ValidationError as exc:

@@ -1,4 +1,4 @@
-"""Pydantic validation errors turned into :class:`~dra_report.errors.Problem` s.
+"""Reading YAML input files, and pydantic validation errors as :class:`~dra_report.errors.Problem` s.
 
 One wording for every input file (cell, scene, skeleton, catalog): the YAML path of the key,
 what was found and what is allowed; unknown keys get the nearest valid key suggested.
@@ -9,11 +9,13 @@ from __future__ import annotations
 import types
 import typing
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import yaml
 from pydantic import BaseModel, ValidationError
 
-from dra_report.errors import Problem, unknown_name_message
+from dra_report.errors import InputError, Problem, unknown_name_message
 
 
 def _strip_optional(annotation: Any) -> Any:
@@ -166,3 +168,25 @@ def pydantic_problems(error: ValidationError, model: type[BaseModel]) -> list[Pr
         else:
             problems.append(Problem(_format_loc(shown), _message(item)))
     return problems
+
+
+def read_yaml_mapping(path: Path, error: type[InputError] = InputError) -> dict[str, Any]:
+    """Read a YAML file that must hold a mapping, with ``yaml.safe_load`` only.
+
+    Raises:
+        InputError: (of class ``error``) missing file, YAML syntax error, not a mapping.
+    """
+    if not path.is_file():
+        raise error(path, [Problem("", "file not found")])
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise error(path, [Problem(where, f"not valid YAML: {problem}")]) from None
+    except UnicodeDecodeError as exc:
+        raise error(path, [Problem("", f"not a UTF-8 text file ({exc.reason})")]) from None
+    if not isinstance(data, dict):
+        raise error(path, [Problem("", f"must be a YAML mapping, got {type(data).__name__}")])
+    return data

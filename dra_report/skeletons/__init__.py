@@ -33,12 +33,11 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from dra_report.errors import Problem, SkeletonError, unknown_name_message
 from dra_report.resources import skeletons_dir
-from dra_report.validation import pydantic_problems
+from dra_report.validation import pydantic_problems, read_yaml_mapping
 
 __all__ = [
     "REGIONS",
@@ -266,16 +265,7 @@ def load_skeleton(name_or_path: str | Path, *, base_dir: Path | None = None) -> 
         SkeletonError: the file is missing or invalid; lists every problem with its key.
     """
     path = resolve_skeleton_path(name_or_path, base_dir)
-    try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        raise SkeletonError(path, [Problem(where, f"not valid YAML: {exc}")]) from None
-    if not isinstance(raw, dict):
-        raise SkeletonError(
-            path, [Problem("", f"expected a mapping of keys, found {type(raw).__name__}")]
-        )
+    raw = read_yaml_mapping(path, SkeletonError)
     try:
         data = _SkeletonFile.model_validate(raw)
     except ValidationError as exc:
