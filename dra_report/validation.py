@@ -1,4 +1,4 @@
-"""Reading YAML input files, and pydantic validation errors as :class:`~dra_report.errors.Problem` s.
+"""Reading YAML input files; pydantic validation errors as problems.
 
 One wording for every input file (cell, scene, skeleton, catalog): the YAML path of the key,
 what was found and what is allowed; unknown keys get the nearest valid key suggested.
