@@ -122,6 +122,21 @@ def _fmt(x: float) -> str:
     return f"{x:.6g}"
 
 
+def _given(name: str, given: TraceInput, reference: str) -> Derivation:
+    """A parameter the cell file sets itself: its derivation is the given value."""
+    text = f"{given.symbol} = {_fmt(given.value)} {given.unit}"
+    return Derivation(
+        name,
+        given.symbol,
+        given.value,
+        given.unit,
+        f"{given.symbol} (given)",
+        text,
+        (given,),
+        reference,
+    )
+
+
 class _Tracer:
     """Collects inputs with their sources while the rules are applied."""
 
@@ -209,18 +224,7 @@ def derive_parameters(cell: Cell) -> Parameters:
     # Reach R.
     if spec.robot.reach_m is not None:
         reach_in = TraceInput("R", spec.robot.reach_m, "m", "cell file", "robot.reach_m")
-        reach = tr.add(
-            Derivation(
-                "reach_m",
-                "R",
-                reach_in.value,
-                "m",
-                "R (given)",
-                f"R = {_fmt(reach_in.value)} m",
-                (reach_in,),
-                "METHOD.md 3",
-            )
-        )
+        reach = tr.add(_given("reach_m", reach_in, "METHOD.md 3"))
     else:
         r = cell.robot.reach()
         reach_in = TraceInput(
@@ -250,18 +254,7 @@ def derive_parameters(cell: Cell) -> Parameters:
         d_reach_in = TraceInput(
             "d_reach", ind.distance.d_reach_m, "m", "cell file", "indicators.distance.d_reach_m"
         )
-        d_reach = tr.add(
-            Derivation(
-                "d_reach_m",
-                "d_reach",
-                d_reach_in.value,
-                "m",
-                "d_reach (given)",
-                f"d_reach = {_fmt(d_reach_in.value)} m",
-                (d_reach_in,),
-                "paper Eq. 3",
-            )
-        )
+        d_reach = tr.add(_given("d_reach_m", d_reach_in, "paper Eq. 3"))
     else:
         r_in = TraceInput("R", reach, "m", "derived", "reach R")
         d_reach = tr.add(
@@ -285,18 +278,7 @@ def derive_parameters(cell: Cell) -> Parameters:
         d_in = TraceInput(
             "d_min", ind.distance.d_min_m, "m", "cell file", "indicators.distance.d_min_m"
         )
-        d_min = tr.add(
-            Derivation(
-                "d_min_m",
-                "d_min",
-                d_in.value,
-                "m",
-                "d_min (given)",
-                f"d_min = {_fmt(d_in.value)} m",
-                (d_in,),
-                "paper Eq. 4",
-            )
-        )
+        d_min = tr.add(_given("d_min_m", d_in, "paper Eq. 4"))
     elif ind.distance.d_min_rule == "protective_separation":
         d_min = tr.add(_protective_separation(cell, tr, v_max_in, t_stop_in))
     else:
@@ -391,18 +373,7 @@ def derive_parameters(cell: Cell) -> Parameters:
     )
     if ind.phh.c_deg is not None:
         c_in = TraceInput("c", ind.phh.c_deg, "deg", "cell file", "indicators.phh.c_deg")
-        c_deg = tr.add(
-            Derivation(
-                "c_deg",
-                "c",
-                c_in.value,
-                "deg",
-                "c (given)",
-                f"c = {_fmt(c_in.value)} deg",
-                (c_in,),
-                "paper Eq. 9",
-            )
-        )
+        c_deg = tr.add(_given("c_deg", c_in, "paper Eq. 9"))
     else:
         eps_p = tr.cell_or_default("indicators.phh.epsilon", "epsilon_PHH", ind.phh.epsilon, "1")
         c_deg = sat_in.value / math.sqrt(math.log(1 / eps_p.value))
