@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, DTypeLike, NDArray
 
-__all__ = ["readonly"]
+__all__ = ["freeze_arrays", "readonly"]
 
 
 def readonly(
@@ -28,3 +29,18 @@ def readonly(
     arr = np.array(array, dtype=dtype, copy=True) if copy else np.asarray(array, dtype=dtype)
     arr.setflags(write=False)
     return arr
+
+
+def freeze_arrays(instance: Any) -> None:
+    """Make every numpy array field of a dataclass instance read-only, in place (no copy).
+
+    Called from a frozen dataclass's ``__post_init__``: its arrays are then read-only whoever
+    builds it, and the callers pass their arrays as they are.
+
+    Args:
+        instance: a dataclass instance; fields that are not numpy arrays are left alone.
+    """
+    for field in dataclasses.fields(instance):
+        value = getattr(instance, field.name)
+        if isinstance(value, np.ndarray):
+            value.setflags(write=False)

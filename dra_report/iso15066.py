@@ -28,7 +28,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from dra_report._arrays import readonly
+from dra_report._arrays import freeze_arrays
 from dra_report.catalog import BODY_REGIONS, BodyArea, load_catalog
 from dra_report.errors import DerivationError, unknown_name_message
 
@@ -544,6 +544,9 @@ class Iso15066Frames:
     ssm_violation: BoolArray
     pfl_violation: BoolArray
 
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
+
 
 def ssm_pfl_frames(
     distance_m: npt.ArrayLike,
@@ -593,14 +596,14 @@ def ssm_pfl_frames(
     rho = pfl_ratio(v_r, limit)
     unavoidable = d_h <= s_s + (terms.sensor_uncertainty_m + terms.robot_uncertainty_m)
     return Iso15066Frames(
-        approach_speed_mps=readonly(v_app),
-        stopping_distance_m=readonly(s_s),
-        protective_distance_m=readonly(s_p),
-        ssm_margin_m=readonly(margin),
-        pfl_limit_mps=readonly(limit),
-        pfl_ratio=readonly(rho),
-        robot_moving=readonly(moving),
-        contact_unavoidable=readonly(unavoidable),
-        ssm_violation=readonly(moving & (margin < 0)),
-        pfl_violation=readonly((rho > 1) & unavoidable & moving),
+        approach_speed_mps=v_app,
+        stopping_distance_m=s_s,
+        protective_distance_m=s_p,
+        ssm_margin_m=margin,
+        pfl_limit_mps=limit,
+        pfl_ratio=rho,
+        robot_moving=moving,
+        contact_unavoidable=unavoidable,
+        ssm_violation=moving & (margin < 0),
+        pfl_violation=(rho > 1) & unavoidable & moving,
     )

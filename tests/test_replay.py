@@ -183,6 +183,13 @@ def test_replay_spans_the_people_at_the_recording_rate(speed_limited, fast_turn)
     assert len(frame) == robot.n_samples
 
 
+def test_replay_arrays_are_read_only(speed_limited):
+    _, result = speed_limited
+    arrays = [result.t_s, result.s_s, result.scale, result.speed_limit_scale, result.ssm_scale]
+    arrays += [result.commanded_scale, result.ssm_margin_m, result.reason]
+    assert all(isinstance(a, np.ndarray) and not a.flags.writeable for a in arrays)
+
+
 def test_offsets_and_missing_joint_velocities(write_cell, fast_turn):
     """Analysis time is robot t + its offset; without qd the path's dq/ds is differenced."""
     cell = cell_with(write_cell, limits={"v_max_mps": 0.5}, replay={"speed_limit": "enforce"})

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from dra_report._arrays import freeze_arrays
 from dra_report.geometry.capsules import FloatArray, IntArray
 
 __all__ = ["ClosestPair", "capsule_distance", "min_capsule_distance", "segment_distance"]
@@ -218,10 +219,7 @@ class ClosestPair:
     direction: FloatArray
 
     def __post_init__(self) -> None:
-        for name in ("distance_m", "human_point_m", "robot_point_m", "direction"):
-            getattr(self, name).setflags(write=False)
-        self.human_index.setflags(write=False)
-        self.robot_index.setflags(write=False)
+        freeze_arrays(self)
 
 
 _Result = tuple[FloatArray, IntArray, IntArray, FloatArray, FloatArray, FloatArray]

@@ -23,6 +23,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from dra_report._arrays import readonly
+
 if TYPE_CHECKING:
     from dra_report.assessment import Assessment
     from dra_report.geometry import CapsuleSet
@@ -54,9 +56,8 @@ VALUE_COLUMNS = (
 
 
 def _frozen(x: ArrayLike) -> FloatArray:
-    arr = np.array(x, dtype=np.float64, copy=True)
-    arr.setflags(write=False)
-    return arr
+    """A read-only float64 copy: the snapshot does not share the assessment's arrays."""
+    return readonly(x, np.float64, copy=True)
 
 
 @dataclass(frozen=True, eq=False)

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from dra_report._arrays import readonly
+from dra_report._arrays import freeze_arrays
 
 if TYPE_CHECKING:
     from dra_report.cell import Cell
@@ -46,6 +46,9 @@ class RecordedPath:
     tcp_speed_mps: FloatArray
     kinematics: Kinematics
 
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
+
     @classmethod
     def of(cls, cell: Cell, scene: Scene) -> RecordedPath:
         """The path of a scene's robot recording, with its kinematics.
@@ -77,11 +80,11 @@ class RecordedPath:
         kin = robot.kinematics(q[:, order], qd[:, order])
         tcp_speed = np.linalg.norm(kin.tcp_velocity()[0], axis=1)
         return cls(
-            t_s=readonly(t),
-            q_rad=readonly(q),
-            qd_rad_s=readonly(qd),
-            model_order=readonly(order),
-            tcp_speed_mps=readonly(tcp_speed),
+            t_s=t,
+            q_rad=q,
+            qd_rad_s=qd,
+            model_order=order,
+            tcp_speed_mps=tcp_speed,
             kinematics=kin,
         )
 
@@ -137,6 +140,9 @@ class PathSurface:
     velocity_mps: FloatArray
     angular_velocity_rad_s: FloatArray
 
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
+
     @classmethod
     def of(cls, cell: Cell, path: RecordedPath) -> PathSurface:
         """The cell's fitted robot capsules posed at every recorded sample, with velocities."""
@@ -176,12 +182,12 @@ class PathSurface:
         omega = np.stack([omega_of_link[x] for x in link.tolist()], axis=1)
 
         def layout(x: FloatArray) -> FloatArray:
-            return readonly(np.ascontiguousarray(np.transpose(x, (0, 2, 1))))
+            return np.ascontiguousarray(np.transpose(x, (0, 2, 1)))
 
         return cls(
             start_m=layout(a),
             axis_m=layout(b - a),
-            radius_m=readonly(np.asarray(capsules.radius_m, dtype=np.float64)),
+            radius_m=np.asarray(capsules.radius_m, dtype=np.float64),
             velocity_mps=layout(velocity),
             angular_velocity_rad_s=layout(omega),
         )
@@ -205,6 +211,9 @@ class People:
     axis_sq_m2: FloatArray
     radius_m: FloatArray
     n_persons: int
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
 
     @classmethod
     def on(cls, cell: Cell, scene: Scene, t_s: FloatArray) -> People:
@@ -240,9 +249,9 @@ class People:
         start = layout(kp[:, :, first])
         axis = layout(kp[:, :, second]) - start
         return cls(
-            start_m=readonly(start),
-            axis_m=readonly(axis),
-            axis_sq_m2=readonly(np.einsum("kjm,kjm->km", axis, axis)),
-            radius_m=readonly(np.tile(radius, n_persons)),
+            start_m=start,
+            axis_m=axis,
+            axis_sq_m2=np.einsum("kjm,kjm->km", axis, axis),
+            radius_m=np.tile(radius, n_persons),
             n_persons=n_persons,
         )

@@ -10,6 +10,8 @@ import numpy as np
 import numpy.typing as npt
 import pandas as pd
 
+from dra_report._arrays import freeze_arrays
+
 if TYPE_CHECKING:
     from dra_report.cell import ReplaySpec
     from dra_report.scene import Scene
@@ -166,6 +168,9 @@ class Replay:
     ssm_margin_m: FloatArray
     reason: npt.NDArray[np.int8]
     figures: ReplayFigures
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
 
     @property
     def reasons(self) -> pd.Categorical:

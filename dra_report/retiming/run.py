@@ -10,7 +10,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from dra_report._arrays import readonly
 from dra_report.retiming.inputs import PathSurface, People, RecordedPath
 from dra_report.retiming.results import ASSUMPTION, REASONS, Reason, Replay, ReplayFigures
 from dra_report.retiming.timing import Timing, integrate, replay_times, ssm_rule
@@ -139,7 +138,7 @@ def _replayed_scene(
 
 def _identity(scene: Scene, spec: ReplaySpec | None) -> Replay:
     t = np.asarray(scene.robot.t_s + scene.meta.time_offset_s.robot, dtype=np.float64)
-    ones = readonly(np.ones(len(t)))
+    ones = np.ones(len(t))
     reason = np.zeros(len(t), dtype=np.int8)
     durations = _durations_s(t)
     length = float(t[-1] - t[0]) if len(t) else 0.0
@@ -162,14 +161,14 @@ def _identity(scene: Scene, spec: ReplaySpec | None) -> Replay:
         source=scene,
         spec=spec,
         identity=True,
-        t_s=readonly(t),
-        s_s=readonly(t.copy()),
+        t_s=t,
+        s_s=t.copy(),
         scale=ones,
         speed_limit_scale=ones,
         ssm_scale=ones,
         commanded_scale=ones,
-        ssm_margin_m=readonly(np.full(len(t), np.nan)),
-        reason=readonly(reason),
+        ssm_margin_m=np.full(len(t), np.nan),
+        reason=reason,
         figures=figures,
     )
 
@@ -216,7 +215,7 @@ def replay_scene(cell: Cell, scene: Scene, *, parameters: Parameters | None = No
         source=scene,
         spec=spec,
         identity=False,
-        t_s=readonly(t),
+        t_s=t,
         s_s=timing.s_s,
         scale=timing.scale,
         speed_limit_scale=timing.speed_limit_scale,

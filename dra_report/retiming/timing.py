@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from dra_report._arrays import readonly
+from dra_report._arrays import freeze_arrays
 from dra_report.retiming.results import Reason
 
 if TYPE_CHECKING:
@@ -196,6 +196,9 @@ class Timing:
     reason: npt.NDArray[np.int8]
     completed_at_s: float | None
 
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
+
 
 def integrate(
     t_s: FloatArray,
@@ -281,12 +284,12 @@ def integrate(
         else:
             s += scale * dt
     return Timing(
-        s_s=readonly(s_out),
-        scale=readonly(scale_out),
-        speed_limit_scale=readonly(limit_out),
-        ssm_scale=readonly(ssm_out),
-        commanded_scale=readonly(command_out),
-        ssm_margin_m=readonly(margin_out),
-        reason=readonly(reason_out),
+        s_s=s_out,
+        scale=scale_out,
+        speed_limit_scale=limit_out,
+        ssm_scale=ssm_out,
+        commanded_scale=command_out,
+        ssm_margin_m=margin_out,
+        reason=reason_out,
         completed_at_s=completed_at,
     )

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from dra_report._arrays import freeze_arrays
 from dra_report.errors import Problem, SceneError
 from dra_report.scene.model import Scene, TimeOffsets
 from dra_report.scene.table import category_codes
@@ -122,6 +123,9 @@ class AlignedHumans:
     head_wxyz: np.ndarray | None
     gaps: tuple[GapInterval, ...]
     max_gap_s: float
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
 
     @property
     def coverage(self) -> np.ndarray:
@@ -418,9 +422,6 @@ def align_humans(
     t_out = np.array(t, dtype=np.float64)
     complete = np.asarray(known.all(axis=2)) if n_keypoints else np.zeros((n_persons, n), bool)
     detected: np.ndarray = np.asarray(known.any(axis=2))
-    for array in (t_out, positions, complete, detected, head):
-        if array is not None:
-            array.setflags(write=False)
     return AlignedHumans(
         t_s=t_out,
         frame_start=start,

@@ -30,11 +30,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import ConfigDict, Field, ValidationError
 
+from dra_report._arrays import readonly
 from dra_report.errors import Problem, SkeletonError, unknown_name_message
 from dra_report.resources import skeletons_dir
 from dra_report.schema import StrictModel
@@ -359,18 +360,13 @@ def _build(data: _SkeletonFile, path: Path) -> Skeleton:
     if problems:
         raise SkeletonError(path, problems)
 
-    def frozen(values: list[Any], dtype: Any) -> np.ndarray:
-        array = np.asarray(values, dtype=dtype)
-        array.setflags(write=False)
-        return array
-
     return Skeleton(
         name=data.name,
         keypoints=tuple(data.keypoints),
         limb_names=tuple(limb.name for limb in data.limbs),
-        from_index=frozen(from_index, np.intp),
-        to_index=frozen(to_index, np.intp),
-        radius_m=frozen([limb.radius_m for limb in data.limbs], np.float64),
+        from_index=readonly(from_index, np.intp),
+        to_index=readonly(to_index, np.intp),
+        radius_m=readonly([limb.radius_m for limb in data.limbs], np.float64),
         regions=tuple(limb.region for limb in data.limbs),
         head_index=head_index,
         head_radius_m=float(head.radius_m),

@@ -1,0 +1,43 @@
+"""The read-only array helpers of dra_report._arrays."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from dra_report._arrays import freeze_arrays, readonly
+
+
+@dataclass(frozen=True)
+class _Holder:
+    values: np.ndarray
+    flags: np.ndarray | None
+    label: str
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
+
+
+def test_freeze_arrays_makes_every_array_field_read_only_in_place():
+    values = np.arange(3.0)
+    flags = np.zeros(3, dtype=bool)
+    holder = _Holder(values, flags, "x")
+    assert holder.values is values and holder.flags is flags  # no copy
+    for array in (holder.values, holder.flags):
+        with pytest.raises(ValueError, match="read-only"):
+            array[0] = 1
+
+
+def test_freeze_arrays_leaves_other_fields_alone():
+    holder = _Holder(np.arange(2), None, "x")
+    assert holder.flags is None and holder.label == "x"
+    assert not holder.values.flags.writeable
+
+
+def test_readonly_copy_keeps_the_callers_array_writable():
+    values = np.arange(3)
+    frozen = readonly(values, np.float64, copy=True)
+    values[0] = 5
+    assert frozen.dtype == np.float64 and frozen[0] == 0 and not frozen.flags.writeable
