@@ -261,6 +261,34 @@ def test_results_do_not_depend_on_workers_or_scheduler(inputs, tmp_path):
     assert ranking["time_critical_s"].is_monotonic_increasing
 
 
+def _worker_state() -> dict:
+    import os
+    import sys
+
+    import dask
+
+    from dra_report.batch.run import LOCAL_CLUSTER_CONFIG, WARM_UP_MODULES
+
+    return {
+        "config": {key: dask.config.get(key) for key in LOCAL_CLUSTER_CONFIG},
+        "numba_threads": os.environ.get("NUMBA_NUM_THREADS"),
+        "imported": [m for m in WARM_UP_MODULES if m in sys.modules],
+    }
+
+
+def test_local_cluster_polls_less_and_workers_are_warmed_up():
+    from dra_report.batch.run import LOCAL_CLUSTER_CONFIG, WARM_UP_MODULES, _warm_up, dask_client
+
+    with dask_client(workers=1) as client:
+        client.run(_warm_up)
+        (state,) = client.run(_worker_state).values()
+        scheduler = client.run_on_scheduler(_worker_state)
+    assert state["config"] == LOCAL_CLUSTER_CONFIG
+    assert scheduler["config"] == LOCAL_CLUSTER_CONFIG
+    assert state["numba_threads"] == "1"
+    assert state["imported"] == list(WARM_UP_MODULES)
+
+
 @pytest.mark.slow
 def test_register_per_cell_and_item_reports(inputs, tmp_path):
     # the example register's tasks name the six example scenes

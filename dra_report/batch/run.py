@@ -15,6 +15,7 @@ from its own inputs, and written to its own files.
 from __future__ import annotations
 
 import contextlib
+import importlib
 import json
 import logging
 import os
@@ -38,7 +39,23 @@ __all__ = ["PLAN_RECORD", "BatchProgress", "BatchResult", "dask_client", "run_ba
 #: The output folder's record of the plan it holds (its SHA-256), to resume the same plan.
 PLAN_RECORD = "batch_plan.json"
 #: Environment of the local workers: one numerical thread each (the workers are the threads).
-WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+WORKER_ENV = {
+    "OMP_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "NUMBA_NUM_THREADS": "1",
+}
+#: Dask settings of the local cluster. Its scheduler, nannies and client share this machine's
+#: cores with the workers; at Dask's defaults their periodic checks (a nanny's memory poll
+#: every 100 ms, the system monitor every 500 ms, the event-loop tick every 20 ms) took about
+#: 90 ms of CPU per second of batch on a 2-core machine, a core's tenth taken from the items.
+#: Polled less often they take about a third of that; the memory limit still holds (checked
+#: every second).
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.admin.tick.interval": "1s",
+}
 
 
 @dataclass(frozen=True)
@@ -105,6 +122,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     Raises:
         DraError: the scheduler cannot be reached, or ``workers`` is not positive.
     """
+    import dask
     from dask.distributed import Client, LocalCluster
 
     if workers is not None and workers < 1:
@@ -124,6 +142,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
             client.close()
         return
     with (
+        dask.config.set(LOCAL_CLUSTER_CONFIG),
         LocalCluster(
             n_workers=workers or os.cpu_count() or 1,
             threads_per_worker=1,
@@ -254,10 +273,29 @@ def _run_pending(
         on_progress()
 
 
+#: What a worker imports before its first item (:func:`_warm_up`).
+WARM_UP_MODULES = (
+    "pyarrow.parquet",
+    "zstandard",
+    "pandas.io.parquet",
+    "dra_report.assessment",
+    "dra_report.batch.item",
+    "dra_report.cell",
+    "dra_report.geometry",
+    "dra_report.robot",
+    "dra_report.scene",
+)
+
+
 def _warm_up() -> None:
-    import dra_report.assessment
-    import dra_report.cell
-    import dra_report.scene  # noqa: F401
+    """Import in a worker what its items use, so that no item pays for the imports.
+
+    Each worker process imports once; without this, every worker would pay it again inside
+    its first item: the pipeline, the robot model and geometry (pinocchio, coal), the
+    Parquet writer (pyarrow, zstandard) and the item code.
+    """
+    for name in WARM_UP_MODULES:
+        importlib.import_module(name)
 
 
 def run_batch(
