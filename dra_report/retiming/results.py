@@ -24,6 +24,7 @@ __all__ = [
     "Reason",
     "Replay",
     "ReplayFigures",
+    "Retiming",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -133,8 +134,41 @@ class ReplayFigures:
 
 
 @dataclass(frozen=True, eq=False)
-class Replay:
+class Retiming:
+    """The re-timing at each replay sample; arrays are read-only.
+
+    Attributes:
+        s_s: (K,) path position at each sample (recording time).
+        scale: (K,) speed scale ``ds/dt`` used from each sample to the next.
+        speed_limit_scale: (K,) ``min(1, V_max / v_TCP(s))`` (1 with the speed limit off).
+        ssm_scale: (K,) the actual SSM scale (1 with SSM disabled).
+        commanded_scale: (K,) the commanded SSM scale (1 with SSM disabled).
+        ssm_margin_m: (K,) the replay's own SSM margin ``d_H - S_p``, smallest over the persons
+            (NaN with SSM disabled, after the path is complete, or without a person).
+        reason: (K,) code into :data:`REASONS` per sample.
+    """
+
+    s_s: FloatArray
+    scale: FloatArray
+    speed_limit_scale: FloatArray
+    ssm_scale: FloatArray
+    commanded_scale: FloatArray
+    ssm_margin_m: FloatArray
+    reason: npt.NDArray[np.int8]
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
+
+    def retiming(self) -> dict[str, Any]:
+        """The fields of :class:`Retiming` by name (to build a :class:`Replay` from them)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(Retiming)}
+
+
+@dataclass(frozen=True, eq=False)
+class Replay(Retiming):
     """A replay of one recording with a cell's safety configuration; arrays are read-only.
+
+    The fields of :class:`Retiming` hold the re-timing at each sample.
 
     Attributes:
         scene: the replayed scene (robot stream re-timed, people as recorded); the recording
@@ -144,14 +178,6 @@ class Replay:
         identity: True when nothing was replayed (no ``replay`` section, or neither the speed
             limit nor SSM on).
         t_s: (K,) analysis time of each sample of the replayed robot stream.
-        s_s: (K,) path position at each sample (recording time).
-        scale: (K,) speed scale ``ds/dt`` used from each sample to the next.
-        speed_limit_scale: (K,) ``min(1, V_max / v_TCP(s))`` (1 with the speed limit off).
-        ssm_scale: (K,) the actual SSM scale (1 with SSM disabled).
-        commanded_scale: (K,) the commanded SSM scale (1 with SSM disabled).
-        ssm_margin_m: (K,) the replay's own SSM margin ``d_H - S_p``, smallest over the persons
-            (NaN with SSM disabled, after the path is complete, or without a person).
-        reason: (K,) code into :data:`REASONS` per sample.
         figures: the key figures.
     """
 
@@ -160,17 +186,7 @@ class Replay:
     spec: ReplaySpec | None
     identity: bool
     t_s: FloatArray
-    s_s: FloatArray
-    scale: FloatArray
-    speed_limit_scale: FloatArray
-    ssm_scale: FloatArray
-    commanded_scale: FloatArray
-    ssm_margin_m: FloatArray
-    reason: npt.NDArray[np.int8]
     figures: ReplayFigures
-
-    def __post_init__(self) -> None:
-        freeze_arrays(self)
 
     @property
     def reasons(self) -> pd.Categorical:

@@ -216,14 +216,8 @@ def replay_scene(cell: Cell, scene: Scene, *, parameters: Parameters | None = No
         spec=spec,
         identity=False,
         t_s=t,
-        s_s=timing.s_s,
-        scale=timing.scale,
-        speed_limit_scale=timing.speed_limit_scale,
-        ssm_scale=timing.ssm_scale,
-        commanded_scale=timing.commanded_scale,
-        ssm_margin_m=timing.ssm_margin_m,
-        reason=timing.reason,
         figures=_figures(t, timing.s_s, timing.reason, path, timing.completed_at_s),
+        **timing.retiming(),
     )
 
 

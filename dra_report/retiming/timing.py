@@ -18,8 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from dra_report._arrays import freeze_arrays
-from dra_report.retiming.results import Reason
+from dra_report.retiming.results import Reason, Retiming
 
 if TYPE_CHECKING:
     from dra_report.cell import ReplaySpec
@@ -173,31 +172,14 @@ def replay_times(scene: Scene, path: RecordedPath) -> FloatArray:
 
 
 @dataclass(frozen=True, eq=False)
-class Timing:
-    """The integrated re-timing, one entry per replay sample (read-only arrays).
+class Timing(Retiming):
+    """The integrated re-timing, one entry per replay sample (the fields of :class:`Retiming`).
 
     Attributes:
-        s_s: path position.
-        scale: the scale used from the sample to the next.
-        speed_limit_scale: the speed limit's scale.
-        ssm_scale: the actual SSM scale.
-        commanded_scale: the commanded SSM scale.
-        ssm_margin_m: the smallest ``d_H - S_p`` over the persons (NaN when not evaluated).
-        reason: reason code per sample (:class:`~dra_report.retiming.results.Reason`).
         completed_at_s: time at which the path was completed, None when it was not.
     """
 
-    s_s: FloatArray
-    scale: FloatArray
-    speed_limit_scale: FloatArray
-    ssm_scale: FloatArray
-    commanded_scale: FloatArray
-    ssm_margin_m: FloatArray
-    reason: npt.NDArray[np.int8]
     completed_at_s: float | None
-
-    def __post_init__(self) -> None:
-        freeze_arrays(self)
 
 
 def integrate(
