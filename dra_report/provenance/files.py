@@ -10,6 +10,7 @@ are the one SHA-256 of the package (manifests, the log, the capsule fit cache).
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import os
 from collections.abc import Iterable, Sequence
@@ -76,20 +77,27 @@ def sha256_bytes(data: bytes | str) -> str:
     return hashlib.sha256(data.encode("utf-8") if isinstance(data, str) else data).hexdigest()
 
 
+@functools.cache
+def _display_roots() -> tuple[tuple[str, Path], ...]:
+    """``(prefix, resolved folder)`` of every named root, in the order they are tried.
+
+    Computed once per process: the installation does not move while it runs, and resolving
+    the folders again for every file named in a manifest cost milliseconds per file.
+    """
+    roots = [("package://", root.resolve()) for root in package_dirs()]
+    for name in ("templates", "hazard_catalog", "examples"):
+        with contextlib.suppress(FileNotFoundError):
+            roots.append((f"dra_report:{name}/", data_dir(name).resolve()))
+    roots.append(("dra_report:", PACKAGE_DIR.resolve()))  # after the data folders inside it
+    return tuple(roots)
+
+
 def display_name(path: Path) -> str:
     """How a file is named in reports and manifests (never an absolute path of a package)."""
     path = path.resolve()
-    for root in package_dirs():
-        if path.is_relative_to(root.resolve()):
-            return "package://" + path.relative_to(root.resolve()).as_posix()
-    roots: list[tuple[str, Path]] = []
-    for name in ("templates", "hazard_catalog", "examples"):
-        with contextlib.suppress(FileNotFoundError):
-            roots.append((f"{name}/", data_dir(name).resolve()))
-    roots.append(("", PACKAGE_DIR.resolve()))  # after the data folders, which may lie inside it
-    for prefix, root in roots:
+    for prefix, root in _display_roots():
         if path.is_relative_to(root):
-            return f"dra_report:{prefix}{path.relative_to(root).as_posix()}"
+            return prefix + path.relative_to(root).as_posix()
     try:
         return path.relative_to(Path.cwd().resolve()).as_posix()
     except ValueError:
