@@ -38,7 +38,7 @@ from pydantic import (
 
 from dra_report.errors import Problem, RegisterError, unknown_name_message
 from dra_report.schema import StrictModel
-from dra_report.validation import pydantic_problems, read_yaml_mapping
+from dra_report.validation import pydantic_problems, read_yaml_mapping, shown_value
 
 if TYPE_CHECKING:
     from collections.abc import Iterable, Sequence
@@ -655,16 +655,6 @@ def _sign_off_checks(sign: SignOff) -> list[Problem]:
     return problems
 
 
-def _shown(value: Any) -> str:
-    """A found value for a message: kind of container, or its repr cut to 60 characters."""
-    if isinstance(value, dict):
-        return "a mapping"
-    if isinstance(value, list):
-        return "a list"
-    text = repr(value)
-    return text if len(text) <= 60 else f"{text[:57]}... ({len(text)} characters)"
-
-
 def _plain(error: Any, problem: Problem) -> Problem:
     """Plain wording for the pydantic errors that ``pydantic_problems`` leaves in its own."""
     kind, ctx = error["type"], error.get("ctx", {})
@@ -674,12 +664,14 @@ def _plain(error: Any, problem: Problem) -> Problem:
         return Problem(
             problem.location,
             "must be an id of letters, digits and _ . - starting with a letter, got "
-            f"{_shown(error.get('input'))}",
+            f"{shown_value(error.get('input'))}",
         )
     if kind == "tuple_type":
-        return Problem(problem.location, f"must be a list, got {_shown(error.get('input'))}")
+        return Problem(problem.location, f"must be a list, got {shown_value(error.get('input'))}")
     if kind == "bool_type" or kind == "bool_parsing":
-        return Problem(problem.location, f"must be true or false, got {_shown(error.get('input'))}")
+        return Problem(
+            problem.location, f"must be true or false, got {shown_value(error.get('input'))}"
+        )
     return problem
 
 

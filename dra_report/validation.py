@@ -100,7 +100,8 @@ def _shown_loc(model: type[BaseModel], loc: Sequence[str | int]) -> list[str | i
 _MAX_SHOWN_CHARS = 60
 
 
-def _describe(value: Any) -> str:
+def shown_value(value: Any) -> str:
+    """A found value for a message: the kind of container, or its repr cut to 60 characters."""
     if isinstance(value, dict):
         return "a mapping"
     if isinstance(value, list):
@@ -115,30 +116,30 @@ def _message(err: Any) -> str:
     """What was found and what is allowed, in plain words, for one pydantic error."""
     kind, ctx, got = err["type"], err.get("ctx", {}), err.get("input")
     if kind == "greater_than":
-        return f"must be > {given(ctx['gt'])}, got {_describe(got)}"
+        return f"must be > {given(ctx['gt'])}, got {shown_value(got)}"
     if kind == "greater_than_equal":
-        return f"must be >= {given(ctx['ge'])}, got {_describe(got)}"
+        return f"must be >= {given(ctx['ge'])}, got {shown_value(got)}"
     if kind == "less_than":
-        return f"must be < {given(ctx['lt'])}, got {_describe(got)}"
+        return f"must be < {given(ctx['lt'])}, got {shown_value(got)}"
     if kind == "less_than_equal":
-        return f"must be <= {given(ctx['le'])}, got {_describe(got)}"
+        return f"must be <= {given(ctx['le'])}, got {shown_value(got)}"
     if kind in ("float_parsing", "float_type", "int_parsing", "int_type", "int_from_float"):
-        return f"must be a number, got {_describe(got)}"
+        return f"must be a number, got {shown_value(got)}"
     if kind == "string_type":
-        return f"must be a text, got {_describe(got)}"
+        return f"must be a text, got {shown_value(got)}"
     if kind == "string_too_short":
         return "must not be empty"
     if kind == "literal_error":
-        return f"must be one of {ctx['expected']}, got {_describe(got)}"
+        return f"must be one of {ctx['expected']}, got {shown_value(got)}"
     if kind in ("model_type", "dict_type", "model_attributes_type"):
-        return f"must be a mapping of keys, got {_describe(got)}"
+        return f"must be a mapping of keys, got {shown_value(got)}"
     if kind == "list_type":
-        return f"must be a list, got {_describe(got)}"
+        return f"must be a list, got {shown_value(got)}"
     if kind == "value_error":
         return str(ctx.get("error", err["msg"]))
     if kind == "finite_number":
-        return f"must be a finite number, got {_describe(got)}"
-    return f"{err['msg']}, got {_describe(got)}"
+        return f"must be a finite number, got {shown_value(got)}"
+    return f"{err['msg']}, got {shown_value(got)}"
 
 
 def pydantic_problems(error: ValidationError, model: type[BaseModel]) -> list[Problem]:

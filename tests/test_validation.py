@@ -130,6 +130,18 @@ def test_transform_duplicate_key_non_finite_and_not_utf8(tmp_path):
         load_transform(path)
 
 
+def test_transform_file_is_read_as_the_other_yaml_files(tmp_path):
+    """A missing file or one that is not a mapping: the messages of every YAML input."""
+    from dra_report.importers.transform import load_transform
+
+    path = tmp_path / "t.yaml"
+    with pytest.raises(InputError, match="file not found"):
+        load_transform(path)
+    path.write_text("- 0.8\n- 0.0\n")
+    with pytest.raises(InputError, match="must be a YAML mapping, got list"):
+        load_transform(path)
+
+
 def test_catalog_duplicate_key_and_non_finite_value(tmp_path):
     from dra_report import catalog as cat
 

@@ -23,7 +23,6 @@ from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
-import yaml
 from pydantic import ValidationError, model_validator
 
 from dra_report.errors import InputError, Problem
@@ -33,7 +32,7 @@ from dra_report.transforms import (
     quaternion_multiply_wxyz,
     rotation_from_quaternion_wxyz,
 )
-from dra_report.validation import load_yaml, not_utf8_problem, pydantic_problems, yaml_error_problem
+from dra_report.validation import pydantic_problems, read_yaml_mapping
 
 __all__ = [
     "RigidTransform",
@@ -84,25 +83,7 @@ def load_transform(path: str | Path) -> RigidTransform:
             a matrix that is not a rigid transform, or a translation in millimetres.
     """
     path = Path(path)
-    if not path.is_file():
-        raise InputError(path, [Problem("", "transform file not found")])
-    try:
-        raw = load_yaml(path.read_text(encoding="utf-8-sig"))
-    except yaml.YAMLError as exc:
-        raise InputError(path, [yaml_error_problem(exc)]) from None
-    except UnicodeDecodeError:
-        raise InputError(path, [not_utf8_problem(path)]) from None
-    if not isinstance(raw, dict):
-        raise InputError(
-            path,
-            [
-                Problem(
-                    "",
-                    f"expected a mapping (translation, quaternion or matrix), found "
-                    f"{type(raw).__name__}",
-                )
-            ],
-        )
+    raw = read_yaml_mapping(path)
     try:
         data = _TransformFile.model_validate(raw)
     except ValidationError as exc:
