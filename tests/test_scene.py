@@ -719,3 +719,28 @@ def test_cli_assess_refuses_streams_without_overlap(tmp_path, capsys):
     assert code == 2 and "Traceback" not in err
     assert "late/scene.yaml: time_offset_s: human samples span [30, 30.5] s" in err
     assert "robot samples [0, 0.5] s" in err and not (tmp_path / "o").exists()
+
+
+def test_source_time_origin_round_trips_exactly_and_is_optional(tmp_path):
+    import dataclasses
+
+    scene = random_scene(np.random.default_rng(4), with_head=False)
+    assert load_scene(save_scene(scene, tmp_path / "old")).meta.source_time_origin_ns is None
+    assert "source_time_origin_ns" not in (tmp_path / "old" / "scene.yaml").read_text()
+    origin_ns = 1_700_000_000_123_456_789  # a float of seconds would lose the last digits
+    clocked = dataclasses.replace(
+        scene, meta=dataclasses.replace(scene.meta, source_time_origin_ns=origin_ns)
+    )
+    folder = save_scene(clocked, tmp_path / "new")
+    assert f"source_time_origin_ns: {origin_ns}\n" in (folder / "scene.yaml").read_text()
+    assert yaml.safe_load((folder / "scene.yaml").read_text())["source_time_origin_ns"] == origin_ns
+    assert load_scene(folder).meta == clocked.meta
+    assert load_scene(write_scene(tmp_path / "zero", meta=meta_dict(source_time_origin_ns=0)))
+
+
+@pytest.mark.parametrize("value", [-1, 1.5, 1.7e18, "1700000000", True, 2**63])
+def test_source_time_origin_must_be_whole_nanoseconds(tmp_path, value):
+    text = scene_error(write_scene(tmp_path / "s", meta=meta_dict(source_time_origin_ns=value)))
+    assert "scene.yaml" in text
+    assert "source_time_origin_ns: must be a whole number of nanoseconds from 0 to" in text
+    assert f"got {value!r}" in text

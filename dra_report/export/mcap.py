@@ -11,13 +11,15 @@ topic                  schema                      messages
                                                    closest pair, at most :data:`SCENE_RATE_HZ`
 =====================  ==========================  ==========================================
 
-Times are the recording's own clock: ``log_time`` = ``publish_time`` = (time origin + ``t``) in
-integer nanoseconds. The scene format does not record the source clock's time of ``t = 0``
-(``scene.yaml`` has no such field), so the origin is 0 unless the caller passes one: a scene
-imported with ``--time-origin keep`` therefore keeps its source clock (ROS time for a bag), one
-imported with the default ``first`` starts at 0. A negative first time (a negative robot time
-offset) shifts every message by the same amount so that the first one is at 0; the metadata
-record ``dra_report`` holds the origin and the shift.
+Times are the recording's own clock: ``log_time`` = ``publish_time`` = origin + ``t``, in
+integer nanoseconds, where the origin is ``scene.yaml`` ``source_time_origin_ns`` (the source
+clock's time of ``t = 0``; an imported bag's ROS time, so the file plays in Foxglove beside the
+original bag) and ``t`` the analysis time rounded to the nanosecond on its own
+(``round(t * 1e9)``, so that the origin's nanoseconds are kept however long the recording). A
+scene without that key has origin 0: its messages are at ``t``. A negative first time (a
+negative robot time offset) shifts every message by the same amount so that the first one is
+at 0; the metadata record ``dra_report`` holds the origin and the shift. The messages keep the
+relative ``t`` (the indicators' ``t``, the exceedances' ``start_s``).
 
 The file holds no wall-clock time: the same assessment always gives the same bytes (with the
 same ``mcap`` and ``zstandard`` versions), which ``dra-report verify`` checks by writing it
@@ -442,7 +444,7 @@ def write_hazard_mcap(
     assessment: Assessment,
     path: Path,
     *,
-    time_origin_s: float = 0.0,
+    time_origin_ns: int | None = None,
     scene_rate_hz: float = SCENE_RATE_HZ,
 ) -> Path:
     """Write one scene's indicators, exceedances and scene updates as MCAP.
@@ -450,7 +452,8 @@ def write_hazard_mcap(
     Args:
         assessment: the assessment.
         path: the file to write (``<scene folder>/hazard.mcap``).
-        time_origin_s: the recording-clock time of ``t = 0``, s (module docstring).
+        time_origin_ns: the recording-clock time of ``t = 0``, ns (default: the scene's
+            ``source_time_origin_ns``, 0 when it has none; module docstring).
         scene_rate_hz: at most this many scene updates per second.
 
     Returns:
@@ -461,7 +464,9 @@ def write_hazard_mcap(
     from dra_report._version import __version__
 
     t = assessment.timeline["t"].to_numpy(dtype=np.float64)
-    origin_ns = round(time_origin_s * 1e9)
+    if time_origin_ns is None:
+        time_origin_ns = assessment.scene.meta.source_time_origin_ns
+    origin_ns = int(time_origin_ns or 0)
 
     def ns(t_s: float) -> int:
         return origin_ns + round(t_s * 1e9)
@@ -519,7 +524,7 @@ def write_hazard_mcap(
                 "scene": assessment.scene.meta.name,
                 "cell": assessment.cell.id,
                 "frame_id": assessment.cell.robot.base_frame,
-                "time_origin_s": repr(float(time_origin_s)),
+                "time_origin_ns": str(origin_ns),
                 "time_shift_ns": str(shift_ns),
                 "scene_rate_hz": repr(float(scene_rate_hz)),
             },

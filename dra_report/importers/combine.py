@@ -8,6 +8,10 @@ editing one number in ``scene.yaml``, without importing again.
 ``time_offset_s.robot`` is the ``robot_offset_s`` given; ``time_offset_s.human`` is the
 ``human_offset_s`` given plus, when both streams are on ROS time (two bags), the difference of
 the two sources' time origins, so that stamps of the two bags line up.
+
+``scene.yaml`` ``source_time_origin_ns`` is the robot source's time origin when its clock is
+absolute (a bag): the analysis time is the robot stream's, so the robot source's clock is the
+scene's. A robot stream from an RTDE log leaves it unset.
 """
 
 from __future__ import annotations
@@ -87,6 +91,8 @@ def build_scene(
     if people is not robot:
         if robot.clock == people.clock == CLOCK_ROS:
             clock_offset = people.time_origin_s - robot.time_origin_s
+            if people.time_origin_ns is not None and robot.time_origin_ns is not None:
+                clock_offset = (people.time_origin_ns - robot.time_origin_ns) / 1e9  # exact ns
             human_total += clock_offset
             notes.append(
                 f"both sources on ROS time: time_offset_s.human includes {clock_offset!r} s, the "
@@ -133,5 +139,6 @@ def build_scene(
         frame="robot_base",
         time_offset_s=TimeOffsets(float(robot_offset_s), human_total),
         source=source,
+        source_time_origin_ns=robot.time_origin_ns,
     )
     return Scene(meta=meta, robot=robot.robot, human=human, head=people.head), notes

@@ -167,6 +167,9 @@ class ImportResult:
         head: head quaternions (``t, person, qw, qx, qy, qz``; head frame to robot base), or
             None.
         skeleton: the skeleton the keypoint names belong to.
+        time_origin_ns: :attr:`time_origin_s` in integer nanoseconds when the source clock is
+            absolute (ROS time: since the Unix epoch) and the origin is not negative, else None;
+            it becomes ``scene.yaml`` ``source_time_origin_ns``.
     """
 
     frame: str
@@ -177,6 +180,7 @@ class ImportResult:
     human: pd.DataFrame | None = None
     head: pd.DataFrame | None = None
     skeleton: str = "azure_kinect_32"
+    time_origin_ns: int | None = None
 
 
 def median_rate_hz(t_s: np.ndarray) -> float | None:

@@ -23,7 +23,9 @@ People:
 
 Times:
     Both streams of one bag share the bag's clock (ROS time, seconds since the Unix epoch):
-    ``t = 0`` is the first sample of either stream unless ``time_origin`` says otherwise.
+    ``t = 0`` is the first sample of either stream unless ``time_origin`` says otherwise. That
+    origin, in integer nanoseconds, is the result's ``time_origin_ns`` and the scene's
+    ``scene.yaml`` ``source_time_origin_ns``, so that ``hazard.mcap`` plays on the bag's clock.
 
 Speed:
     Messages are not deserialized one by one: :mod:`dra_report.importers._cdr` reads every
@@ -453,7 +455,14 @@ def _result(
         notes=tuple(notes),
     )
     return ImportResult(
-        base_frame, CLOCK_ROS, origin_ns / 1e9, report, robot=robot_stream, human=human, head=head
+        base_frame,
+        CLOCK_ROS,
+        origin_ns / 1e9,
+        report,
+        robot=robot_stream,
+        human=human,
+        head=head,
+        time_origin_ns=origin_ns if origin_ns >= 0 else None,
     )
 
 

@@ -13,6 +13,7 @@ from typing import Literal
 
 import numpy as np
 import pandas as pd
+from pydantic import field_validator
 
 from dra_report._arrays import readonly
 from dra_report.schema import StrictModel
@@ -22,6 +23,7 @@ __all__ = [
     "HEAD_COLUMNS",
     "HUMAN_OPTIONAL",
     "HUMAN_REQUIRED",
+    "MAX_TIME_ORIGIN_NS",
     "SCENARIOS",
     "SCHEMA_VERSION",
     "STREAM_FILES",
@@ -49,6 +51,8 @@ HEAD_COLUMNS: tuple[str, ...] = ("t", "person", "qw", "qx", "qy", "qz")
 STREAM_FILES: tuple[str, ...] = ("robot", "human", "head")
 #: ``robot.csv``: the velocity column of joint ``j`` is ``j`` + this.
 VELOCITY_SUFFIX = "_velocity"
+#: The largest ``scene.yaml`` ``source_time_origin_ns``: a signed 64-bit integer (year 2262).
+MAX_TIME_ORIGIN_NS = 2**63 - 1
 
 
 @dataclass(frozen=True)
@@ -98,6 +102,10 @@ class SceneMeta:
         time_offset_s: offsets added to each stream's ``t`` before alignment.
         source: free text: sensor, driver, file it was converted from.
         schema_version: scene format version (1).
+        source_time_origin_ns: the time on the source recording's clock (ROS time for a bag:
+            since the Unix epoch) that ``t = 0`` of ``robot.csv`` stands for, in integer
+            nanoseconds; analysis time ``t`` is ``source_time_origin_ns + t`` on that clock.
+            None when the source clock is not known (docs/formats.md section 1).
     """
 
     name: str
@@ -109,6 +117,7 @@ class SceneMeta:
     time_offset_s: TimeOffsets = field(default_factory=TimeOffsets)
     source: str = ""
     schema_version: int = SCHEMA_VERSION
+    source_time_origin_ns: int | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,7 +200,23 @@ class SceneFile(StrictModel):
     skeleton: str
     frame: str = "robot_base"
     time_offset_s: TimeOffsetFile = TimeOffsetFile()
+    source_time_origin_ns: int | None = None
     source: str = ""
+
+    @field_validator("source_time_origin_ns", mode="before")
+    @classmethod
+    def _whole_nanoseconds(cls, value: object) -> object:
+        """An integer from 0 to :data:`MAX_TIME_ORIGIN_NS` (a float would lose nanoseconds)."""
+        if value is None or (
+            isinstance(value, int)
+            and not isinstance(value, bool)
+            and 0 <= value <= MAX_TIME_ORIGIN_NS
+        ):
+            return value
+        raise ValueError(
+            f"must be a whole number of nanoseconds from 0 to {MAX_TIME_ORIGIN_NS} (no decimal "
+            f"point or exponent), got {value!r}"
+        )
 
 
 def robot_table(robot: RobotStream) -> pd.DataFrame:

@@ -87,6 +87,7 @@ def read_meta(path: Path) -> SceneMeta:
         time_offset_s=TimeOffsets(data.time_offset_s.robot, data.time_offset_s.human),
         source=data.source,
         schema_version=data.schema_version,
+        source_time_origin_ns=data.source_time_origin_ns,
     )
 
 

@@ -141,8 +141,11 @@ def save_scene(
         time_offset_s=TimeOffsetFile(
             robot=float(meta.time_offset_s.robot), human=float(meta.time_offset_s.human)
         ),
+        source_time_origin_ns=meta.source_time_origin_ns,
         source=meta.source,
     ).model_dump()
+    if document["source_time_origin_ns"] is None:  # unknown: the key is left out
+        del document["source_time_origin_ns"]
     text = yaml.safe_dump(document, sort_keys=False, allow_unicode=True, width=100)
     (folder / "scene.yaml").write_text(text, encoding="utf-8", newline="\n")
 
