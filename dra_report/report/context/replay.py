@@ -62,6 +62,17 @@ def _number(value: Any) -> float | None:
     return None if math.isnan(number) else number
 
 
+def _cycle_cells(row: Mapping[str, Any]) -> dict[str, Any]:
+    """A replay table row's path and cycle figures, as the templates print them."""
+    return {
+        "path_fraction_pct": 100.0 * float(row["path_fraction"]),
+        "cycle_time_s": _number(row["cycle_time_s"]),
+        "cycle_time_change_s": _number(row["cycle_time_change_s"]),
+        "ssm_stops": int(row["ssm_stops"]),
+        "ssm_stop_time_s": float(row["ssm_stop_time_s"]),
+    }
+
+
 def scene_replay_context(
     run: ReplayRun, figures: Sequence[Any], *, folder: str | None = None
 ) -> dict[str, Any]:
@@ -150,11 +161,7 @@ def tradeoff_rows(table: pd.DataFrame | None) -> list[dict[str, Any]]:
             "scene": str(r["scene"]),
             "cell": str(r["cell"]),
             "replayed": bool(r["replayed"]),
-            "path_fraction_pct": 100.0 * float(r["path_fraction"]),
-            "cycle_time_s": _number(r["cycle_time_s"]),
-            "cycle_time_change_s": _number(r["cycle_time_change_s"]),
-            "ssm_stops": int(r["ssm_stops"]),
-            "ssm_stop_time_s": float(r["ssm_stop_time_s"]),
+            **_cycle_cells(r),
             "critical_time_s": float(r["critical_time_s"]),
             "critical_time_gained_s": _number(r["critical_time_gained_s"]),
             "cycle_time_lost_s": _number(r["cycle_time_lost_s"]),
@@ -175,11 +182,7 @@ def sweep_replay_rows(table: pd.DataFrame, keys: Sequence[str]) -> list[dict[str
             "variant": str(r["variant"]),
             "scene": str(r["scene"]),
             "settings": [given(float(r[k])) for k in keys],
-            "path_fraction_pct": 100.0 * float(r["path_fraction"]),
-            "cycle_time_s": _number(r["cycle_time_s"]),
-            "cycle_time_change_s": _number(r["cycle_time_change_s"]),
-            "ssm_stops": int(r["ssm_stops"]),
-            "ssm_stop_time_s": float(r["ssm_stop_time_s"]),
+            **_cycle_cells(r),
             "critical_time_s": float(r["replay_time_critical_s"]),
             "warning_time_s": float(r["replay_time_warning_s"]),
         }
