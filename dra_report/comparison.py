@@ -21,6 +21,7 @@ violation time rise or fall (:func:`iso15066_table`, :attr:`Comparison.iso15066`
 from __future__ import annotations
 
 import copy
+import functools
 import itertools
 import math
 import os
@@ -538,3 +539,36 @@ def sweep_iso15066_table(
         values = {v.name: dict(v.settings)[key] for v in variants}
         table.insert(i, key, table["variant"].map(values))
     return table
+
+
+@dataclass(frozen=True, eq=False)
+class Sweep:
+    """A parameter sweep's results, what its report shows.
+
+    Attributes:
+        base: the swept cell.
+        keys: the swept cell keys (one or two).
+        variants: the variants (:func:`sweep_variants`).
+        variant_files: each variant's cell file, relative to the output folder.
+        cells: each variant's loaded cell.
+        table: :func:`sweep_table`, with the replay's columns when a variant replays.
+        assessments: ``assessments[i][j]``: scene ``j`` assessed in variant ``i``.
+    """
+
+    base: Cell
+    keys: tuple[str, ...]
+    variants: tuple[Variant, ...]
+    variant_files: tuple[str, ...]
+    cells: tuple[Cell, ...]
+    table: pd.DataFrame
+    assessments: tuple[tuple[Assessment, ...], ...]
+
+    @property
+    def all_assessments(self) -> list[Assessment]:
+        """Every assessment, variant by variant."""
+        return [a for row in self.assessments for a in row]
+
+    @functools.cached_property
+    def iso15066_table(self) -> pd.DataFrame:
+        """:func:`sweep_iso15066_table` of the sweep (computed once)."""
+        return sweep_iso15066_table(self.variants, self.assessments)

@@ -32,7 +32,7 @@ from dra_report.resources import PACKAGE_DIR, data_dir
 if TYPE_CHECKING:
     from dra_report.assessment import Assessment
     from dra_report.cell import Cell
-    from dra_report.comparison import Comparison
+    from dra_report.comparison import Comparison, Sweep
     from dra_report.parameters import Parameters
     from dra_report.risk import RiskAssessment
 
@@ -286,43 +286,22 @@ def write_comparison_report(
 
 
 def write_sweep_report(
-    out_dir: Path,
-    base: Cell,
-    keys: Sequence[str],
-    variants: Sequence[Any],
-    variant_files: Sequence[str],
-    cells: Sequence[Cell],
-    table: pd.DataFrame,
-    assessments: Sequence[Assessment],
-    *,
-    meta: ReportMeta,
-    pdf: bool = True,
+    out_dir: Path, sweep: Sweep, *, meta: ReportMeta, pdf: bool = True
 ) -> RenderedReport:
     """The report of a parameter sweep (``sweep.html/.pdf``)."""
-    from dra_report.comparison import sweep_iso15066_table
     from dra_report.report import figures
-    from dra_report.report.context.compare import variant_rows
 
     start = time.perf_counter()
-    iso = sweep_iso15066_table(variants, variant_rows(variants, assessments))
-    sweep_figs = figures.sweep_figures(table, keys) + figures.sweep_iso15066_figures(iso, keys)
-    sweep_figs += figures.sweep_tradeoff_figures(table, keys)
+    keys = sweep.keys
+    sweep_figs = figures.sweep_figures(sweep.table, keys)
+    sweep_figs += figures.sweep_iso15066_figures(sweep.iso15066_table, keys)
+    sweep_figs += figures.sweep_tradeoff_figures(sweep.table, keys)
     plotting = time.perf_counter() - start
     start = time.perf_counter()
-    context = sweep_context(
-        base,
-        keys,
-        variants,
-        variant_files,
-        cells,
-        table,
-        assessments,
-        meta=meta,
-        figures=sweep_figs,
-    )
+    context = sweep_context(sweep, meta=meta, figures=sweep_figs)
     from dra_report.report.context.replay import sweep_replay_context
 
-    context["replay"] = sweep_replay_context(table, keys)
+    context["replay"] = sweep_replay_context(sweep.table, keys)
     return _write(
         out_dir,
         "sweep",

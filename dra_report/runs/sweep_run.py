@@ -73,7 +73,7 @@ def sweep(
     """
     from dra_report import assessment
     from dra_report.cell import load_cell
-    from dra_report.comparison import parse_set, sweep_table, sweep_variants
+    from dra_report.comparison import Sweep, parse_set, sweep_table, sweep_variants
     from dra_report.outputs import prepare_output_dir, scene_output_names, write_table
     from dra_report.parameters import derive_parameters
     from dra_report.retiming.outputs import replay_runs
@@ -113,18 +113,16 @@ def sweep(
     if output.report:
         from dra_report.report import write_sweep_report
 
-        rendered = write_sweep_report(
-            folder,
-            base,
-            [a.key for a in axes],
-            variants,
-            [f"variants/{p.name}" for p in variant_paths],
-            cells,
-            table,
-            [a for row in rows.values() for a in row],
-            meta=output.meta,
-            pdf=output.pdf,
+        results = Sweep(
+            base=base,
+            keys=tuple(a.key for a in axes),
+            variants=tuple(variants),
+            variant_files=tuple(f"variants/{p.name}" for p in variant_paths),
+            cells=tuple(cells),
+            table=table,
+            assessments=tuple(tuple(row) for row in rows.values()),
         )
+        rendered = write_sweep_report(folder, results, meta=output.meta, pdf=output.pdf)
     return finish(
         "sweep",
         output,

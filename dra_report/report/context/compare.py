@@ -21,9 +21,7 @@ EXCEEDANCE_TITLES = {
 }
 
 if TYPE_CHECKING:
-    from dra_report.assessment import Assessment
-    from dra_report.cell import Cell
-    from dra_report.comparison import Comparison
+    from dra_report.comparison import Comparison, Sweep
 
 
 def _value_text(value: Any) -> str:
@@ -101,45 +99,28 @@ def _records(table: pd.DataFrame, scene: str) -> list[dict[str, Any]]:
     return rows
 
 
-def sweep_context(
-    base: Cell,
-    keys: Sequence[str],
-    variants: Sequence[Any],
-    variant_files: Sequence[str],
-    cells: Sequence[Cell],
-    table: pd.DataFrame,
-    assessments: Sequence[Assessment],
-    *,
-    meta: ReportMeta,
-    figures: Sequence[Any],
-) -> dict[str, Any]:
+def sweep_context(sweep: Sweep, *, meta: ReportMeta, figures: Sequence[Any]) -> dict[str, Any]:
     """The sweep report's data: the variants with their derived parameters and key figures.
 
     Args:
-        base: the swept cell.
-        keys: the swept cell keys.
-        variants: the variants (:func:`dra_report.comparison.sweep_variants`).
-        variant_files: each variant's cell file, relative to the output folder.
-        cells: each variant's loaded cell.
-        table: :func:`dra_report.comparison.sweep_table`.
-        assessments: every assessment of every variant.
+        sweep: the sweep's results.
         meta: cover fields.
         figures: :func:`dra_report.report.figures.sweep_figures` and
             :func:`dra_report.report.figures.sweep_iso15066_figures`.
     """
-    from dra_report.comparison import sweep_iso15066_table
     from dra_report.parameters import derive_parameters
 
-    derived = [derive_parameters(c) for c in cells]
-    iso = sweep_iso15066_table(variants, variant_rows(variants, assessments))
+    derived = [derive_parameters(c) for c in sweep.cells]
+    keys = sweep.keys
+    iso = sweep.iso15066_table
     return {
         **common_context(
-            base,
-            cells,
-            assessments,
+            sweep.base,
+            sweep.cells,
+            sweep.all_assessments,
             meta=meta,
             prefix="DRA-SWP",
-            title=f"Parameter sweep of {base.spec.cell.name}",
+            title=f"Parameter sweep of {sweep.base.spec.cell.name}",
         ),
         "keys": list(keys),
         "variants": [
@@ -153,9 +134,9 @@ def sweep_context(
                 "c_deg": p.c_deg,
                 "k_v": p.k_v,
             }
-            for v, f, p in zip(variants, variant_files, derived, strict=True)
+            for v, f, p in zip(sweep.variants, sweep.variant_files, derived, strict=True)
         ],
-        "rows": table.to_dict("records"),
+        "rows": sweep.table.to_dict("records"),
         "iso15066_rows": [
             {**r, "settings": [_value_text(r[k]) for k in keys]}
             for scene in dict.fromkeys(iso["scene"])
@@ -164,11 +145,3 @@ def sweep_context(
         "figures": list(figures),
         "indicator_titles": INDICATOR_TITLES,
     }
-
-
-def variant_rows(
-    variants: Sequence[Any], assessments: Sequence[Assessment]
-) -> list[list[Assessment]]:
-    """The flat list of a sweep's assessments (variant by variant) as one list per variant."""
-    n = len(assessments) // max(1, len(variants))
-    return [list(assessments[i * n : (i + 1) * n]) for i in range(len(variants))]
