@@ -17,6 +17,7 @@ from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 from dra_report.report.context.common import INDICATOR_TITLES
+from dra_report.retiming.compare import CHANGE_COLUMNS
 from dra_report.retiming.results import ASSUMPTION, REASONS
 
 if TYPE_CHECKING:
@@ -111,12 +112,7 @@ def scene_replay_context(
         "changes": [
             {
                 "title": CHANGE_TITLES.get(str(r["indicator"]), str(r["indicator"])),
-                "warning_recording_s": _number(r["warning_recording_s"]),
-                "warning_replay_s": _number(r["warning_replay_s"]),
-                "warning_change_s": _number(r["warning_change_s"]),
-                "critical_recording_s": _number(r["critical_recording_s"]),
-                "critical_replay_s": _number(r["critical_replay_s"]),
-                "critical_change_s": _number(r["critical_change_s"]),
+                **{name: _number(r[name]) for name in CHANGE_COLUMNS if name != "indicator"},
             }
             for r in run.key_figures.indicators.to_dict("records")
         ],
