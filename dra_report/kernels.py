@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numba import njit
 
+from dra_report.assessment.columns import ISO_FLAGS, ISO_QUANTITIES, PER_PERSON_QUANTITIES
 from dra_report.retiming.kernel import _segment
 
 if TYPE_CHECKING:
@@ -31,34 +32,12 @@ if TYPE_CHECKING:
 __all__ = ["OUT_COLUMNS", "FrameKernel"]
 
 #: Columns of the kernel's float output, one row per person.
-OUT_COLUMNS = (
-    "distance_m",
-    "speed_mps",
-    "cos_theta",
-    "phh_deg",
-    "r_distance",
-    "r_velocity",
-    "r_phh",
-    "r_total",
-    "r_total_ungated",
-    "approach_speed_mps",
-    "stopping_distance_m",
-    "protective_distance_m",
-    "ssm_margin_m",
-    "pfl_limit_mps",
-    "pfl_ratio",
-)
+OUT_COLUMNS = (*PER_PERSON_QUANTITIES, *ISO_QUANTITIES)
 #: Columns of the kernel's integer output: indices and flags (0/1), one row per person.
-INT_COLUMNS = (
-    "human_index",
-    "link_index",
-    "quality",
-    "gated",
-    "robot_moving",
-    "contact_unavoidable",
-    "ssm_violation",
-    "pfl_violation",
-)
+INT_COLUMNS = ("human_index", "link_index", "quality", "gated", *ISO_FLAGS)
+#: Leading entries of :attr:`FrameKernel.packed_i`: J, L, C, H, R, F (the sizes of the arrays
+#: packed after it), the TCP slot, the head, nose and ear indices and ``use_quaternion``.
+_PACKED_HEADER = 12
 
 
 @njit(cache=True)
@@ -458,6 +437,104 @@ def _frame_kernel(
     return tcp_speed
 
 
+@njit(cache=True)
+def _all_finite(values: Any) -> bool:
+    """Whether every value of a 1-d array is finite (for a few values, cheaper than numpy)."""
+    return bool(np.isfinite(values).all())
+
+
+@njit(cache=True, inline="always")
+def _take(packed: Any, at: int, shape: Any) -> tuple[Any, int]:
+    """The array of ``shape`` packed at ``packed[at:]`` (a view), and the offset after it."""
+    size = 1
+    for n in shape:
+        size *= n
+    return packed[at : at + size].reshape(shape), at + size
+
+
+@njit(cache=True, error_model="numpy")
+def _packed_frame_kernel(
+    q: Any,
+    qd: Any,
+    keypoints: Any,
+    heads: Any,
+    has_heads: bool,
+    packed_f: Any,
+    packed_i: Any,
+    out: Any,
+    out_int: Any,
+) -> float:
+    """:func:`_frame_kernel` with the constants packed in two arrays (:class:`FrameKernel`).
+
+    Each argument of a call from Python is typed and unboxed: nine arguments instead of 36
+    take several microseconds less per frame. The layout is :meth:`FrameKernel._pack`'s.
+    """
+    n_j, n_l, n_c = packed_i[0], packed_i[1], packed_i[2]
+    n_h, n_r, n_fp = packed_i[3], packed_i[4], packed_i[5]
+    at = _PACKED_HEADER
+    joint_parent, at = _take(packed_i, at, (n_j,))
+    joint_kind, at = _take(packed_i, at, (n_j,))
+    link_slot, at = _take(packed_i, at, (n_l,))
+    cap_link, at = _take(packed_i, at, (n_c,))
+    hum_from, at = _take(packed_i, at, (n_h,))
+    hum_to, at = _take(packed_i, at, (n_h,))
+    hum_region, at = _take(packed_i, at, (n_h,))
+    joint_rotation, at = _take(packed_f, 0, (n_j, 3, 3))
+    joint_translation, at = _take(packed_f, at, (n_j, 3))
+    joint_axis, at = _take(packed_f, at, (n_j, 3))
+    root_rotation, at = _take(packed_f, at, (3, 3))
+    root_origin, at = _take(packed_f, at, (3,))
+    link_rotation, at = _take(packed_f, at, (n_l, 3, 3))
+    link_translation, at = _take(packed_f, at, (n_l, 3))
+    tcp_rotation, at = _take(packed_f, at, (3, 3))
+    tcp_translation, at = _take(packed_f, at, (3,))
+    cap_a, at = _take(packed_f, at, (n_c, 3))
+    cap_b, at = _take(packed_f, at, (n_c, 3))
+    cap_radius, at = _take(packed_f, at, (n_c,))
+    hum_radius, at = _take(packed_f, at, (n_h,))
+    quat_axis, at = _take(packed_f, at, (3,))
+    fp, at = _take(packed_f, at, (n_fp,))
+    pfl_limits, at = _take(packed_f, at, (n_r,))
+    return _frame_kernel(
+        q,
+        qd,
+        keypoints,
+        heads,
+        has_heads,
+        joint_parent,
+        joint_kind != 0,
+        joint_rotation,
+        joint_translation,
+        joint_axis,
+        root_rotation,
+        root_origin,
+        link_slot,
+        link_rotation,
+        link_translation,
+        packed_i[6],
+        tcp_rotation,
+        tcp_translation,
+        cap_link,
+        cap_a,
+        cap_b,
+        cap_radius,
+        hum_from,
+        hum_to,
+        hum_radius,
+        hum_region,
+        packed_i[7],
+        packed_i[8],
+        packed_i[9],
+        packed_i[10],
+        quat_axis,
+        packed_i[11] != 0,
+        fp,
+        pfl_limits,
+        out,
+        out_int,
+    )
+
+
 class FrameKernel:
     """The constants of one cell, skeleton and parameters, for :func:`_frame_kernel`."""
 
@@ -533,6 +610,54 @@ class FrameKernel:
         )
         self.pfl_limits = np.asarray(params.pfl_speed_limits_mps, dtype=np.float64)
         self._no_heads = np.zeros((1, 4))
+        self.packed_f, self.packed_i = self._pack()
+
+    def _pack(self) -> tuple[np.ndarray, np.ndarray]:
+        """The constants as :func:`_packed_frame_kernel` reads them: floats, integers."""
+        slot, tcp_rotation, tcp_translation = self.tcp
+        ints = (
+            self.joint_parent,
+            self.joint_prismatic,
+            self.link_slot,
+            self.cap_link,
+            self.hum_from,
+            self.hum_to,
+            self.hum_region,
+        )
+        floats = (
+            self.joint_rotation,
+            self.joint_translation,
+            self.joint_axis,
+            self.root_rotation,
+            self.root_origin,
+            self.link_rotation,
+            self.link_translation,
+            tcp_rotation,
+            tcp_translation,
+            self.cap_a,
+            self.cap_b,
+            self.cap_radius,
+            self.hum_radius,
+            self.quat_axis,
+            self.fp,
+            self.pfl_limits,
+        )
+        header = (
+            len(self.joint_parent),
+            len(self.link_slot),
+            len(self.cap_link),
+            len(self.hum_from),
+            len(self.pfl_limits),
+            len(self.fp),
+            slot,
+            self.head_index,
+            self.nose,
+            *self.ears,
+            int(self.use_quaternion),
+        )
+        packed_i = np.concatenate([np.asarray(header), *ints]).astype(np.int64)
+        packed_f = np.concatenate([np.ravel(a) for a in floats]).astype(np.float64)
+        return packed_f, packed_i
 
     def __call__(
         self,
@@ -544,43 +669,15 @@ class FrameKernel:
         out_int: np.ndarray,
     ) -> float:
         """One frame: ``keypoints (P, K, 3)``, ``heads (P, 4)`` or None; returns TCP speed."""
-        slot, tcp_rotation, tcp_translation = self.tcp
         return float(
-            _frame_kernel(
+            _packed_frame_kernel(
                 q,
                 qd,
                 keypoints,
                 heads if heads is not None else self._no_heads,
                 heads is not None,
-                self.joint_parent,
-                self.joint_prismatic,
-                self.joint_rotation,
-                self.joint_translation,
-                self.joint_axis,
-                self.root_rotation,
-                self.root_origin,
-                self.link_slot,
-                self.link_rotation,
-                self.link_translation,
-                slot,
-                tcp_rotation,
-                tcp_translation,
-                self.cap_link,
-                self.cap_a,
-                self.cap_b,
-                self.cap_radius,
-                self.hum_from,
-                self.hum_to,
-                self.hum_radius,
-                self.hum_region,
-                self.head_index,
-                self.nose,
-                self.ears[0],
-                self.ears[1],
-                self.quat_axis,
-                self.use_quaternion,
-                self.fp,
-                self.pfl_limits,
+                self.packed_f,
+                self.packed_i,
                 out,
                 out_int,
             )

@@ -24,10 +24,9 @@ Live data differs from a recording in two ways:
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
@@ -44,7 +43,7 @@ from dra_report.assessment.persons import (
 from dra_report.assessment.pipeline import _assessment, _Frames, recorded_joint_states
 from dra_report.assessment.quantities import _HumanBody, _person_frames, _RobotSurface
 from dra_report.errors import InputError, Problem
-from dra_report.kernels import INT_COLUMNS, OUT_COLUMNS
+from dra_report.kernels import INT_COLUMNS, OUT_COLUMNS, _all_finite
 
 if TYPE_CHECKING:
     from dra_report.assessment import Assessment
@@ -62,6 +61,16 @@ _INITIAL_FRAMES = 1024
 _OUT_INDEX = {name: c for c, name in enumerate(OUT_COLUMNS)}
 #: INT_COLUMNS of a person absent in a frame: no pair, flag 'no_person'.
 _ABSENT_INT = (-1, -1, 1, 0, 0, 0, 0, 0)
+#: ``data_quality`` of each combination of the quality bits.
+_QUALITY_LABELS = tuple(
+    "+".join(name for bit, name in QUALITY_FLAGS.items() if code & bit) or "ok"
+    for code in range(2 * max(QUALITY_FLAGS))
+)
+#: The ISO/TS 15066 exceedances: name, flag that opens one, value column, larger is worse.
+_ISO_EXCEEDANCES = (
+    ("ssm", "ssm_violation", "ssm_margin_m", False),
+    ("pfl", "pfl_violation", "pfl_ratio", True),
+)
 
 
 @dataclass(frozen=True)
@@ -104,6 +113,22 @@ class MonitorFrame:
     def to_dict(self) -> dict[str, Any]:
         """The values by column name."""
         return dict(self.__dict__)
+
+
+#: MonitorFrame's fields, in order; the float ones (NaN in a frame without anybody).
+_FRAME_FIELDS = tuple(f.name for f in fields(MonitorFrame))
+_FLOAT_FIELDS = tuple(f.name for f in fields(MonitorFrame) if f.type == "float" and f.name != "t")
+
+
+def _new_frame(values: dict[str, Any]) -> MonitorFrame:
+    """A frame holding ``values`` (every field, in order) without the keyword call.
+
+    The generated ``__init__`` of a frozen dataclass sets its 32 fields one by one through
+    ``object.__setattr__``; taking the dict as the instance's ``__dict__`` costs a fraction.
+    """
+    frame = object.__new__(MonitorFrame)
+    object.__setattr__(frame, "__dict__", values)
+    return frame
 
 
 @dataclass(frozen=True)
@@ -172,13 +197,20 @@ class Monitor:
         self._body = _HumanBody.of(self.skeleton)
         self._labels = _PairLabels.of(self._body, cell.robot.link_names)
         self._persons: list[str] = [str(p) for p in persons]
+        self._index = {p: k for k, p in enumerate(self._persons)}
+        labels = self._labels
+        # Labels of each human capsule and link index; the None at the end labels index -1.
+        self._part_of = (*(labels.parts[c] for c in labels.part_code.tolist()), None)
+        self._region_of = (*(labels.regions[c] for c in labels.region_code.tolist()), None)
+        self._link_of = (*labels.links, None)
         # Frame-first storage, one row per (frame, person): the columns of OUT_COLUMNS and
         # INT_COLUMNS (kernels.py); :meth:`assessment` turns them into assess's arrays.
         self._raw_f = np.empty((_INITIAL_FRAMES, len(self._persons), len(OUT_COLUMNS)))
         self._raw_i = np.empty((_INITIAL_FRAMES, len(self._persons), len(INT_COLUMNS)), np.int64)
         self._raw_t = np.empty(_INITIAL_FRAMES)
         self._raw_tcp = np.empty(_INITIAL_FRAMES)
-        self._raw_complete = np.empty((_INITIAL_FRAMES, len(self._persons)), dtype=bool)
+        self._kp_shape = (self.skeleton.n_keypoints, 3)
+        self._person_buffers()
         self._n = 0
         self._last_t = -math.inf
         self._last_q: np.ndarray | None = None
@@ -188,7 +220,7 @@ class Monitor:
             for name in INDICATORS
             for limits in (getattr(cell.spec.thresholds, name),)
         )
-        self._n_joints = cell.robot.n_joints
+        self._joint_shape = (cell.robot.n_joints,)
         self.open_exceedances: dict[str, _Open] = {}
         self.events: list[MonitorEvent] = []
         self._scene: Scene | None = None
@@ -216,27 +248,52 @@ class Monitor:
 
     def _joints(self, value: npt.ArrayLike, what: str) -> np.ndarray:
         array = np.asarray(value, dtype=np.float64)
-        if array.shape != (self._n_joints,):
+        if array.shape != self._joint_shape:
             robot = self.cell.robot
             raise _input_error(
                 what,
                 f"expected {robot.n_joints} values, one per joint "
                 f"({', '.join(robot.joint_names)}); got shape {array.shape}",
             )
-        if not np.isfinite(array).all():
+        if not _all_finite(array):
             raise _input_error(what, f"expected finite numbers; got {array.tolist()}")
         return array
 
-    def _keypoints(self, person: str, value: npt.ArrayLike) -> np.ndarray:
-        k = self.skeleton.n_keypoints
-        array = np.asarray(value, dtype=np.float64)
-        if array.shape != (k, 3):
-            raise _input_error(
-                f"people[{person!r}]",
-                f"expected ({k}, 3) keypoints of skeleton '{self.skeleton.name}' in the robot "
-                f"base frame (m); got shape {array.shape}",
-            )
-        return array
+    def _people(self, people: Mapping[str, npt.ArrayLike]) -> dict[str, np.ndarray]:
+        shape = self._kp_shape
+        keypoints = {}
+        for p, value in people.items():
+            person = str(p)
+            array = np.asarray(value, dtype=np.float64)
+            if array.shape != shape:
+                raise _input_error(
+                    f"people[{person!r}]",
+                    f"expected {shape} keypoints of skeleton '{self.skeleton.name}' in the "
+                    f"robot base frame (m); got shape {array.shape}",
+                )
+            keypoints[person] = array
+        return keypoints
+
+    @staticmethod
+    def _quaternions(heads: Mapping[str, npt.ArrayLike]) -> dict[str, np.ndarray]:
+        quaternions = {}
+        for p, value in heads.items():
+            quat = np.asarray(value, dtype=np.float64)
+            if quat.shape != (4,):
+                raise _input_error(
+                    f"heads[{p!r}]", f"expected a (4,) quaternion w, x, y, z; got {quat.shape}"
+                )
+            quaternions[str(p)] = quat
+        return quaternions
+
+    def _person_buffers(self) -> None:
+        """Buffers of a frame's keypoints ``(P, K, 3)`` and head quaternions ``(P, 4)``.
+
+        As the kernel takes them (NaN: unknown); kept from frame to frame.
+        """
+        n_p = len(self._persons)
+        self._kp = np.full((n_p, *self._kp_shape), np.nan)
+        self._head = np.full((n_p, 4), np.nan)
 
     def _resize(self, n_p: int, cap: int) -> None:
         """Room for ``n_p`` persons and ``cap`` frames; a new person is absent before."""
@@ -244,20 +301,19 @@ class Monitor:
         raw_f = np.full((cap, n_p, len(OUT_COLUMNS)), np.nan)
         raw_i = np.zeros((cap, n_p, len(INT_COLUMNS)), dtype=np.int64)
         raw_i[:, old_p:] = _ABSENT_INT
-        complete = np.zeros((cap, n_p), dtype=bool)
         raw_f[:n, :old_p] = self._raw_f[:n]
         raw_i[:n, :old_p] = self._raw_i[:n]
-        complete[:n, :old_p] = self._raw_complete[:n]
-        self._raw_f, self._raw_i, self._raw_complete = raw_f, raw_i, complete
+        self._raw_f, self._raw_i = raw_f, raw_i
         for name in ("_raw_t", "_raw_tcp"):
             grown = np.empty(cap)
             grown[:n] = getattr(self, name)[:n]
             setattr(self, name, grown)
 
-    def _add_person(self, person: str) -> int:
+    def _add_person(self, person: str) -> None:
+        self._index[person] = len(self._persons)
         self._persons.append(person)
         self._resize(len(self._persons), self._raw_t.shape[0])
-        return len(self._persons) - 1
+        self._person_buffers()
 
     # ------------------------------------------------------------------ the frame
 
@@ -306,27 +362,17 @@ class Monitor:
             c = self._continuous
             step[c] = (step[c] + np.pi) % (2 * np.pi) - np.pi
             qd_rad_s = step / (t_s - self._last_t)
-        people = people or {}
-        keypoints = {str(p): self._keypoints(str(p), v) for p, v in people.items()}
-        quaternions: dict[str, np.ndarray] | None = None
-        if heads is not None:
-            quaternions = {}
-            for p, v in heads.items():
-                quat = np.asarray(v, dtype=np.float64)
-                if quat.shape != (4,):
-                    raise _input_error(
-                        f"heads[{p!r}]", f"expected a (4,) quaternion w, x, y, z; got {quat.shape}"
-                    )
-                quaternions[str(p)] = quat
-        for p in (*keypoints, *(quaternions or {})):
-            if p not in self._persons:
+        keypoints = self._people(people) if people else {}
+        quaternions = self._quaternions(heads) if heads is not None else None
+        for p in (*keypoints, *(quaternions or ())):
+            if p not in self._index:
                 self._add_person(p)
         if self._n == self._raw_t.shape[0]:
             self._resize(len(self._persons), 2 * self._n)
         i = self._n
         self._raw_t[i] = t_s
         self._compute(i, q_rad, qd_rad_s, keypoints, quaternions)
-        self._n += 1
+        self._n = i + 1
         self._last_t, self._last_q = t_s, q_rad
         frame = self._frame_value(t_s, self._raw_f[i], self._raw_i[i])
         self._track(frame)
@@ -340,19 +386,23 @@ class Monitor:
         keypoints: dict[str, np.ndarray],
         quaternions: dict[str, np.ndarray] | None,
     ) -> None:
-        n_p, n_k = len(self._persons), self.skeleton.n_keypoints
-        kp = np.full((n_p, n_k, 3), np.nan)
-        heads = None if quaternions is None else np.full((n_p, 4), np.nan)
-        for k, person in enumerate(self._persons):
-            if person in keypoints:
-                kp[k] = keypoints[person]
-            if heads is not None and quaternions is not None and person in quaternions:
-                heads[k] = quaternions[person]
-        known = ~np.isnan(kp).any(axis=2)
-        self._raw_complete[i] = known.all(axis=1)
+        n_p, index = len(self._persons), self._index
+        kp = self._kp
+        if len(keypoints) < n_p:  # somebody is absent
+            kp.fill(np.nan)
+        for person, value in keypoints.items():
+            kp[index[person]] = value
+        heads = None
+        if quaternions is not None:
+            heads = self._head
+            if len(quaternions) < n_p:
+                heads.fill(np.nan)
+            for person, value in quaternions.items():
+                heads[index[person]] = value
         if self._kernel is not None:
             self._raw_tcp[i] = self._kernel(q, qd, kp, heads, self._raw_f[i], self._raw_i[i])
             return
+        known = ~np.isnan(kp).any(axis=2)
         kin = self.cell.robot.kinematics(q[None], qd[None])
         self._raw_tcp[i] = float(np.linalg.norm(kin.tcp_velocity()[0][0]))
         for k in range(n_p):
@@ -386,83 +436,96 @@ class Monitor:
     def _frame_value(self, t_s: float, rows: np.ndarray, flags: np.ndarray) -> MonitorFrame:
         """The frame value from every person's row (choice of persons as in assess)."""
         persons = self._persons
-        values: dict[str, Any] = {"t": t_s}
         if not persons:
-            return _nobody(values)
+            return _nobody(t_s)
+        r, g = rows.tolist(), flags.tolist()  # Python numbers: cheaper to index than numpy's
         if len(persons) == 1:  # the choices of assess all pick the only person
-            who = dict.fromkeys(("distance", "velocity", "phh", "total", "total_ungated"), 0)
-            ssm_i = pfl_i = 0
-            code = int(flags[0, 2])  # 'no_person' when absent, else the person's flags
+            d = v = p = tot = ung = ssm_i = pfl_i = 0
+            code = g[0][2]  # 'no_person' when absent, else the person's flags
         else:
             per = {name: rows[:, c : c + 1] for c, name in enumerate(OUT_COLUMNS)}
             iso_f = {name: flags[:, c : c + 1] != 0 for c, name in enumerate(INT_COLUMNS)}
-            who = {k: int(v[0]) for k, v in _indicator_persons(per).items()}
+            who = _indicator_persons(per)
+            d, v, p, tot, ung = (
+                int(who[name][0])
+                for name in ("distance", "velocity", "phh", "total", "total_ungated")
+            )
             ssm_i, pfl_i = (int(x[0]) for x in _iso_persons(per["distance_m"], per, iso_f))
-            code = int(_frame_quality(flags[:, 2:3], np.asarray([who["total"]]))[0])
-        col = _OUT_INDEX
-        r, g = rows.tolist(), flags.tolist()  # Python numbers: cheaper to index than numpy's
-        for name, k in who.items():
-            value = r[k][col[f"r_{name}"]]
-            values[f"r_{name}"] = value
-            values[f"person_{name}"] = None if math.isnan(value) else persons[k]
-        values["gated"] = g[who["total_ungated"]][3] != 0
-        values["distance_m"] = r[who["distance"]][0]
-        values["speed_mps"] = r[who["velocity"]][1]
-        values["cos_theta"] = r[who["velocity"]][2]
-        values["phh_deg"] = r[who["phh"]][3]
-        values.update(self._pair(g, who["distance"]))
-        values["data_quality"] = _quality_label(code)
+            code = int(_frame_quality(flags[:, 2:3], np.asarray([tot]))[0])
+        col, isnan = _OUT_INDEX, math.isnan
+        r_d, r_v, r_p = r[d][col["r_distance"]], r[v][col["r_velocity"]], r[p][col["r_phh"]]
+        r_t, r_u = r[tot][col["r_total"]], r[ung][col["r_total_ungated"]]
         ssm, pfl = r[ssm_i], r[pfl_i]
-        values["approach_speed_mps"] = ssm[col["approach_speed_mps"]]
-        values["stopping_distance_m"] = ssm[col["stopping_distance_m"]]
-        values["protective_distance_m"] = ssm[col["protective_distance_m"]]
-        margin = ssm[col["ssm_margin_m"]]
-        values["ssm_margin_m"] = margin
-        values["robot_moving"] = g[ssm_i][4] != 0
-        values["ssm_violation"] = g[ssm_i][6] != 0
-        values["person_ssm"] = None if math.isnan(margin) else persons[ssm_i]
-        values["pfl_limit_mps"] = pfl[col["pfl_limit_mps"]]
-        ratio = pfl[col["pfl_ratio"]]
-        values["pfl_ratio"] = ratio
-        values["pfl_violation"] = g[pfl_i][7] != 0
-        values["pfl_region"] = self._pair(g, pfl_i)["closest_region"]
-        values["person_pfl"] = None if math.isnan(ratio) else persons[pfl_i]
-        return MonitorFrame(**values)
-
-    def _pair(self, flags: list[list[int]], k: int) -> dict[str, str | None]:
-        labels = self._labels
-        h, link = flags[k][0], flags[k][1]
-        return {
-            "closest_body_part": labels.parts[labels.part_code[h]] if h >= 0 else None,
-            "closest_region": labels.regions[labels.region_code[h]] if h >= 0 else None,
-            "closest_link": labels.links[link] if link >= 0 else None,
-        }
+        margin, ratio = ssm[col["ssm_margin_m"]], pfl[col["pfl_ratio"]]
+        human = g[d][0]
+        return _new_frame(
+            {
+                "t": t_s,
+                "r_distance": r_d,
+                "r_velocity": r_v,
+                "r_phh": r_p,
+                "r_total": r_t,
+                "r_total_ungated": r_u,
+                "gated": g[ung][3] != 0,
+                "distance_m": r[d][col["distance_m"]],
+                "speed_mps": r[v][col["speed_mps"]],
+                "cos_theta": r[v][col["cos_theta"]],
+                "phh_deg": r[p][col["phh_deg"]],
+                "person_distance": None if isnan(r_d) else persons[d],
+                "person_velocity": None if isnan(r_v) else persons[v],
+                "person_phh": None if isnan(r_p) else persons[p],
+                "person_total": None if isnan(r_t) else persons[tot],
+                "person_total_ungated": None if isnan(r_u) else persons[ung],
+                "closest_body_part": self._part_of[human],
+                "closest_region": self._region_of[human],
+                "closest_link": self._link_of[g[d][1]],
+                "data_quality": _QUALITY_LABELS[code],
+                "approach_speed_mps": ssm[col["approach_speed_mps"]],
+                "stopping_distance_m": ssm[col["stopping_distance_m"]],
+                "protective_distance_m": ssm[col["protective_distance_m"]],
+                "ssm_margin_m": margin,
+                "robot_moving": g[ssm_i][4] != 0,
+                "ssm_violation": g[ssm_i][6] != 0,
+                "person_ssm": None if isnan(margin) else persons[ssm_i],
+                "pfl_limit_mps": pfl[col["pfl_limit_mps"]],
+                "pfl_ratio": ratio,
+                "pfl_violation": g[pfl_i][7] != 0,
+                "pfl_region": self._region_of[g[pfl_i][0]],
+                "person_pfl": None if isnan(ratio) else persons[pfl_i],
+            }
+        )
 
     # ------------------------------------------------------------------ running exceedances
 
     def _track(self, frame: MonitorFrame) -> None:
-        levels: dict[str, tuple[str | None, float, str]] = {}
+        values, open_now = frame.__dict__, self.open_exceedances
+        t_s = values["t"]
         for name, column, warning, critical in self._thresholds:
-            value = getattr(frame, column)
+            value = values[column]
             level = "critical" if value >= critical else "warning" if value >= warning else None
-            levels[name] = (level, value, "max")
-        levels["ssm"] = ("critical" if frame.ssm_violation else None, frame.ssm_margin_m, "min")
-        levels["pfl"] = ("critical" if frame.pfl_violation else None, frame.pfl_ratio, "max")
-        for name, (level, value, peak) in levels.items():
-            current = self.open_exceedances.get(name)
-            if current is not None and current.level != level:
-                self.events.append(
-                    MonitorEvent(frame.t, name, "close", current.level, value, current.peak)
-                )
-                del self.open_exceedances[name]
-                current = None
-            if level is None:
-                continue
-            if current is None:
-                self.open_exceedances[name] = _Open(level, frame.t, value)
-                self.events.append(MonitorEvent(frame.t, name, "open", level, value, value))
-            elif (value > current.peak) if peak == "max" else (value < current.peak):
-                current.peak = value
+            if level is not None or name in open_now:
+                self._step(name, level, value, t_s, larger_is_worse=True)
+        for name, flag, column, larger_is_worse in _ISO_EXCEEDANCES:
+            if values[flag] or name in open_now:
+                level = "critical" if values[flag] else None
+                self._step(name, level, values[column], t_s, larger_is_worse=larger_is_worse)
+
+    def _step(
+        self, name: str, level: str | None, value: float, t_s: float, *, larger_is_worse: bool
+    ) -> None:
+        """One frame of exceedance ``name``: close, open or extend it (``level`` None: none)."""
+        current = self.open_exceedances.get(name)
+        if current is not None and current.level != level:
+            self.events.append(MonitorEvent(t_s, name, "close", current.level, value, current.peak))
+            del self.open_exceedances[name]
+            current = None
+        if level is None:
+            return
+        if current is None:
+            self.open_exceedances[name] = _Open(level, t_s, value)
+            self.events.append(MonitorEvent(t_s, name, "open", level, value, value))
+        elif (value > current.peak) if larger_is_worse else (value < current.peak):
+            current.peak = value
 
     # ------------------------------------------------------------------ batch results
 
@@ -503,7 +566,7 @@ class Monitor:
         frames.gated[:] = ints[:, :, 3].T != 0
         for c, name in enumerate(INT_COLUMNS[4:], start=4):
             frames.iso_f[name][:] = ints[:, :, c].T != 0
-        frames.complete[:] = self._raw_complete[:n].T
+        frames.complete[:] = (ints[:, :, 2].T & 3) == 0  # neither no_person nor incomplete
         return frames
 
     def timeline(self) -> pd.DataFrame:
@@ -515,44 +578,13 @@ class Monitor:
         return self.assessment().exceedances
 
 
-@functools.lru_cache(maxsize=16)
-def _quality_label(code: int) -> str:
-    names = [name for bit, name in QUALITY_FLAGS.items() if code & bit]
-    return "+".join(names) if names else "ok"
-
-
-def _nobody(values: dict[str, Any]) -> MonitorFrame:
-    nan = math.nan
-    for name in (*INDICATORS, "total_ungated"):
-        values[f"r_{name}"] = nan
-        values[f"person_{name}"] = None
-    values.update(
-        gated=False,
-        distance_m=nan,
-        speed_mps=nan,
-        cos_theta=nan,
-        phh_deg=nan,
-        closest_body_part=None,
-        closest_region=None,
-        closest_link=None,
-        data_quality=_quality_label(1),
-        robot_moving=False,
-        ssm_violation=False,
-        pfl_violation=False,
-        person_ssm=None,
-        person_pfl=None,
-        pfl_region=None,
-    )
-    for name in (
-        "approach_speed_mps",
-        "stopping_distance_m",
-        "protective_distance_m",
-        "ssm_margin_m",
-        "pfl_limit_mps",
-        "pfl_ratio",
-    ):
-        values[name] = nan
-    return MonitorFrame(**values)
+def _nobody(t_s: float) -> MonitorFrame:
+    """The frame of a monitor that has seen nobody yet."""
+    values: dict[str, Any] = dict.fromkeys(_FRAME_FIELDS)
+    values.update(dict.fromkeys(_FLOAT_FIELDS, math.nan))
+    values.update(t=t_s, data_quality=_QUALITY_LABELS[1])
+    values.update(dict.fromkeys(("gated", "robot_moving", "ssm_violation", "pfl_violation"), False))
+    return _new_frame(values)
 
 
 def feed(
