@@ -8,10 +8,13 @@ into the timeline, the exceedances and the summaries (:func:`_assessment`).
 from __future__ import annotations
 
 import os
+import threading
+import weakref
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -41,8 +44,22 @@ if TYPE_CHECKING:
 
 DEFAULT_CHUNK_FRAMES = 8_192
 
-#: Threads over chunks of frames (this project's machines have 2 cores).
-_WORKERS = min(2, os.cpu_count() or 1)
+
+def _worker_count() -> int:
+    """Threads of one ``assess`` call.
+
+    At most 2 (this project's machines), the cores, and ``NUMBA_NUM_THREADS`` when set (a
+    batch worker sets it to 1).
+    """
+    limit = os.environ.get("NUMBA_NUM_THREADS", "").strip()
+    count = min(2, os.cpu_count() or 1)
+    if limit.isdigit() and int(limit) > 0:
+        count = min(count, int(limit))
+    return count
+
+
+#: Threads over chunks of frames (numpy path) or frames (compiled path).
+_WORKERS = _worker_count()
 
 
 def recorded_joint_states(cell: Cell, scene: Scene) -> tuple[np.ndarray, np.ndarray]:
@@ -66,6 +83,89 @@ def recorded_joint_states(cell: Cell, scene: Scene) -> tuple[np.ndarray, np.ndar
     return q, qd
 
 
+@dataclass(eq=False)
+class _CellCache:
+    """What ``assess`` builds from a cell alone, kept between calls (:func:`_cell_cache`).
+
+    The robot surface (capsules fitted from the URDF, or the meshes), the parameters derived
+    from the cell, and per skeleton the human capsules and the compiled kernel's constants.
+    """
+
+    surface: _RobotSurface
+    parameters: Parameters
+    bodies: dict[int, tuple[Skeleton, _HumanBody]] = field(default_factory=dict)
+    kernels: dict[tuple[int, int], tuple[Skeleton, Parameters, Any]] = field(default_factory=dict)
+
+    def body(self, skeleton: Skeleton) -> _HumanBody:
+        """The human capsules of ``skeleton`` (built once per skeleton object)."""
+        hit = self.bodies.get(id(skeleton))
+        if hit is None or hit[0] is not skeleton:
+            hit = (skeleton, _HumanBody.of(skeleton))
+            self.bodies[id(skeleton)] = hit
+        return hit[1]
+
+    def kernel(self, cell: Cell, skeleton: Skeleton, params: Parameters) -> Any:
+        """The compiled kernel's constants (:class:`dra_report.kernels.FrameKernel`)."""
+        from dra_report.kernels import FrameKernel
+
+        key = (id(skeleton), id(params))
+        hit = self.kernels.get(key)
+        if hit is None or hit[0] is not skeleton or hit[1] is not params:
+            kernel = FrameKernel(cell.robot, self.surface, self.body(skeleton), skeleton, params)
+            hit = (skeleton, params, kernel)
+            self.kernels[key] = hit
+        return hit[2]
+
+
+_CELL_CACHES: dict[int, tuple[weakref.ref[Cell], _CellCache]] = {}
+_SKELETONS: dict[tuple[Any, ...], Skeleton] = {}
+_CACHE_LOCK = threading.Lock()
+
+
+def _cell_cache(cell: Cell) -> _CellCache:
+    """The cache of ``cell`` (the same object: a cell loaded again is built again)."""
+    with _CACHE_LOCK:
+        hit = _CELL_CACHES.get(id(cell))
+        if hit is not None and hit[0]() is cell:
+            return hit[1]
+    cache = _CellCache(surface=_RobotSurface(cell), parameters=derive_parameters(cell))
+    key = id(cell)
+
+    def forget(_: object) -> None:
+        with _CACHE_LOCK:
+            if key in _CELL_CACHES and _CELL_CACHES[key][0]() is None:
+                del _CELL_CACHES[key]
+
+    with _CACHE_LOCK:
+        _CELL_CACHES[key] = (weakref.ref(cell, forget), cache)
+    return cache
+
+
+def _scene_skeleton(scene: Scene) -> Skeleton:
+    """:func:`dra_report.scene.load_scene_skeleton`, kept per name (a file: per path and mtime)."""
+    from dra_report.scene import load_scene_skeleton
+    from dra_report.scene.read import is_skeleton_path
+
+    name = scene.meta.skeleton
+    key: tuple[Any, ...] = (name,)
+    if is_skeleton_path(name):
+        file = Path(name).expanduser()
+        if not file.is_absolute() and scene.path is not None:
+            file = scene.path / file
+        try:
+            stat = file.stat()
+        except OSError:
+            return load_scene_skeleton(scene)  # raises the scene's own error
+        key = (str(file.resolve()), stat.st_mtime_ns, stat.st_size)
+    with _CACHE_LOCK:
+        skeleton = _SKELETONS.get(key)
+    if skeleton is None:
+        skeleton = load_scene_skeleton(scene)
+        with _CACHE_LOCK:
+            _SKELETONS[key] = skeleton
+    return skeleton
+
+
 def assess(
     cell: Cell,
     scene: Scene,
@@ -73,15 +173,25 @@ def assess(
     parameters: Parameters | None = None,
     chunk_frames: int = DEFAULT_CHUNK_FRAMES,
     progress: Callable[[int, int], None] | None = None,
+    compiled: bool = True,
 ) -> Assessment:
     """Assess one scene in one cell.
+
+    The robot surface, the derived parameters and the skeleton are built on the first call
+    for a cell (the same :class:`~dra_report.cell.Cell` object) and kept for later calls.
+    The work runs on :data:`_WORKERS` threads: at most two, and at most ``NUMBA_NUM_THREADS``
+    when that environment variable is set (set it to 1 for one thread).
 
     Args:
         cell: a loaded cell (:func:`dra_report.load_cell`).
         scene: a loaded scene (:func:`dra_report.load_scene`).
         parameters: derived parameters (default: derived from the cell).
-        chunk_frames: frames processed at once (bounds the memory).
-        progress: called as ``progress(frames_done, frames_total)`` after each chunk.
+        chunk_frames: frames processed at once by the numpy path (bounds the memory).
+        progress: called as ``progress(frames_done, frames_total)`` after each chunk (the
+            compiled path: once, at the end).
+        compiled: in capsule mode, evaluate the frames with the compiled kernel
+            (:mod:`dra_report.assessment.compiled`); False runs the numpy reference path.
+            Mesh mode always runs the numpy path.
 
     Returns:
         The timeline, the exceedances and what they were computed from.
@@ -89,21 +199,44 @@ def assess(
     Raises:
         SceneError: the scene's joints do not match the URDF, or its skeleton is unknown.
     """
-    from dra_report.scene import align_humans, human_tracks, load_scene_skeleton, merge_gaps
+    from dra_report.scene import align_humans, human_tracks, merge_gaps
 
-    params = parameters if parameters is not None else derive_parameters(cell)
+    cache = _cell_cache(cell)
+    params = parameters if parameters is not None else cache.parameters
     robot = cell.robot
-    skeleton = load_scene_skeleton(scene)
+    skeleton = _scene_skeleton(scene)
     q, qd = recorded_joint_states(cell, scene)
     n = len(q)
-    surface = _RobotSurface(cell)
-    body = _HumanBody.of(skeleton)
+    surface = cache.surface
+    body = cache.body(skeleton)
     tracks = human_tracks(scene, skeleton)
     persons = tracks.persons
     n_p = len(persons)
     max_gap = cell.spec.assessment.max_keypoint_gap_s
 
     frames = _Frames.empty(n_p, n)
+    gaps: list[GapInterval] = []
+    if compiled and surface.mode == "capsules":
+        from dra_report.assessment.compiled import FlatTracks, evaluate
+
+        gaps = evaluate(
+            cache.kernel(cell, skeleton, params),
+            FlatTracks.of(tracks),
+            tracks,
+            skeleton,
+            scene.robot.t_s + scene.meta.time_offset_s.robot,
+            q,
+            qd,
+            frames,
+            max_gap_s=max_gap,
+            threads=_WORKERS,
+        )
+        if progress is not None:
+            progress(n, n)
+        return _assessment(
+            cell, scene, params, skeleton, surface, body, persons, frames, tuple(merge_gaps(gaps))
+        )
+
     step = max(1, int(chunk_frames))
 
     def run_chunk(start: int) -> list[GapInterval]:
@@ -134,7 +267,6 @@ def assess(
     # mesh mode's coal calls hold the GIL; its numpy work still overlaps).
     workers = min(_WORKERS, -(-n // step))
     starts = range(0, n, step)
-    gaps: list[GapInterval] = []
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
         for start, chunk_gaps in zip(starts, pool.map(run_chunk, starts), strict=True):
             gaps.extend(chunk_gaps)

@@ -1,0 +1,443 @@
+"""The compiled batch path of :func:`dra_report.assessment.assess` (capsule mode).
+
+The numpy path (:func:`dra_report.assessment.quantities._person_frames` over the aligned
+keypoints of :func:`dra_report.scene.align_humans`) evaluates chunks of frames with some
+hundred array calls each, with temporaries of every (frame, limb, capsule) pair. Here one numba
+kernel (compiled once, cached on disk) takes a range of robot frames and, for each frame on
+its own, interpolates every person's keypoints and head quaternion onto the robot time (the
+rule of :func:`dra_report.scene.align_humans`: linear between the two valid samples around it
+when they are at most ``max_gap_s`` apart, normalised linear along the shorter arc for
+quaternions) and evaluates the monitor's frame kernel (:func:`dra_report.kernels._frame_kernel`):
+forward kinematics, the closest (limb, robot capsule) pair, the velocity of the closest robot
+point and the head yaw deviation (docs/method.md section 1), the indicators (section 2) and the
+ISO/TS 15066 quantities (section 7). Frames are spread over threads with ``prange``.
+
+The numpy path stays the reference (``assess(..., compiled=False)``); the tests compare both
+on every example scene and on a scene with several persons, every timeline column to 1e-9.
+
+Threads: :func:`assess` runs this kernel on :data:`dra_report.assessment.pipeline._WORKERS`
+threads, the numpy path's count: at most two, and at most ``NUMBA_NUM_THREADS`` when that is
+set (``NUMBA_NUM_THREADS=1`` makes both paths single-threaded, as a batch worker wants).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from dra_report.kernels import INT_COLUMNS, OUT_COLUMNS, FrameKernel, _frame_kernel
+
+if TYPE_CHECKING:
+    from dra_report.assessment.pipeline import _Frames
+    from dra_report.scene import GapInterval, HumanTracks
+    from dra_report.skeletons import Skeleton
+
+__all__ = ["FlatTracks", "evaluate"]
+
+#: Frames evaluated by one thread between two looks at the work queue.
+_BLOCK_FRAMES = 512
+#: Frames per kernel call: bounds the output buffers (about 180 bytes per frame and person).
+_CHUNK_FRAMES = 1 << 16
+
+
+@njit(cache=True, inline="always")
+def _bracket(times: Any, lo: int, hi: int, t: float, max_gap_s: float) -> tuple[int, int, float]:
+    """Samples ``lo + (left, right)`` around ``t`` and the weight; left < 0 when not covered.
+
+    The rule and the arithmetic of ``dra_report.scene.align._bracket``.
+    """
+    m = hi - lo
+    right = int(np.searchsorted(times[lo:hi], t, side="right"))
+    left = right - 1
+    lc = min(max(left, 0), m - 1)
+    rc = min(max(right, 0), m - 1)
+    tl, tr = times[lo + lc], times[lo + rc]
+    exact = left >= 0 and tl == t
+    span = tr - tl
+    inside = left >= 0 and right < m and span <= max_gap_s * (1 + 1e-9) + 1e-12
+    if not (exact or inside):
+        return -1, -1, 0.0
+    weight = 0.0
+    if inside and not exact:
+        weight = (t - tl) / (span if span > 0 else 1.0)
+    return lo + lc, lo + rc, weight
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _frames_kernel(
+    t: Any,
+    q: Any,
+    qd: Any,
+    n_persons: int,
+    n_keypoints: int,
+    max_gap_s: float,
+    track_person: Any,
+    track_bounds: Any,
+    track_times: Any,
+    track_channel_bounds: Any,
+    track_channels: Any,
+    track_value_start: Any,
+    track_values: Any,
+    has_heads: bool,
+    head_bounds: Any,
+    head_times: Any,
+    head_values: Any,
+    joint_parent: Any,
+    joint_prismatic: Any,
+    joint_rotation: Any,
+    joint_translation: Any,
+    joint_axis: Any,
+    root_rotation: Any,
+    root_origin: Any,
+    link_slot: Any,
+    link_rotation: Any,
+    link_translation: Any,
+    tcp_slot: int,
+    tcp_rotation: Any,
+    tcp_translation: Any,
+    cap_link: Any,
+    cap_a: Any,
+    cap_b: Any,
+    cap_radius: Any,
+    hum_from: Any,
+    hum_to: Any,
+    hum_radius: Any,
+    hum_region: Any,
+    head_index: int,
+    nose_index: int,
+    ear_left: int,
+    ear_right: int,
+    quat_axis: Any,
+    use_quaternion: bool,
+    fp: Any,
+    pfl_limits: Any,
+    out: Any,
+    out_int: Any,
+    tcp_speed: Any,
+    complete: Any,
+    covered: Any,
+    head_covered: Any,
+) -> None:
+    """Frames ``t`` (analysis times) with joint states ``q``/``qd``: every person's values.
+
+    Writes ``out (N, P, len(OUT_COLUMNS))``, ``out_int (N, P, len(INT_COLUMNS))``,
+    ``tcp_speed (N,)``, ``complete (N, P)``, ``covered (T, N)`` (each keypoint track's frames
+    with data) and ``head_covered (P, N)``.
+    """
+    n = t.shape[0]
+    n_tracks = track_person.shape[0]
+    n_blocks = (n + _BLOCK_FRAMES - 1) // _BLOCK_FRAMES
+    for block in prange(n_blocks):
+        kp = np.empty((n_persons, n_keypoints, 3))
+        heads = np.empty((max(n_persons, 1), 4))
+        known = np.zeros(max(n_persons, 1), dtype=np.int64)
+        for i in range(block * _BLOCK_FRAMES, min(n, (block + 1) * _BLOCK_FRAMES)):
+            ti = t[i]
+            kp[:] = np.nan
+            known[:] = 0
+            for j in range(n_tracks):
+                p = track_person[j]
+                lc, rc, w = _bracket(
+                    track_times, track_bounds[j], track_bounds[j + 1], ti, max_gap_s
+                )
+                covered[j, i] = lc >= 0
+                if lc < 0:
+                    continue
+                c0, c1 = track_channel_bounds[j], track_channel_bounds[j + 1]
+                g = c1 - c0
+                base = track_value_start[j]
+                for m in range(g):
+                    k = track_channels[c0 + m]
+                    o0 = base + ((lc - track_bounds[j]) * g + m) * 3
+                    o1 = base + ((rc - track_bounds[j]) * g + m) * 3
+                    for d in range(3):
+                        v0 = track_values[o0 + d]
+                        kp[p, k, d] = v0 + w * (track_values[o1 + d] - v0)
+                known[p] += g
+            if has_heads:
+                for p in range(n_persons):
+                    heads[p, :] = np.nan
+                    head_covered[p, i] = False
+                    lo, hi = head_bounds[p], head_bounds[p + 1]
+                    if hi == lo:
+                        continue
+                    lc, rc, w = _bracket(head_times, lo, hi, ti, max_gap_s)
+                    if lc < 0:
+                        continue
+                    head_covered[p, i] = True
+                    v0 = head_values[lc]
+                    v1 = head_values[rc]
+                    dot = v0[0] * v1[0] + v0[1] * v1[1] + v0[2] * v1[2] + v0[3] * v1[3]
+                    sign = -1.0 if dot < 0 else 1.0
+                    s2 = 0.0
+                    for d in range(4):
+                        value = v0[d] + w * (sign * v1[d] - v0[d])
+                        heads[p, d] = value
+                        s2 += value * value
+                    norm = math.sqrt(s2)
+                    for d in range(4):
+                        heads[p, d] = heads[p, d] / norm
+            for p in range(n_persons):
+                complete[i, p] = known[p] == n_keypoints
+            tcp_speed[i] = _frame_kernel(
+                q[i],
+                qd[i],
+                kp,
+                heads,
+                has_heads,
+                joint_parent,
+                joint_prismatic,
+                joint_rotation,
+                joint_translation,
+                joint_axis,
+                root_rotation,
+                root_origin,
+                link_slot,
+                link_rotation,
+                link_translation,
+                tcp_slot,
+                tcp_rotation,
+                tcp_translation,
+                cap_link,
+                cap_a,
+                cap_b,
+                cap_radius,
+                hum_from,
+                hum_to,
+                hum_radius,
+                hum_region,
+                head_index,
+                nose_index,
+                ear_left,
+                ear_right,
+                quat_axis,
+                use_quaternion,
+                fp,
+                pfl_limits,
+                out[i],
+                out_int[i],
+            )
+
+
+@dataclass(frozen=True, eq=False)
+class FlatTracks:
+    """The keypoint and head tracks of :class:`dra_report.scene.HumanTracks`, flattened.
+
+    Track ``j`` (of person ``person[j]``) has the samples ``bounds[j]:bounds[j + 1]`` of
+    ``times``, the keypoints ``channels[channel_bounds[j]:channel_bounds[j + 1]]`` and its
+    values, ``(samples, keypoints, 3)`` in C order, from ``values[value_start[j]]`` on. The
+    head quaternions of person ``p`` are ``head_times``/``head_values``
+    ``[head_bounds[p]:head_bounds[p + 1]]``.
+    """
+
+    person: np.ndarray
+    bounds: np.ndarray
+    times: np.ndarray
+    channel_bounds: np.ndarray
+    channels: np.ndarray
+    value_start: np.ndarray
+    values: np.ndarray
+    has_heads: bool
+    head_bounds: np.ndarray
+    head_times: np.ndarray
+    head_values: np.ndarray
+
+    @classmethod
+    def of(cls, tracks: HumanTracks) -> FlatTracks:
+        """Flatten ``tracks`` (one copy of the samples)."""
+        flat = [(p, track) for p, own in enumerate(tracks.tracks) for track in own]
+        n_samples = [len(track.t_s) for _, track in flat]
+        n_channels = [len(track.channels) for _, track in flat]
+        sizes = [track.values.size for _, track in flat]
+
+        def cat(parts: list[np.ndarray], dtype: Any) -> np.ndarray:
+            return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype)
+
+        head_parts = [own[0] if own else None for own in (tracks.head or ())]
+        head_counts = [0 if h is None else len(h.t_s) for h in head_parts]
+        heads = [h for h in head_parts if h is not None]
+        return cls(
+            person=np.asarray([p for p, _ in flat], dtype=np.int64),
+            bounds=np.concatenate(([0], np.cumsum(n_samples))).astype(np.int64),
+            times=cat([track.t_s for _, track in flat], np.float64),
+            channel_bounds=np.concatenate(([0], np.cumsum(n_channels))).astype(np.int64),
+            channels=cat([track.channels for _, track in flat], np.int64),
+            value_start=np.concatenate(([0], np.cumsum(sizes)))[:-1].astype(np.int64),
+            values=cat([track.values.reshape(-1) for _, track in flat], np.float64),
+            has_heads=tracks.head is not None,
+            head_bounds=np.concatenate(([0], np.cumsum(head_counts))).astype(np.int64),
+            head_times=cat([h.t_s for h in heads], np.float64),
+            head_values=(
+                np.ascontiguousarray(np.concatenate([h.values[:, 0, :] for h in heads]))
+                if heads
+                else np.zeros((0, 4))
+            ),
+        )
+
+
+def evaluate(
+    kernel: FrameKernel,
+    flat: FlatTracks,
+    tracks: HumanTracks,
+    skeleton: Skeleton,
+    t_s: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    frames: _Frames,
+    *,
+    max_gap_s: float,
+    threads: int,
+) -> list[GapInterval]:
+    """Fill ``frames`` for the robot frames at analysis times ``t_s``; returns the gaps.
+
+    Args:
+        kernel: the constants of the cell, skeleton and parameters.
+        flat: ``tracks`` flattened.
+        tracks: the scene's human tracks (person and keypoint names of the gaps).
+        skeleton: the scene's skeleton.
+        t_s: ``(N,)`` analysis times of the robot frames.
+        q: ``(N, J)`` joint positions (URDF order).
+        qd: ``(N, J)`` joint velocities.
+        frames: the per-person arrays to fill (``P`` persons, ``N`` frames).
+        max_gap_s: the interpolation tolerance of :func:`dra_report.scene.align_humans`.
+        threads: threads of the kernel (at most ``numba.config.NUMBA_NUM_THREADS``).
+    """
+    from dra_report.scene.align import _runs
+
+    n, n_p, n_k = len(t_s), len(tracks.persons), skeleton.n_keypoints
+    n_tracks = len(flat.person)
+    covered = np.zeros((n_tracks, n), dtype=bool)
+    head_covered = np.zeros((n_p, n), dtype=bool)
+    frames.t[:] = t_s
+    step = min(_CHUNK_FRAMES, max(n, 1))
+    out = np.empty((step, n_p, len(OUT_COLUMNS)))
+    out_int = np.empty((step, n_p, len(INT_COLUMNS)), dtype=np.int64)
+    complete = np.empty((step, n_p), dtype=bool)
+    slot, tcp_rotation, tcp_translation = kernel.tcp
+    q = np.ascontiguousarray(q, dtype=np.float64)
+    qd = np.ascontiguousarray(qd, dtype=np.float64)
+    t_s = np.ascontiguousarray(t_s, dtype=np.float64)
+    previous = numba.get_num_threads()
+    limit = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+    numba.set_num_threads(max(1, min(threads, limit)))
+    try:
+        for start in range(0, n, step):
+            stop = min(n, start + step)
+            m = stop - start
+            _frames_kernel(
+                t_s[start:stop],
+                q[start:stop],
+                qd[start:stop],
+                n_p,
+                n_k,
+                float(max_gap_s),
+                flat.person,
+                flat.bounds,
+                flat.times,
+                flat.channel_bounds,
+                flat.channels,
+                flat.value_start,
+                flat.values,
+                flat.has_heads,
+                flat.head_bounds,
+                flat.head_times,
+                flat.head_values,
+                kernel.joint_parent,
+                kernel.joint_prismatic,
+                kernel.joint_rotation,
+                kernel.joint_translation,
+                kernel.joint_axis,
+                kernel.root_rotation,
+                kernel.root_origin,
+                kernel.link_slot,
+                kernel.link_rotation,
+                kernel.link_translation,
+                slot,
+                tcp_rotation,
+                tcp_translation,
+                kernel.cap_link,
+                kernel.cap_a,
+                kernel.cap_b,
+                kernel.cap_radius,
+                kernel.hum_from,
+                kernel.hum_to,
+                kernel.hum_radius,
+                kernel.hum_region,
+                kernel.head_index,
+                kernel.nose,
+                kernel.ears[0],
+                kernel.ears[1],
+                kernel.quat_axis,
+                kernel.use_quaternion,
+                kernel.fp,
+                kernel.pfl_limits,
+                out[:m],
+                out_int[:m],
+                frames.tcp_speed[start:stop],
+                complete[:m],
+                covered[:, start:stop],
+                head_covered[:, start:stop],
+            )
+            _store(frames, slice(start, stop), out[:m], out_int[:m], complete[:m])
+    finally:
+        numba.set_num_threads(previous)
+    return _gaps(tracks, skeleton, flat, t_s, covered, head_covered, _runs)
+
+
+def _store(
+    frames: _Frames, sl: slice, out: np.ndarray, out_int: np.ndarray, complete: np.ndarray
+) -> None:
+    """The kernel's frame-first rows into ``frames``' person-first arrays."""
+    for c, name in enumerate(OUT_COLUMNS):
+        target = frames.per[name] if name in frames.per else frames.iso_q[name]
+        target[:, sl] = out[:, :, c].T
+    frames.human_idx[:, sl] = out_int[:, :, 0].T
+    frames.link_idx[:, sl] = out_int[:, :, 1].T
+    frames.quality[:, sl] = out_int[:, :, 2].T
+    frames.gated[:, sl] = out_int[:, :, 3].T != 0
+    for c, name in enumerate(INT_COLUMNS[4:], start=4):
+        frames.iso_f[name][:, sl] = out_int[:, :, c].T != 0
+    frames.complete[:, sl] = complete.T
+
+
+def _gaps(
+    tracks: HumanTracks,
+    skeleton: Skeleton,
+    flat: FlatTracks,
+    t_s: np.ndarray,
+    covered: np.ndarray,
+    head_covered: np.ndarray,
+    runs: Any,
+) -> list[GapInterval]:
+    """The gaps :func:`dra_report.scene.align_humans` reports for the same frames."""
+    from dra_report.scene import GapInterval
+
+    gaps: list[GapInterval] = []
+    n = len(t_s)
+
+    def report(p: int, keypoints: list[str | None], missing: np.ndarray) -> None:
+        starts, stops = runs(missing)
+        for a, b in zip(starts.tolist(), stops.tolist(), strict=True):
+            for keypoint in keypoints:
+                gaps.append(
+                    GapInterval(tracks.persons[p], keypoint, float(t_s[a]), float(t_s[b - 1]), a, b)
+                )
+
+    for p in range(len(tracks.persons)):
+        seen: set[int] = set()
+        for j in np.flatnonzero(flat.person == p).tolist():
+            channels = flat.channels[flat.channel_bounds[j] : flat.channel_bounds[j + 1]]
+            seen.update(channels.tolist())
+            report(p, [skeleton.keypoints[k] for k in channels], ~covered[j])
+        never: list[str | None] = [
+            skeleton.keypoints[k] for k in range(skeleton.n_keypoints) if k not in seen
+        ]
+        report(p, never, np.ones(n, dtype=bool))
+        if flat.has_heads:
+            report(p, [None], ~head_covered[p])
+    return gaps

@@ -1,0 +1,161 @@
+"""The compiled batch path of ``assess`` equals the numpy reference path to 1e-9.
+
+Every timeline column, the exceedances, the per-person table, the gaps and the coverage, on
+every example scene and on scenes with several persons, gaps, missing keypoints, a time offset
+and head quaternions (docs/method.md sections 1, 2, 6 and 7).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from tests.conftest import EXAMPLE_SCENES
+
+TOLERANCE = 1e-9
+
+
+def assert_tables_match(compiled: pd.DataFrame, reference: pd.DataFrame) -> None:
+    """Same columns and rows; floats within 1e-9 (NaN where NaN), everything else equal."""
+    assert list(compiled.columns) == list(reference.columns)
+    assert len(compiled) == len(reference)
+    for name in reference.columns:
+        a, b = compiled[name], reference[name]
+        if b.dtype.kind == "f":
+            x, y = a.to_numpy(dtype=np.float64), b.to_numpy(dtype=np.float64)
+            np.testing.assert_array_equal(np.isnan(x), np.isnan(y), err_msg=name)
+            np.testing.assert_array_equal(np.isinf(x), np.isinf(y), err_msg=name)
+            finite = np.isfinite(y)
+            np.testing.assert_allclose(x[finite], y[finite], rtol=0, atol=TOLERANCE, err_msg=name)
+        else:
+            pd.testing.assert_series_equal(a, b, check_exact=True, obj=name)
+
+
+def assert_paths_agree(cell, scene) -> None:
+    from dra_report.assessment import assess
+
+    compiled = assess(cell, scene)
+    reference = assess(cell, scene, compiled=False)
+    assert_tables_match(compiled.timeline, reference.timeline)
+    assert_tables_match(compiled.exceedances, reference.exceedances)
+    if reference.per_person is None:
+        assert compiled.per_person is None
+    else:
+        assert compiled.per_person is not None
+        assert_tables_match(compiled.per_person, reference.per_person)
+    assert compiled.gaps == reference.gaps
+    assert compiled.coverage == reference.coverage
+    a, b = compiled.speed_check, reference.speed_check
+    assert (a.peak_t_s, a.time_above_s) == (b.peak_t_s, b.time_above_s)
+    np.testing.assert_allclose(a.peak_mps, b.peak_mps, rtol=0, atol=TOLERANCE)
+    for key, values in reference.iso15066_frames.items():
+        if key == "persons":
+            assert compiled.iso15066_frames[key] == values
+        else:
+            np.testing.assert_allclose(
+                compiled.iso15066_frames[key], values, rtol=0, atol=TOLERANCE, err_msg=key
+            )
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in EXAMPLE_SCENES.iterdir() if p.is_dir()))
+def test_compiled_equals_numpy_on_example_scene(example_cell, name):
+    from dra_report.scene import load_scene
+
+    assert_paths_agree(example_cell, load_scene(EXAMPLE_SCENES / name))
+
+
+def crowded(base):
+    """The example scene with a second, moving person, gaps, missing keypoints and offsets."""
+    human = base.human
+    second = human.assign(
+        person="2",
+        x=human["x"] + 0.6 * np.sin(human["t"]),
+        y=human["y"] - 0.4,
+    )
+    # Person 2 loses one wrist for a while and everything for a longer while (gaps).
+    t = second["t"]
+    drop = ((second["keypoint"] == "WRIST_LEFT") & (t > 2.0) & (t < 4.0)) | ((t > 6.0) & (t < 7.0))
+    second = second[~drop]
+    # Person 1 never has the thumbs (a keypoint without any sample).
+    first = human[~human["keypoint"].isin(["THUMB_LEFT", "THUMB_RIGHT"])]
+    # Person 3 is a copy of person 1 at the same place: ties between persons.
+    third = first.assign(person="3")
+    rows = pd.concat([first, second, third], ignore_index=True)
+    rows["person"] = rows["person"].astype(str)
+    rows = rows.sort_values(["t", "person"], kind="stable").reset_index(drop=True)
+    meta = dataclasses.replace(
+        base.meta,
+        time_offset_s=dataclasses.replace(base.meta.time_offset_s, human=0.013),
+    )
+    return dataclasses.replace(base, human=rows, meta=meta)
+
+
+def test_compiled_equals_numpy_with_several_persons(example_cell):
+    from dra_report.scene import load_scene
+
+    scene = crowded(load_scene(EXAMPLE_SCENES / "handover_dangerous"))
+    assert_paths_agree(example_cell, scene)
+
+
+def head_stream(human: pd.DataFrame) -> pd.DataFrame:
+    """Head quaternions at the human samples of persons 1 and 2 (turning; a gap for 2)."""
+    times = np.unique(human["t"].to_numpy())
+    rows = []
+    for person, rate in (("1", 0.7), ("2", -1.1)):
+        for tt in times:
+            if person == "2" and 3.0 < tt < 5.0:
+                continue
+            yaw = rate * tt
+            # Some samples on the other hemisphere: the interpolation takes the shorter arc.
+            sign = -1.0 if int(tt * 30) % 7 == 0 else 1.0
+            rows.append((tt, person, sign * math.cos(yaw / 2), 0.0, 0.0, sign * math.sin(yaw / 2)))
+    return pd.DataFrame(rows, columns=["t", "person", "qw", "qx", "qy", "qz"])
+
+
+def test_compiled_equals_numpy_with_head_quaternions(example_cell, tmp_path):
+    from dra_report.scene import load_scene
+    from dra_report.skeletons import skeletons_dir
+
+    text = (skeletons_dir() / "azure_kinect_32.yaml").read_text()
+    keypoint_rule = "forward: {rule: keypoints, nose: NOSE, ears: [EAR_LEFT, EAR_RIGHT]}"
+    assert keypoint_rule in text
+    quaternion_rule = (
+        "forward: {rule: quaternion, forward_axis: [1, 0, 0], "
+        "fallback: {rule: keypoints, nose: NOSE, ears: [EAR_LEFT, EAR_RIGHT]}}"
+    )
+    skeleton_file = tmp_path / "kinect_quaternion.yaml"
+    skeleton_file.write_text(text.replace(keypoint_rule, quaternion_rule))
+    scene = crowded(load_scene(EXAMPLE_SCENES / "coexistence_dangerous"))
+    meta = dataclasses.replace(scene.meta, skeleton=str(skeleton_file))
+    scene = dataclasses.replace(scene, meta=meta, head=head_stream(scene.human))
+    assert_paths_agree(example_cell, scene)
+
+
+def test_compiled_equals_numpy_without_persons(example_cell):
+    from dra_report.scene import load_scene
+
+    base = load_scene(EXAMPLE_SCENES / "handover_dangerous")
+    assert_paths_agree(example_cell, dataclasses.replace(base, human=base.human.iloc[:0]))
+
+
+def test_cell_is_prepared_once(example_cell, monkeypatch):
+    """A second call for the same cell fits no capsules and parses no skeleton again."""
+    from dra_report.assessment import assess, pipeline
+    from dra_report.scene import load_scene
+
+    scene = load_scene(EXAMPLE_SCENES / "handover_dangerous")
+    assess(example_cell, scene)
+    built = []
+    monkeypatch.setattr(
+        pipeline, "_RobotSurface", lambda cell: built.append(cell) or pytest.fail("rebuilt")
+    )
+    monkeypatch.setattr(pipeline, "derive_parameters", lambda cell: pytest.fail("derived"))
+    import dra_report.scene as scene_package
+
+    monkeypatch.setattr(scene_package, "load_scene_skeleton", lambda s: pytest.fail("parsed"))
+    assess(example_cell, scene)
+    assert built == []
