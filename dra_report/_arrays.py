@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, DTypeLike, NDArray
 
-__all__ = ["freeze_arrays", "readonly"]
+__all__ = ["ReadOnlyArrays", "freeze_arrays", "readonly"]
 
 
 def readonly(
@@ -44,3 +44,14 @@ def freeze_arrays(instance: Any) -> None:
         value = getattr(instance, field.name)
         if isinstance(value, np.ndarray):
             value.setflags(write=False)
+
+
+class ReadOnlyArrays:
+    """Base of the frozen dataclasses whose numpy array fields are read-only.
+
+    Its ``__post_init__`` runs :func:`freeze_arrays` on every new instance; a subclass that
+    defines its own ``__post_init__`` calls ``super().__post_init__()``.
+    """
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self)

@@ -28,7 +28,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from dra_report._arrays import freeze_arrays
+from dra_report._arrays import ReadOnlyArrays
 from dra_report.catalog import BODY_REGIONS, BodyArea, load_catalog
 from dra_report.errors import DerivationError, unknown_name_message
 
@@ -516,7 +516,7 @@ def pfl_ratio(closing_speed_mps: npt.ArrayLike, limit_mps: npt.ArrayLike) -> Flo
 
 
 @dataclass(frozen=True)
-class Iso15066Frames:
+class Iso15066Frames(ReadOnlyArrays):
     """ISO/TS 15066 quantities of one person's closest pair, per frame (read-only arrays, (N,)).
 
     Attributes:
@@ -543,9 +543,6 @@ class Iso15066Frames:
     contact_unavoidable: BoolArray
     ssm_violation: BoolArray
     pfl_violation: BoolArray
-
-    def __post_init__(self) -> None:
-        freeze_arrays(self)
 
 
 def ssm_pfl_frames(

@@ -7,20 +7,17 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from dra_report._arrays import freeze_arrays, readonly
+from dra_report._arrays import ReadOnlyArrays, readonly
 
 
 @dataclass(frozen=True)
-class _Holder:
+class _Holder(ReadOnlyArrays):
     values: np.ndarray
     flags: np.ndarray | None
     label: str
 
-    def __post_init__(self) -> None:
-        freeze_arrays(self)
 
-
-def test_freeze_arrays_makes_every_array_field_read_only_in_place():
+def test_every_array_field_is_made_read_only_in_place():
     values = np.arange(3.0)
     flags = np.zeros(3, dtype=bool)
     holder = _Holder(values, flags, "x")
@@ -30,7 +27,7 @@ def test_freeze_arrays_makes_every_array_field_read_only_in_place():
             array[0] = 1
 
 
-def test_freeze_arrays_leaves_other_fields_alone():
+def test_other_fields_are_left_alone():
     holder = _Holder(np.arange(2), None, "x")
     assert holder.flags is None and holder.label == "x"
     assert not holder.values.flags.writeable

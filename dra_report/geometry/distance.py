@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from dra_report._arrays import freeze_arrays
+from dra_report._arrays import ReadOnlyArrays
 from dra_report.geometry.capsules import FloatArray, IntArray
 
 __all__ = ["ClosestPair", "capsule_distance", "min_capsule_distance", "segment_distance"]
@@ -194,7 +194,7 @@ def capsule_distance(
 
 
 @dataclass(frozen=True, eq=False)
-class ClosestPair:
+class ClosestPair(ReadOnlyArrays):
     """The closest (human, robot) pair of every frame.
 
     Attributes:
@@ -217,9 +217,6 @@ class ClosestPair:
     human_point_m: FloatArray
     robot_point_m: FloatArray
     direction: FloatArray
-
-    def __post_init__(self) -> None:
-        freeze_arrays(self)
 
 
 _Result = tuple[FloatArray, IntArray, IntArray, FloatArray, FloatArray, FloatArray]

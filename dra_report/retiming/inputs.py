@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from dra_report._arrays import freeze_arrays
+from dra_report._arrays import ReadOnlyArrays
 
 if TYPE_CHECKING:
     from dra_report.cell import Cell
@@ -27,7 +27,7 @@ IntArray = npt.NDArray[np.int64]
 
 
 @dataclass(frozen=True, eq=False)
-class RecordedPath:
+class RecordedPath(ReadOnlyArrays):
     """The recorded robot path as a function of the path position ``s``.
 
     Attributes:
@@ -45,9 +45,6 @@ class RecordedPath:
     model_order: IntArray
     tcp_speed_mps: FloatArray
     kinematics: Kinematics
-
-    def __post_init__(self) -> None:
-        freeze_arrays(self)
 
     @classmethod
     def of(cls, cell: Cell, scene: Scene) -> RecordedPath:
@@ -121,7 +118,7 @@ class RecordedPath:
 
 
 @dataclass(frozen=True, eq=False)
-class PathSurface:
+class PathSurface(ReadOnlyArrays):
     """The robot's capsules along the recorded path, posed once at every recorded sample.
 
     Components first (``(N, 3, R)``), so that one sample's x, y and z rows are contiguous.
@@ -139,9 +136,6 @@ class PathSurface:
     radius_m: FloatArray
     velocity_mps: FloatArray
     angular_velocity_rad_s: FloatArray
-
-    def __post_init__(self) -> None:
-        freeze_arrays(self)
 
     @classmethod
     def of(cls, cell: Cell, path: RecordedPath) -> PathSurface:
@@ -194,7 +188,7 @@ class PathSurface:
 
 
 @dataclass(frozen=True, eq=False)
-class People:
+class People(ReadOnlyArrays):
     """The people's capsules (limbs and head) on the replay's sample times.
 
     Attributes:
@@ -211,9 +205,6 @@ class People:
     axis_sq_m2: FloatArray
     radius_m: FloatArray
     n_persons: int
-
-    def __post_init__(self) -> None:
-        freeze_arrays(self)
 
     @classmethod
     def on(cls, cell: Cell, scene: Scene, t_s: FloatArray) -> People:

@@ -10,7 +10,7 @@ import numpy as np
 import numpy.typing as npt
 import pandas as pd
 
-from dra_report._arrays import freeze_arrays
+from dra_report._arrays import ReadOnlyArrays
 
 if TYPE_CHECKING:
     from dra_report.cell import ReplaySpec
@@ -134,7 +134,7 @@ class ReplayFigures:
 
 
 @dataclass(frozen=True, eq=False)
-class Retiming:
+class Retiming(ReadOnlyArrays):
     """The re-timing at each replay sample; arrays are read-only.
 
     Attributes:
@@ -155,9 +155,6 @@ class Retiming:
     commanded_scale: FloatArray
     ssm_margin_m: FloatArray
     reason: npt.NDArray[np.int8]
-
-    def __post_init__(self) -> None:
-        freeze_arrays(self)
 
     def retiming(self) -> dict[str, Any]:
         """The fields of :class:`Retiming` by name (to build a :class:`Replay` from them)."""

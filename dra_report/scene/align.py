@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from dra_report._arrays import freeze_arrays
+from dra_report._arrays import ReadOnlyArrays
 from dra_report.errors import Problem, SceneError
 from dra_report.scene.model import Scene, TimeOffsets
 from dra_report.scene.table import category_codes
@@ -96,7 +96,7 @@ class GapInterval:
 
 
 @dataclass(frozen=True, eq=False)
-class AlignedHumans:
+class AlignedHumans(ReadOnlyArrays):
     """Human keypoints on robot sample times, for frames ``frame_start`` to ``frame_start + N``.
 
     Attributes:
@@ -123,9 +123,6 @@ class AlignedHumans:
     head_wxyz: np.ndarray | None
     gaps: tuple[GapInterval, ...]
     max_gap_s: float
-
-    def __post_init__(self) -> None:
-        freeze_arrays(self)
 
     @property
     def coverage(self) -> np.ndarray:
