@@ -9,6 +9,13 @@ person with the 32-keypoint skeleton and the UR10:
 - the ISO/TS 15066 columns (docs/method.md section 7) cost at most 25 % of the capsule-mode
   time without them: the benchmark times that stage inside ``assess`` and prints its share.
 
+Targets of issue 14 (batch throughput), same machine, one person, capsule mode:
+
+- at least 400,000 frames/s on the 500 Hz scene (robot resampled to 500 Hz, the people at
+  their own 30 Hz) and on a scene whose people are sampled at the robot's rate (125 Hz);
+- a fixed cost of at most 5 ms per ``assess`` call after the first (median of 50 calls on a
+  240-frame scene; the cell's robot surface, parameters and skeleton are kept between calls).
+
 It also times a straightforward per-frame reference (a pinocchio loop plus a Python loop over
 every (limb, capsule) pair) and prints the speed-up against it.
 
@@ -86,16 +93,76 @@ def tiled_scene(frames: int, robot_rate_hz: float | None = None):
     return dataclasses.replace(base, robot=robot, human=tile(base.human), head=tile(base.head))
 
 
-def time_assess(cell, scene, repeat: int = 2) -> float:
+def same_rate_scene(frames: int):
+    """The tiled handover scene with its people resampled onto the robot's times (125 Hz).
+
+    Every robot frame has its own human sample, as when the people are tracked at the robot's
+    rate; frames the example leaves uncovered stay without samples.
+    """
+    from dra_report.scene import align_humans, load_scene_skeleton
+
+    scene = tiled_scene(frames)
+    skeleton = load_scene_skeleton(scene)
+    aligned = align_humans(scene, skeleton)
+    kp = aligned.keypoints_m[0]  # (N, K, 3)
+    n, k = kp.shape[:2]
+    human = pd.DataFrame(
+        {
+            "t": np.repeat(scene.robot.t_s, k),
+            "person": pd.Categorical(np.repeat("1", n * k)),
+            "keypoint": pd.Categorical(np.tile(np.asarray(skeleton.keypoints, dtype=object), n)),
+            "x": kp[:, :, 0].reshape(-1),
+            "y": kp[:, :, 1].reshape(-1),
+            "z": kp[:, :, 2].reshape(-1),
+        }
+    )
+    human = human[np.isfinite(human["x"].to_numpy())].reset_index(drop=True)
+    return dataclasses.replace(scene, human=human)
+
+
+def short_scene(frames: int = 240):
+    """The first ``frames`` robot samples of the handover scene and its people over them."""
+    from dra_report.scene import RobotStream, load_scene
+
+    base = load_scene(SCENE)
+    r = base.robot
+    qd = None if r.qd_rad_s is None else r.qd_rad_s[:frames]
+    robot = RobotStream(
+        t_s=r.t_s[:frames], joint_names=r.joint_names, q_rad=r.q_rad[:frames], qd_rad_s=qd
+    )
+    human = base.human[base.human["t"] <= r.t_s[frames - 1] + 0.1]
+    return dataclasses.replace(base, robot=robot, human=human)
+
+
+def fixed_cost_s(cell, calls: int = 50, compiled: bool = True) -> float:
+    """Median seconds of one ``assess`` call on a 240-frame scene, after the first call."""
     from dra_report.assessment import assess
 
-    assess(cell, scene)  # warm-up: capsule cache, imports
+    scene = short_scene()
+    assess(cell, scene, compiled=compiled)
+    times = []
+    for _ in range(calls):
+        start = time.perf_counter()
+        assess(cell, scene, compiled=compiled)
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
+def time_assess(cell, scene, repeat: int = 2, compiled: bool = True) -> float:
+    from dra_report.assessment import assess
+
+    assess(cell, scene, compiled=compiled)  # warm-up: capsule cache, imports, kernel
     best = np.inf
     for _ in range(repeat):
         start = time.perf_counter()
-        assess(cell, scene)
+        assess(cell, scene, compiled=compiled)
         best = min(best, time.perf_counter() - start)
     return best
+
+
+#: Targets of issue 14: frames/s on both scene kinds, and seconds of one call after the first.
+THROUGHPUT_TARGET_FPS = 400_000
+FIXED_COST_TARGET_S = 0.005
 
 
 #: Budget of the ISO/TS 15066 stage: at most this share of the pipeline's time without it.
@@ -209,6 +276,14 @@ def main() -> None:
     parser.add_argument("--memory-frames", type=int, default=1_000_000)
     parser.add_argument("--skip-memory", action="store_true")
     parser.add_argument("--skip-mesh", action="store_true")
+    parser.add_argument(
+        "--numpy", action="store_true", help="time the numpy reference path (compiled=False)"
+    )
+    parser.add_argument(
+        "--only-throughput",
+        action="store_true",
+        help="only the issue-14 figures (both scene kinds, fixed cost per call)",
+    )
     parser.add_argument("--memory-child", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.memory_child:
@@ -218,8 +293,27 @@ def main() -> None:
     from dra_report.cell import load_cell
 
     cell = load_cell(CELL)
+    compiled = not args.numpy
+    path = "numpy path" if args.numpy else "compiled path"
+    for label, kind in (
+        ("500 Hz robot, people at 30 Hz", tiled_scene(args.frames, robot_rate_hz=500.0)),
+        ("people at the robot's rate (125 Hz)", same_rate_scene(args.frames)),
+    ):
+        seconds = time_assess(cell, kind, compiled=compiled)
+        print(
+            f"capsule mode, {path}, {label}: {args.frames} frames in {seconds:.2f} s = "
+            f"{args.frames / seconds:,.0f} frames/s (target >= {THROUGHPUT_TARGET_FPS:,})"
+        )
+        del kind
+    fixed = fixed_cost_s(cell, compiled=compiled)
+    print(
+        f"fixed cost of one assess call after the first ({path}, 240 frames, median of 50): "
+        f"{fixed * 1e3:.1f} ms (target <= {FIXED_COST_TARGET_S * 1e3:.0f} ms)"
+    )
+    if args.only_throughput:
+        return
     scene = tiled_scene(args.frames)
-    seconds = time_assess(cell, scene)
+    seconds = time_assess(cell, scene, compiled=compiled)
     fps = args.frames / seconds
     print(
         f"capsule mode: {args.frames} frames in {seconds:.2f} s = {fps:,.0f} frames/s "
