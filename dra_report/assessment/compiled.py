@@ -324,7 +324,9 @@ def evaluate(
     t_s = np.ascontiguousarray(t_s, dtype=np.float64)
     previous = numba.get_num_threads()
     limit = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
-    numba.set_num_threads(max(1, min(threads, limit)))
+    # A short scene is one block of frames: waking a second thread would cost more than it saves.
+    blocks = -(-n // _BLOCK_FRAMES)
+    numba.set_num_threads(max(1, min(threads, limit, blocks)))
     try:
         for start in range(0, n, step):
             stop = min(n, start + step)
