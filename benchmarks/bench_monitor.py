@@ -6,7 +6,9 @@ on this project's 2-core machine. The frames are those of an example scene (the 
 125 Hz, aligned as ``assess`` aligns them), played in a loop with increasing times until
 ``--updates`` updates have been timed; the monitor is rebuilt whenever its frame count
 reaches the scene's, so that its memory stays that of one recording. Times are wall times
-of single updates (``time.perf_counter_ns``), after a warm-up of 200 updates.
+of single updates (``time.perf_counter_ns``), after a warm-up of 200 updates. The load
+averages (1, 5, 15 min) before and after the run are printed: on a shared machine other
+processes lengthen the tail, so compare runs at a similar load.
 
 Usage::
 
@@ -17,6 +19,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -61,6 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     n = len(t)
     span = float(t[-1] - t[0]) + float(np.median(np.diff(t)))
 
+    load_before = os.getloadavg()
     monitor = Monitor(cell, skeleton, persons=(person,))
     warmup = 200
     times = np.empty(args.updates, dtype=np.int64)
@@ -74,6 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         elapsed = time.perf_counter_ns() - start
         if k >= warmup:
             times[k - warmup] = elapsed
+    load_after = os.getloadavg()
     us = times / 1e3
     p50, p99, worst = np.percentile(us, 50), np.percentile(us, 99), us.max()
     print(f"scene: {args.scene.name}, {n} frames, one person, {skeleton.n_keypoints} keypoints")
@@ -81,7 +86,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"p50 {p50:10.1f} us   target <= {TARGET_P50_US:g} us")
     print(f"p99 {p99:10.1f} us   target <= {TARGET_P99_US:g} us")
     print(f"max {worst:10.1f} us")
+    print(f"load average before {_load(load_before)}, after {_load(load_after)} (1, 5, 15 min)")
     return 0
+
+
+def _load(load: tuple[float, float, float]) -> str:
+    return " ".join(f"{x:.2f}" for x in load)
 
 
 if __name__ == "__main__":

@@ -43,7 +43,7 @@ from dra_report.assessment.persons import (
 from dra_report.assessment.pipeline import _assessment, _Frames, recorded_joint_states
 from dra_report.assessment.quantities import _HumanBody, _person_frames, _RobotSurface
 from dra_report.errors import InputError, Problem
-from dra_report.kernels import INT_COLUMNS, OUT_COLUMNS, _all_finite
+from dra_report.kernels import INT_COLUMNS, OUT_COLUMNS, _all_finite, _packed_frame_kernel
 
 if TYPE_CHECKING:
     from dra_report.assessment import Assessment
@@ -399,8 +399,19 @@ class Monitor:
                 heads.fill(np.nan)
             for person, value in quaternions.items():
                 heads[index[person]] = value
-        if self._kernel is not None:
-            self._raw_tcp[i] = self._kernel(q, qd, kp, heads, self._raw_f[i], self._raw_i[i])
+        kernel = self._kernel
+        if kernel is not None:  # FrameKernel.__call__ without its Python frame
+            self._raw_tcp[i] = _packed_frame_kernel(
+                q,
+                qd,
+                kp,
+                heads if heads is not None else self._head,
+                heads is not None,
+                kernel.packed_f,
+                kernel.packed_i,
+                self._raw_f[i],
+                self._raw_i[i],
+            )
             return
         known = ~np.isnan(kp).any(axis=2)
         kin = self.cell.robot.kinematics(q[None], qd[None])

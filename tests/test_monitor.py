@@ -243,3 +243,55 @@ def test_kernel_equals_numpy_per_frame(write_cell, changes):
         rtol=0,
         atol=1e-9,
     )
+
+
+def test_update_rejects_non_finite_joints_and_bad_heads(live):
+    cell, skeleton = live
+    monitor = Monitor(cell, skeleton)
+    j = cell.robot.n_joints
+    kp = {"1": _keypoints(skeleton, 1.0)}
+    bad = np.zeros(j)
+    bad[2] = np.nan
+    with pytest.raises(InputError, match=r"q.*expected finite numbers"):
+        monitor.update(0.0, bad, people=kp)
+    bad[2] = np.inf
+    with pytest.raises(InputError, match=r"qd.*expected finite numbers"):
+        monitor.update(0.0, np.zeros(j), bad, people=kp)
+    with pytest.raises(InputError, match=r"expected a \(4,\) quaternion"):
+        monitor.update(0.0, np.zeros(j), people=kp, heads={"1": np.ones(3)})
+    assert monitor.n_frames == 0 and monitor.persons == ()
+    monitor.update(0.0, [0.0] * j, people={"1": kp["1"].tolist()})  # any array-like
+    assert monitor.n_frames == 1
+
+
+def test_frames_hold_every_field_in_order(live):
+    cell, skeleton = live
+    j = cell.robot.n_joints
+    names = [f.name for f in dataclasses.fields(MonitorFrame)]
+    monitor = Monitor(cell, skeleton)
+    frames = [monitor.update(0.0, np.zeros(j))]  # nobody yet
+    frames.append(monitor.update(0.1, np.zeros(j), people={"1": _keypoints(skeleton, 1.0)}))
+    people = {"1": _keypoints(skeleton, 1.0), "2": _keypoints(skeleton, 0.7)}
+    frames.append(monitor.update(0.2, np.zeros(j), people=people))
+    for frame in frames:
+        assert list(frame.to_dict()) == names
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            frame.t = 1.0  # type: ignore[misc]
+    assert frames[0].data_quality == "no_person" and frames[0].closest_link is None
+    assert frames[2].person_distance == "2"
+    assert frames[1] == dataclasses.replace(frames[1]) and hash(frames[1]) == hash(
+        dataclasses.replace(frames[1])
+    )
+
+
+@pytest.mark.parametrize("compiled", [True, False], ids=["kernel", "numpy"])
+def test_a_person_who_leaves_is_absent_after(live, compiled):
+    """The keypoint buffer kept between frames forgets a person who is not passed."""
+    cell, skeleton = live
+    j = cell.robot.n_joints
+    monitor = Monitor(cell, skeleton, persons=("1", "2"), compiled=compiled)
+    both = {"1": _keypoints(skeleton, 1.2), "2": _keypoints(skeleton, 0.7)}
+    monitor.update(0.0, np.zeros(j), people=both)
+    frame = monitor.update(0.1, np.zeros(j), people={"1": both["1"]})
+    assert frame.person_distance == "1"
+    assert list(monitor.timeline()["person_distance"].astype(str)) == ["2", "1"]
