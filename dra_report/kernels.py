@@ -273,12 +273,13 @@ def _frame_kernel(
             h_reach = 0.5 * math.sqrt(d1[0] ** 2 + d1[1] ** 2 + d1[2] ** 2) + hum_radius[h]
             for c in range(n_c):
                 # Bounding spheres: a pair whose spheres are farther apart than the best gap
-                # (with room for rounding) cannot be closer; NaN bounds never skip.
+                # (with room for rounding) cannot be closer; NaN bounds never skip. The test
+                # |centre - centre| - reaches > best + 1e-9, squared (no root per pair).
                 ex = cx - r_centre[c, 0]
                 ey = cy - r_centre[c, 1]
                 ez = cz - r_centre[c, 2]
-                bound = math.sqrt(ex * ex + ey * ey + ez * ez) - h_reach - r_reach[c]
-                if bound > best + 1e-9:
+                room = best + 1e-9 + h_reach + r_reach[c]
+                if room < 0 or ex * ex + ey * ey + ez * ez > room * room:
                     continue
                 r = (hx - ra[c, 0], hy - ra[c, 1], hz - ra[c, 2])
                 d2 = (rd[c, 0], rd[c, 1], rd[c, 2])
