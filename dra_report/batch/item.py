@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any, Final, Literal
 
 from pydantic import ConfigDict, ValidationError
 
+from dra_report.batch.plan import item_folder
 from dra_report.errors import DraError
 from dra_report.provenance import FileRecord, file_record, path_ref, resolve_ref, sha256_file
 from dra_report.provenance.manifest import InputEntry, OutputEntry
@@ -94,8 +95,8 @@ class ItemTask:
 
     @property
     def folder(self) -> str:
-        """``cell=<cell>/scene=<scene>``."""
-        return f"cell={self.cell}/scene={self.scene}"
+        """``cell=<cell>/scene=<scene>`` (:func:`~dra_report.batch.plan.item_folder`)."""
+        return item_folder(self.cell, self.scene)
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,7 @@ __all__ = [
     "PlanError",
     "PlanOutputs",
     "PlanSpec",
+    "item_folder",
     "load_plan",
     "partition_value",
 ]
@@ -80,6 +81,15 @@ class PlanSpec(StrictModel):
     outputs: PlanOutputs = PlanOutputs()
 
 
+def item_folder(cell: str, scene: str) -> str:
+    """An item's folder in every dataset and in ``items/``: ``cell=<cell>/scene=<scene>``.
+
+    The Hive partition naming that ``pandas.read_parquet`` and Dask read back as the columns
+    ``cell`` and ``scene``.
+    """
+    return f"cell={cell}/scene={scene}"
+
+
 @dataclass(frozen=True)
 class Item:
     """One (cell, scene) pair of a batch.
@@ -101,7 +111,7 @@ class Item:
     @property
     def folder(self) -> str:
         """The item's partition folder, ``cell=<cell>/scene=<scene>``."""
-        return f"cell={self.cell}/scene={self.scene}"
+        return item_folder(self.cell, self.scene)
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,8 @@ from typing import TYPE_CHECKING, Any, Final, Literal
 import pandas as pd
 from pydantic import ConfigDict
 
-from dra_report.batch.item import FIGURES, ITEMS_DIR, ItemResult
+from dra_report.batch.item import FIGURES, ITEM_MANIFEST, ITEMS_DIR, ItemResult
+from dra_report.batch.plan import item_folder
 from dra_report.provenance import (
     MANIFEST_NAME,
     append_log_entry,
@@ -187,10 +188,10 @@ def _risk_by_cell(folder: Path, plan: Plan, items: Sequence[ItemResult]) -> list
         stopping_s = None
         collaboration: tuple[str, ...] = ()
         for r in mine:
-            item_folder = f"cell={r.cell}/scene={r.scene}"
-            manifest = read_item_manifest(folder, item_folder)
+            where = item_folder(r.cell, r.scene)
+            manifest = read_item_manifest(folder, where)
             if manifest is None:  # just written or verified; its loss is a broken folder
-                raise FileNotFoundError(f"{ITEMS_DIR}/{item_folder}: item manifest missing")
+                raise FileNotFoundError(f"{ITEMS_DIR}/{where}: item manifest missing")
             scene = SceneEvidence.from_dict(manifest.evidence["scene"])
             evidence[scene.name] = scene
             stopping_s = manifest.evidence["stopping_time_s"]
@@ -329,7 +330,7 @@ def _write_manifest(
                 scene=r.scene,
                 status=r.status,
                 error=r.error,
-                manifest=f"{ITEMS_DIR}/cell={r.cell}/scene={r.scene}/item.json"
+                manifest=f"{ITEMS_DIR}/{item_folder(r.cell, r.scene)}/{ITEM_MANIFEST}"
                 if r.status == "ok"
                 else "",
                 manifest_sha256=r.manifest_sha256,
