@@ -67,6 +67,28 @@ class Violation:
     level: str = "critical"
 
 
+@dataclass(frozen=True, eq=False)
+class CodedLabels:
+    """Labels per frame as integer codes into their names, for :func:`find_exceedances`.
+
+    Reading frame ``i`` gives ``names[codes[i]]``, so that only the frames an exceedance
+    reports are ever turned into names.
+
+    Attributes:
+        codes: ``(N,)`` integer codes, -1 for a missing label.
+        names: the name of each code, and last the value of a missing label (code -1).
+    """
+
+    codes: NDArray[np.integer[Any]]
+    names: NDArray[np.object_]
+
+    def __len__(self) -> int:
+        return len(self.codes)
+
+    def __getitem__(self, i: int) -> Any:
+        return self.names[self.codes[i]]
+
+
 def frame_end_times(t_s: NDArray[np.float64]) -> NDArray[np.float64]:
     """End of the interval each frame stands for (s).
 
@@ -80,27 +102,32 @@ def frame_end_times(t_s: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def runs_at_or_above(
-    t_s: NDArray[np.float64], values: NDArray[np.float64], threshold: float, merge_gap_s: float
+    t_s: NDArray[np.float64],
+    values: NDArray[np.float64],
+    threshold: float,
+    merge_gap_s: float,
+    *,
+    ends_s: NDArray[np.float64] | None = None,
 ) -> list[tuple[int, int]]:
     """Index ranges ``[first, last]`` of maximal runs with ``values >= threshold``.
 
     Runs whose gap (start of a run minus end of the previous run) is below ``merge_gap_s``
-    are merged into one.
+    are merged into one. ``ends_s`` is :func:`frame_end_times` of ``t_s`` when already known.
     """
     above = np.asarray(values >= threshold)  # NaN compares False
     if not above.any():
         return []
-    edges = np.diff(np.concatenate(([0], above.astype(np.int8), [0])))
+    edges = np.diff(above.astype(np.int8), prepend=np.int8(0), append=np.int8(0))
     starts = np.flatnonzero(edges == 1)
     lasts = np.flatnonzero(edges == -1) - 1
-    ends = frame_end_times(t_s)
-    merged: list[tuple[int, int]] = [(int(starts[0]), int(lasts[0]))]
-    for s, e in zip(starts[1:], lasts[1:], strict=True):
-        if t_s[s] - ends[merged[-1][1]] < merge_gap_s:
-            merged[-1] = (merged[-1][0], int(e))
-        else:
-            merged.append((int(s), int(e)))
-    return merged
+    ends = frame_end_times(t_s) if ends_s is None else ends_s
+    # A run joins the previous one (which ends at the previous run's last frame) when the gap
+    # between them is below merge_gap_s.
+    new = np.ones(len(starts), dtype=bool)
+    new[1:] = ~(t_s[starts[1:]] - ends[lasts[:-1]] < merge_gap_s)
+    first = np.flatnonzero(new)
+    last = np.append(first[1:], len(starts)) - 1
+    return list(zip(starts[first].tolist(), lasts[last].tolist(), strict=True))
 
 
 def find_exceedances(
@@ -109,7 +136,8 @@ def find_exceedances(
     *,
     merge_gap_s: float = 0.2,
     indicators: Sequence[str] = ("distance", "velocity", "phh", "total"),
-    attribution: Mapping[str, Mapping[str, Sequence[Any] | NDArray[Any]]] | None = None,
+    attribution: Mapping[str, Mapping[str, Sequence[Any] | NDArray[Any] | CodedLabels]]
+    | None = None,
     violations: Mapping[str, Violation] | None = None,
 ) -> pd.DataFrame:
     """All threshold exceedances of a timeline, and the runs of its ISO/TS 15066 violations.
@@ -122,9 +150,9 @@ def find_exceedances(
         merge_gap_s: runs closer than this (s) are merged.
         indicators: which indicators to scan.
         attribution: per indicator, the ``person``, ``body_part`` and ``link`` behind it in
-            every frame. An indicator without an entry takes ``person_<indicator>`` and the
-            timeline's ``closest_body_part`` and ``closest_link`` (those of the distance
-            person).
+            every frame (arrays, sequences or :class:`CodedLabels`). An indicator without an
+            entry takes ``person_<indicator>`` and the timeline's ``closest_body_part`` and
+            ``closest_link`` (those of the distance person).
         violations: per violation name (``ssm``, ``pfl``), its frames; each maximal run (merged
             like the indicators' runs) becomes one row of that name and the violation's
             level. Its person, body part and link come from ``attribution[name]`` (required
@@ -145,6 +173,10 @@ def find_exceedances(
     def column(name: str) -> NDArray[Any]:
         return np.asarray(timeline[name].astype(object).to_numpy())
 
+    def labels(own: Mapping[str, Any], key: str) -> Any:
+        value = own[key]
+        return value if isinstance(value, CodedLabels) else np.asarray(value)
+
     def row(
         name: str,
         level: str,
@@ -152,7 +184,7 @@ def find_exceedances(
         span: tuple[int, int],
         peak_i: int,
         values: NDArray[np.float64],
-        who: tuple[NDArray[Any], NDArray[Any], NDArray[Any]],
+        who: tuple[Any, Any, Any],
     ) -> dict[str, Any]:
         """The row of the run ``span = (first, last)`` peaking at ``peak_i``.
 
@@ -180,13 +212,13 @@ def find_exceedances(
         values = timeline[f"r_{indicator}"].to_numpy(dtype=np.float64)
         own = (attribution or {}).get(indicator)
         if own is not None:
-            persons, parts, links = (np.asarray(own[k]) for k in ("person", "body_part", "link"))
+            persons, parts, links = (labels(own, k) for k in ("person", "body_part", "link"))
         else:
             persons = column(f"person_{indicator}")
             parts, links = column("closest_body_part"), column("closest_link")
         for level in ("warning", "critical"):
             threshold = float(thresholds[indicator][level])
-            for first, last in runs_at_or_above(t, values, threshold, merge_gap_s):
+            for first, last in runs_at_or_above(t, values, threshold, merge_gap_s, ends_s=ends):
                 peak_i = first + int(np.nanargmax(values[first : last + 1]))
                 rows.append(
                     row(
@@ -201,10 +233,10 @@ def find_exceedances(
                 )
     for name, violation in (violations or {}).items():
         own = (attribution or {})[name]
-        persons, parts, links = (np.asarray(own[k]) for k in ("person", "body_part", "link"))
+        persons, parts, links = (labels(own, k) for k in ("person", "body_part", "link"))
         values = np.asarray(violation.values, dtype=np.float64)
         mask = np.asarray(violation.mask, dtype=bool)
-        for first, last in runs_at_or_above(t, mask.astype(np.float64), 0.5, merge_gap_s):
+        for first, last in runs_at_or_above(t, mask, 1.0, merge_gap_s, ends_s=ends):
             run = np.where(mask[first : last + 1], values[first : last + 1], np.nan)
             peak_i = first + _nan_arg(-run if violation.peak == "min" else run)
             rows.append(
@@ -218,16 +250,13 @@ def find_exceedances(
                     (persons, parts, links),
                 )
             )
-    table = pd.DataFrame(rows, columns=list(COLUMNS))
-    if len(table):
-        names = (*indicators, *(violations or {}))
-        order = {name: i for i, name in enumerate((*names, "warning", "critical"))}
-        table = table.sort_values(
-            ["start_s", "indicator", "level"],
-            key=lambda c: c.map(order) if c.name in ("indicator", "level") else c,
-            kind="stable",
-        ).reset_index(drop=True)
-    return table
+    if not rows:
+        return pd.DataFrame(rows, columns=list(COLUMNS))
+    # Sorted by start time, then indicator and level in the order scanned (a stable sort).
+    names = (*indicators, *(violations or {}))
+    order = {name: i for i, name in enumerate((*names, "warning", "critical"))}
+    rows.sort(key=lambda r: (r["start_s"], order[r["indicator"]], order[r["level"]]))
+    return pd.DataFrame({name: [r[name] for r in rows] for name in COLUMNS})
 
 
 def _nan_arg(values: NDArray[np.float64]) -> int:

@@ -6,6 +6,8 @@ those persons' values, the per-person table and the data-quality labels.
 
 from __future__ import annotations
 
+import threading
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -19,6 +21,7 @@ from dra_report.assessment.columns import (
     PERSON_COLUMNS,
     QUALITY_FLAGS,
 )
+from dra_report.exceedances import CodedLabels
 
 if TYPE_CHECKING:
     from dra_report.assessment.quantities import _HumanBody
@@ -30,9 +33,11 @@ def _argmax_persons(values: np.ndarray, tie: np.ndarray | None = None) -> np.nda
     Among persons with the same largest value, the one with the largest ``tie`` wins (NaN
     ties lose; without ``tie``, or when no tie value is known, the first person).
     """
+    if len(values) == 1:  # one person: always them
+        return np.zeros(values.shape[1], dtype=np.intp)
     filled = np.where(np.isnan(values), -np.inf, values)
     first = np.argmax(filled, axis=0)
-    if tie is None or len(values) < 2:
+    if tie is None:
         return first
     best = filled == filled[first, np.arange(filled.shape[1])]
     key = np.where(best & ~np.isnan(tie), tie, -np.inf)
@@ -40,17 +45,76 @@ def _argmax_persons(values: np.ndarray, tie: np.ndarray | None = None) -> np.nda
     return np.where(best[second, np.arange(filled.shape[1])], second, first)
 
 
+@dataclass(frozen=True, eq=False)
+class _Names:
+    """The categories of a categorical column, validated once (pandas checks them per dtype).
+
+    Attributes:
+        dtype: the column's categorical dtype.
+        by_code: the names as ``astype(object)`` gives them, by code; the last entry is the
+            missing value, so that code -1 picks it.
+    """
+
+    dtype: pd.CategoricalDtype
+    by_code: np.ndarray
+
+    @classmethod
+    def of(cls, names: Sequence[str]) -> _Names:
+        """The names ``names``, in this order."""
+        dtype = pd.CategoricalDtype(list(names))
+        codes = np.arange(-1, len(names))
+        objects = np.asarray(pd.Categorical.from_codes(codes, dtype=dtype).astype(object))
+        return cls(dtype=dtype, by_code=np.append(objects[1:], objects[:1]))
+
+    def categorical(self, codes: np.ndarray) -> pd.Categorical:
+        """The categorical of ``codes`` (-1 for missing; every code in range)."""
+        return pd.Categorical.from_codes(codes, dtype=self.dtype, validate=False)
+
+    def labels(self, codes: np.ndarray) -> CodedLabels:
+        """The names of ``codes`` per frame, looked up when read (for the exceedances)."""
+        return CodedLabels(codes, self.by_code)
+
+
+#: Categories of the persons' columns and of the quality labels, per persons / codes present.
+_NAMES: dict[tuple[Any, ...], _Names] = {}
+_NAMES_LOCK = threading.Lock()
+
+
+def _names(key: tuple[Any, ...], names: Sequence[str]) -> _Names:
+    """:meth:`_Names.of` ``names``, kept under ``key`` (a bounded cache)."""
+    with _NAMES_LOCK:
+        hit = _NAMES.get(key)
+    if hit is None:
+        hit = _Names.of(names)
+        with _NAMES_LOCK:
+            if len(_NAMES) >= 256:
+                _NAMES.clear()
+            _NAMES[key] = hit
+    return hit
+
+
+def _person_names(persons: tuple[str, ...]) -> _Names:
+    """The categories of the ``person_*`` columns."""
+    return _names(("persons", *persons), persons)
+
+
 def _quality_labels(codes: np.ndarray) -> pd.Categorical:
-    labels = {}
-    for code in np.unique(codes):
-        names = [name for bit, name in QUALITY_FLAGS.items() if code & bit]
-        labels[int(code)] = "+".join(names) if names else "ok"
-    uniq = sorted(labels)
-    cats = [labels[c] for c in uniq]
-    return pd.Categorical.from_codes(np.searchsorted(uniq, codes), categories=cats)
+    present = (
+        np.flatnonzero(np.bincount(codes)) if len(codes) and codes.min() >= 0 else np.unique(codes)
+    )
+    labels = []
+    for code in present.tolist():
+        flags = [name for bit, name in QUALITY_FLAGS.items() if code & bit]
+        labels.append("+".join(flags) if flags else "ok")
+    names = _names(("quality", *present.tolist()), labels)
+    if len(present) and present[0] >= 0 and present[-1] < 4096:
+        lookup = np.zeros(int(present[-1]) + 1, dtype=np.int64)
+        lookup[present] = np.arange(len(present))
+        return names.categorical(lookup[codes])
+    return names.categorical(np.searchsorted(present, codes))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _PairLabels:
     """Names of the closest pair's elements: body part and region per human capsule, links."""
 
@@ -59,32 +123,64 @@ class _PairLabels:
     regions: list[str]
     region_code: np.ndarray
     links: list[str]
+    part_names: _Names
+    region_names: _Names
+    link_names: _Names
 
     @classmethod
     def of(cls, body: _HumanBody, link_names: tuple[str, ...]) -> _PairLabels:
+        key = (id(body), tuple(link_names))
+        with _NAMES_LOCK:
+            hit = _PAIR_LABELS.get(key)
+        if hit is not None and hit[0] is body:
+            return hit[1]
         parts = list(dict.fromkeys(body.names))
         regions = list(dict.fromkeys(body.regions))
-        return cls(
+        labels = cls(
             parts=parts,
             part_code=np.asarray([parts.index(x) for x in body.names], dtype=np.int64),
             regions=regions,
             region_code=np.asarray([regions.index(x) for x in body.regions], dtype=np.int64),
             links=list(link_names),
+            part_names=_Names.of(parts),
+            region_names=_Names.of(regions),
+            link_names=_Names.of(list(link_names)),
         )
+        with _NAMES_LOCK:
+            if len(_PAIR_LABELS) >= 64:
+                _PAIR_LABELS.clear()
+            _PAIR_LABELS[key] = (body, labels)
+        return labels
+
+    def codes(self, human: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Codes of the body part and of the region of the human capsules ``human`` (-1 unknown)."""
+        known = human >= 0
+        h = np.maximum(human, 0)
+        return np.where(known, self.part_code[h], -1), np.where(known, self.region_code[h], -1)
 
     def columns(self, human: np.ndarray, link: np.ndarray) -> dict[str, pd.Categorical]:
         """``closest_body_part``, ``closest_region``, ``closest_link`` of the given pairs."""
-        known = human >= 0
-        h = np.maximum(human, 0)
+        part, region = self.codes(human)
         return {
-            "closest_body_part": pd.Categorical.from_codes(
-                np.where(known, self.part_code[h], -1), categories=self.parts
-            ),
-            "closest_region": pd.Categorical.from_codes(
-                np.where(known, self.region_code[h], -1), categories=self.regions
-            ),
-            "closest_link": pd.Categorical.from_codes(link, categories=self.links),
+            "closest_body_part": self.part_names.categorical(part),
+            "closest_region": self.region_names.categorical(region),
+            "closest_link": self.link_names.categorical(link),
         }
+
+    def attribution(
+        self, person: np.ndarray, names: _Names, human: np.ndarray, link: np.ndarray
+    ) -> dict[str, CodedLabels]:
+        """The person (codes into ``names``), body part and link per frame, for the exceedances."""
+        part, _ = self.codes(human)
+        return {
+            "person": names.labels(person),
+            "body_part": self.part_names.labels(part),
+            "link": self.link_names.labels(link),
+        }
+
+
+#: :meth:`_PairLabels.of` per body (the same object) and links.
+_PAIR_LABELS: dict[tuple[Any, ...], tuple[_HumanBody, _PairLabels]] = {}
 
 
 def _indicator_persons(per: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -115,6 +211,13 @@ def _frame_quality(quality: np.ndarray, total_person: np.ndarray) -> np.ndarray:
     return np.where(nobody, 1, q)
 
 
+def _pick(values: np.ndarray, person: np.ndarray) -> np.ndarray:
+    """``values[person[i], i]`` per frame ``i`` of a ``(P, N)`` array (a copy)."""
+    if len(values) == 1:  # one person: ``person`` is all 0
+        return values[0].copy()
+    return values[person, np.arange(values.shape[1])]
+
+
 def _frame_values(
     t: np.ndarray,
     per: dict[str, np.ndarray],
@@ -124,12 +227,13 @@ def _frame_values(
     quality: np.ndarray,
     persons: tuple[str, ...],
     labels: _PairLabels,
-) -> tuple[pd.DataFrame, dict[str, dict[str, np.ndarray]]]:
+) -> tuple[dict[str, Any], dict[str, dict[str, CodedLabels]]]:
     """Frame values = maximum over persons, each raw quantity from its indicator's person.
 
     Returns:
-        The timeline, and per indicator the person, body part and robot link behind it in
-        every frame (for the exceedances).
+        The timeline's columns (:data:`INDICATOR_TIMELINE_COLUMNS`, in order), and per
+        indicator the person, body part and robot link behind it in every frame (for the
+        exceedances).
     """
     n = len(t)
     cols: dict[str, Any] = {"t": t}
@@ -143,40 +247,32 @@ def _frame_values(
         for name in (*PERSON_COLUMNS, "closest_body_part", "closest_region", "closest_link"):
             cols[name] = empty
         cols["data_quality"] = _quality_labels(np.ones(n, dtype=np.int64))
-        return _ordered(pd.DataFrame(cols)), {}
-    frames = np.arange(n)
+        return _ordered(cols), {}
     who = _indicator_persons(per)
     for name, k in who.items():
-        cols[f"r_{name}"] = per[f"r_{name}"][k, frames]
-    cols["gated"] = gated[who["total_ungated"], frames]
-    cols["distance_m"] = per["distance_m"][who["distance"], frames]
-    cols["speed_mps"] = per["speed_mps"][who["velocity"], frames]
-    cols["cos_theta"] = per["cos_theta"][who["velocity"], frames]
-    cols["phh_deg"] = per["phh_deg"][who["phh"], frames]
-
-    def person_col(idx: np.ndarray, values: np.ndarray) -> pd.Categorical:
-        codes = np.where(np.isnan(values), -1, idx)
-        return pd.Categorical.from_codes(codes, categories=list(persons))
-
+        cols[f"r_{name}"] = _pick(per[f"r_{name}"], k)
+    cols["gated"] = _pick(gated, who["total_ungated"])
+    cols["distance_m"] = _pick(per["distance_m"], who["distance"])
+    cols["speed_mps"] = _pick(per["speed_mps"], who["velocity"])
+    cols["cos_theta"] = _pick(per["cos_theta"], who["velocity"])
+    cols["phh_deg"] = _pick(per["phh_deg"], who["phh"])
+    names = _person_names(persons)
+    codes = {name: np.where(np.isnan(cols[f"r_{name}"]), -1, who[name]) for name in who}
     for name in who:
-        cols[f"person_{name}"] = person_col(who[name], cols[f"r_{name}"])
-    cols.update(
-        labels.columns(human_idx[who["distance"], frames], link_idx[who["distance"], frames])
-    )
+        cols[f"person_{name}"] = names.categorical(codes[name])
+    cols.update(labels.columns(_pick(human_idx, who["distance"]), _pick(link_idx, who["distance"])))
     cols["data_quality"] = _quality_labels(_frame_quality(quality, who["total"]))
-    attribution = {}
-    for name in INDICATORS:
-        pair = labels.columns(human_idx[who[name], frames], link_idx[who[name], frames])
-        attribution[name] = {
-            "person": np.asarray(cols[f"person_{name}"].astype(object)),
-            "body_part": np.asarray(pair["closest_body_part"].astype(object)),
-            "link": np.asarray(pair["closest_link"].astype(object)),
-        }
-    return _ordered(pd.DataFrame(cols)), attribution
+    attribution = {
+        name: labels.attribution(
+            codes[name], names, _pick(human_idx, who[name]), _pick(link_idx, who[name])
+        )
+        for name in INDICATORS
+    }
+    return _ordered(cols), attribution
 
 
-def _ordered(table: pd.DataFrame) -> pd.DataFrame:
-    return table[list(INDICATOR_TIMELINE_COLUMNS)]
+def _ordered(cols: dict[str, Any]) -> dict[str, Any]:
+    return {name: cols[name] for name in INDICATOR_TIMELINE_COLUMNS}
 
 
 def _per_person_table(
@@ -194,7 +290,7 @@ def _per_person_table(
     n_p, n = per["r_total"].shape
     data: dict[str, Any] = {
         "t": np.tile(t, n_p),
-        "person": pd.Categorical.from_codes(np.repeat(np.arange(n_p), n), categories=list(persons)),
+        "person": _person_names(persons).categorical(np.repeat(np.arange(n_p), n)),
     }
     for key, values in per.items():
         data[key] = values.reshape(-1)
@@ -209,6 +305,9 @@ def _iso_persons(
     distance_m: np.ndarray, iso_q: dict[str, np.ndarray], iso_f: dict[str, np.ndarray]
 ) -> tuple[np.ndarray, np.ndarray]:
     """The person behind the SSM and the PFL columns per frame (:func:`_iso_frame_values`)."""
+    if len(distance_m) == 1:  # one person: always them
+        zero = np.zeros(distance_m.shape[1], dtype=np.intp)
+        return zero, zero
     margin, moving = iso_q["ssm_margin_m"], iso_f["robot_moving"]
     known = ~np.isnan(margin)
     key = np.where(known, margin, np.inf)
@@ -234,7 +333,7 @@ def _iso_frame_values(
     link_idx: np.ndarray,
     persons: tuple[str, ...],
     labels: _PairLabels,
-) -> tuple[dict[str, Any], dict[str, dict[str, np.ndarray]]]:
+) -> tuple[dict[str, Any], dict[str, dict[str, CodedLabels]]]:
     """The ISO/TS 15066 columns, each group from its own analysis' person (docs/method.md 6, 7).
 
     SSM columns: the person with the smallest SSM margin among those whose robot point moves
@@ -256,31 +355,26 @@ def _iso_frame_values(
         for name in ("person_ssm", "person_pfl", "pfl_region"):
             cols[name] = pd.Categorical([None] * n, categories=[])
         return cols, {}
-    frames = np.arange(n)
     margin, moving = iso_q["ssm_margin_m"], iso_f["robot_moving"]
     ratio, pfl_violation = iso_q["pfl_ratio"], iso_f["pfl_violation"]
     ssm, pfl = _iso_persons(distance_m, iso_q, iso_f)
     for name in ("approach_speed_mps", "stopping_distance_m", "protective_distance_m"):
-        cols[name] = iso_q[name][ssm, frames]
-    cols["ssm_margin_m"] = margin[ssm, frames]
-    cols["robot_moving"] = moving[ssm, frames]
-    cols["ssm_violation"] = iso_f["ssm_violation"][ssm, frames]
-    codes = np.where(np.isnan(cols["ssm_margin_m"]), -1, ssm)
-    cols["person_ssm"] = pd.Categorical.from_codes(codes, categories=list(persons))
-    cols["pfl_limit_mps"] = iso_q["pfl_limit_mps"][pfl, frames]
-    cols["pfl_ratio"] = ratio[pfl, frames]
-    cols["pfl_violation"] = pfl_violation[pfl, frames]
-    pfl_pair = labels.columns(human_idx[pfl, frames], link_idx[pfl, frames])
-    cols["pfl_region"] = pfl_pair["closest_region"]
-    codes = np.where(np.isnan(cols["pfl_ratio"]), -1, pfl)
-    cols["person_pfl"] = pd.Categorical.from_codes(codes, categories=list(persons))
-    ssm_pair = labels.columns(human_idx[ssm, frames], link_idx[ssm, frames])
+        cols[name] = _pick(iso_q[name], ssm)
+    cols["ssm_margin_m"] = _pick(margin, ssm)
+    cols["robot_moving"] = _pick(moving, ssm)
+    cols["ssm_violation"] = _pick(iso_f["ssm_violation"], ssm)
+    names = _person_names(persons)
+    ssm_codes = np.where(np.isnan(cols["ssm_margin_m"]), -1, ssm)
+    cols["person_ssm"] = names.categorical(ssm_codes)
+    cols["pfl_limit_mps"] = _pick(iso_q["pfl_limit_mps"], pfl)
+    cols["pfl_ratio"] = _pick(ratio, pfl)
+    cols["pfl_violation"] = _pick(pfl_violation, pfl)
+    pfl_human, pfl_link = _pick(human_idx, pfl), _pick(link_idx, pfl)
+    cols["pfl_region"] = labels.region_names.categorical(labels.codes(pfl_human)[1])
+    pfl_codes = np.where(np.isnan(cols["pfl_ratio"]), -1, pfl)
+    cols["person_pfl"] = names.categorical(pfl_codes)
     attribution = {
-        name: {
-            "person": np.asarray(cols[f"person_{name}"].astype(object)),
-            "body_part": np.asarray(pair["closest_body_part"].astype(object)),
-            "link": np.asarray(pair["closest_link"].astype(object)),
-        }
-        for name, pair in (("ssm", ssm_pair), ("pfl", pfl_pair))
+        "ssm": labels.attribution(ssm_codes, names, _pick(human_idx, ssm), _pick(link_idx, ssm)),
+        "pfl": labels.attribution(pfl_codes, names, pfl_human, pfl_link),
     }
     return {key: cols[key] for key in ISO_TIMELINE_COLUMNS}, attribution

@@ -359,13 +359,13 @@ def _assessment(
     human_idx, link_idx, complete_all = frames.human_idx, frames.link_idx, frames.complete
     n, n_p = len(t), len(persons)
     labels = _PairLabels.of(body, cell.robot.link_names)
-    timeline, attribution = _frame_values(
+    columns, attribution = _frame_values(
         t, per, gated, human_idx, link_idx, frames.quality, persons, labels
     )
     iso_columns, iso_attribution = _iso_frame_values(
         per["distance_m"], iso_q, iso_f, human_idx, link_idx, persons, labels
     )
-    timeline = pd.concat([timeline, pd.DataFrame(iso_columns, index=timeline.index)], axis=1)
+    timeline = pd.DataFrame({**columns, **iso_columns})
     attribution.update(iso_attribution)
     per_person = (
         _per_person_table(t, per, gated, iso_q, iso_f, human_idx, link_idx, persons, labels)
@@ -375,14 +375,14 @@ def _assessment(
     thresholds = {name: getattr(cell.spec.thresholds, name).model_dump() for name in INDICATORS}
     violations = {
         "ssm": Violation(
-            timeline["ssm_violation"].to_numpy(dtype=bool),
-            timeline["ssm_margin_m"].to_numpy(dtype=np.float64),
+            np.asarray(iso_columns["ssm_violation"], dtype=bool),
+            np.asarray(iso_columns["ssm_margin_m"], dtype=np.float64),
             threshold=0.0,
             peak="min",
         ),
         "pfl": Violation(
-            timeline["pfl_violation"].to_numpy(dtype=bool),
-            timeline["pfl_ratio"].to_numpy(dtype=np.float64),
+            np.asarray(iso_columns["pfl_violation"], dtype=bool),
+            np.asarray(iso_columns["pfl_ratio"], dtype=np.float64),
             threshold=1.0,
             peak="max",
         ),
