@@ -149,32 +149,36 @@ def _split_tracks(
     """Split long-format samples into per-person tracks of valid samples.
 
     ``columns`` are the value columns (x, y, z or a quaternion's w, x, y, z), taken one by one
-    so that only the valid rows are ever copied (a long recording has millions of rows).
+    so that only the valid rows are ever copied (a long recording has millions of rows): each
+    track's values are gathered straight from them.
     """
     valid = np.isfinite(t) & (person_codes >= 0) & (channel_codes >= 0)
     for column in columns:
         valid &= np.isfinite(column)
-    rows = np.flatnonzero(valid)
+    n_groups = n_persons * n_channels
+    key_type = np.int16 if n_groups < 2**15 else np.int64  # small keys sort by radix
+    if valid.all():
+        rows: np.ndarray | None = None  # every row
+        group = (person_codes * n_channels + channel_codes).astype(key_type)
+        t_rows = t
+    else:
+        rows = np.flatnonzero(valid)
+        group = (person_codes[rows] * n_channels + channel_codes[rows]).astype(key_type)
+        t_rows = t[rows]
     del valid
-    group = person_codes[rows] * n_channels + channel_codes[rows]
-    t_rows = t[rows]
-    if len(rows) < 2 or np.all(np.diff(t_rows) >= 0):
-        # Rows in time order (what load_scene checks): a stable sort by group keeps it, and
-        # small integer keys are radix-sorted.
-        key = group.astype(np.int16) if n_persons * n_channels < 2**15 else group
-        order = np.argsort(key, kind="stable")
+    counts = np.bincount(group, minlength=n_groups)
+    periodic = _periodic_tracks(group, t_rows, counts, rows, columns, n_persons, n_channels)
+    if periodic is not None:
+        return periodic
+    if len(group) < 2 or np.all(np.diff(t_rows) >= 0):
+        # Rows in time order (what load_scene checks): a stable sort by group keeps it.
+        order = np.argsort(group, kind="stable")
     else:
         order = np.lexsort((t_rows, group))
-    del t_rows
-    rows, group = rows[order], group[order]
-    del order
-    bounds = np.searchsorted(group, np.arange(n_persons * n_channels + 1))
-    del group
-    t_sorted = t[rows]
-    values_sorted = np.empty((len(rows), len(columns)))
-    for i, column in enumerate(columns):
-        values_sorted[:, i] = column[rows]
-    del rows
+    del group, t_rows
+    ordered = order if rows is None else rows[order]
+    del order, rows
+    bounds = np.concatenate(([0], np.cumsum(counts)))
     out: list[tuple[_Track, ...]] = []
     for p in range(n_persons):
         groups: list[tuple[np.ndarray, list[int], list[np.ndarray]]] = []
@@ -182,28 +186,92 @@ def _split_tracks(
             lo, hi = bounds[p * n_channels + c], bounds[p * n_channels + c + 1]
             if hi == lo:
                 continue
-            tc, vc = t_sorted[lo:hi], values_sorted[lo:hi]
+            source = ordered[lo:hi]
+            tc = t[source]
             if len(tc) > 1 and not np.all(np.diff(tc) > 0):
                 # Samples at the same time (possible in scenes built in memory): keep the last.
                 keep = np.append(tc[1:] != tc[:-1], True)
-                tc, vc = tc[keep], vc[keep]
-            for times, members, blocks in groups:
+                tc, source = tc[keep], source[keep]
+            for times, members, taken in groups:
                 if len(times) == len(tc) and np.array_equal(times, tc):
                     members.append(c)
-                    blocks.append(vc)
+                    taken.append(source)
                     break
             else:
-                groups.append((tc, [c], [vc]))
+                groups.append((tc, [c], [source]))
         out.append(
             tuple(
                 _Track(
                     channels=np.asarray(members, dtype=np.intp),
-                    t_s=np.ascontiguousarray(times),
-                    values=np.stack(blocks, axis=1),
+                    t_s=times,
+                    values=_gather(columns, np.stack(taken, axis=1)),
                 )
-                for times, members, blocks in groups
+                for times, members, taken in groups
             )
         )
+    return out
+
+
+def _gather(columns: Sequence[np.ndarray], index: Any) -> np.ndarray:
+    """``(M, G, D)`` values: ``columns[d][index]`` for an ``(M, G)`` row index."""
+    first = columns[0][index]
+    values = np.empty((*first.shape, len(columns)))
+    values[..., 0] = first
+    for d in range(1, len(columns)):
+        values[..., d] = columns[d][index]
+    return values
+
+
+def _periodic_tracks(
+    group: np.ndarray,
+    t_rows: np.ndarray,
+    counts: np.ndarray,
+    rows: np.ndarray | None,
+    columns: Sequence[np.ndarray],
+    n_persons: int,
+    n_channels: int,
+) -> list[tuple[_Track, ...]] | None:
+    """:func:`_split_tracks` without sorting, for rows that repeat one pattern; else None.
+
+    The common layout (every sample time lists the same keypoints in the same order): the
+    rows of the group at position j of the pattern are rows j, j + L, j + 2L, ... of a table
+    of L columns. Taken only when every group's times strictly increase down the table and
+    each person's keypoints share their times (one track per person), so that the tracks are
+    exactly those of the general path.
+    """
+    present = np.flatnonzero(counts)
+    width = len(present)
+    if width == 0 or len(group) % width or np.any(counts[present] != len(group) // width):
+        return None
+    height = len(group) // width
+    pattern = group[:width]
+    if not np.array_equal(group.reshape(height, width), np.broadcast_to(pattern, (height, width))):
+        return None
+    times = t_rows.reshape(height, width)
+    if height > 1 and not np.all(times[1:] > times[:-1]):
+        return None
+    position = np.empty(len(counts), dtype=np.intp)
+    position[pattern] = np.arange(width)
+    table = None if rows is None else rows.reshape(height, width)
+    out: list[tuple[_Track, ...]] = []
+    for p in range(n_persons):
+        channels = np.flatnonzero(counts[p * n_channels : (p + 1) * n_channels])
+        if not len(channels):
+            out.append(())
+            continue
+        at = position[p * n_channels + channels]
+        own = times[:, at]
+        if not np.all(own == own[:, :1]):
+            return None
+        index: Any = (slice(None), at)
+        if np.array_equal(at, np.arange(at[0], at[0] + len(at))):
+            index = (slice(None), slice(int(at[0]), int(at[0]) + len(at)))  # no gathering
+        if table is None:
+            values = _gather([c.reshape(height, width) for c in columns], index)
+        else:
+            values = _gather(columns, table[index])
+        track = _Track(channels=channels.astype(np.intp), t_s=own[:, 0].copy(), values=values)
+        out.append((track,))
     return out
 
 
