@@ -157,3 +157,55 @@ def test_a_missing_row_breaks_the_pattern_and_the_general_path_takes_over():
     regular = human_tracks(scene_of(human), SKELETON)
     assert_same_tracks(regular, human_tracks(scene_of(shuffled(human)), SKELETON))
     assert [len(own) for own in regular.tracks] == [2, 1]
+
+
+def reference_tracks(human: pd.DataFrame) -> list:
+    """Tracks by hand: per person (numeric ids numerically) and keypoint, the valid rows in
+    time order (the last of equal times), keypoints with equal times in one track."""
+    ok = human[["t", "x", "y", "z"]].notna().all(axis=1) & human["keypoint"].notna()
+    names = sorted(
+        {str(p) for p in human["person"].dropna()},
+        key=lambda p: (0, int(p), p) if p.lstrip("-").isdigit() else (1, 0, p),
+    )
+    out = []
+    for person in names:
+        rows = human[ok & (human["person"].astype(object).astype(str) == person)]
+        groups: list = []
+        for c, keypoint in enumerate(KEYPOINTS):
+            own = rows[rows["keypoint"].astype(object) == keypoint].sort_values("t", kind="stable")
+            own = own[~own["t"].duplicated(keep="last")]
+            if not len(own):
+                continue
+            times, values = own["t"].to_numpy(), own[["x", "y", "z"]].to_numpy()
+            for g in groups:
+                if np.array_equal(g[0], times):
+                    g[1].append(c)
+                    g[2].append(values)
+                    break
+            else:
+                groups.append((times, [c], [values]))
+        out.append([(m, t, np.stack(v, axis=1)) for t, m, v in groups])
+    return [tuple(names), out]
+
+
+@pytest.mark.parametrize("categorical", [True, False])
+def test_tracks_equal_a_reference_with_missing_names_and_unused_categories(categorical):
+    human = pd.concat(
+        [regular_rows(persons=("2", "10", "a"), n_times=12), regular_rows(n_times=5, seed=4)],
+        ignore_index=True,
+    ).sort_values("t", kind="stable", ignore_index=True)
+    human.loc[[3, 50, 51], "person"] = None
+    human.loc[[7, 90], "keypoint"] = None
+    human.loc[[11, 200], "y"] = np.nan
+    human.loc[[300], "t"] = np.nan
+    if categorical:
+        human["person"] = pd.Categorical(human["person"], categories=["x", "10", "1", "2", "a"])
+        human["keypoint"] = pd.Categorical(human["keypoint"], categories=sorted(KEYPOINTS))
+    tracks = human_tracks(scene_of(human), SKELETON)
+    persons, expected = reference_tracks(human)
+    assert tracks.persons == persons == ("1", "2", "10", "a")
+    for own, want in zip(tracks.tracks, expected, strict=True):
+        assert [tr.channels.tolist() for tr in own] == [m for m, _, _ in want]
+        for tr, (_, times, values) in zip(own, want, strict=True):
+            np.testing.assert_array_equal(tr.t_s, times)
+            np.testing.assert_array_equal(tr.values, values)

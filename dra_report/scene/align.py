@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
 from dra_report._arrays import ReadOnlyArrays
 from dra_report.errors import Problem, SceneError
@@ -140,33 +141,36 @@ def _person_key(name: str) -> tuple[int, int, str]:
 
 def _split_tracks(
     t: np.ndarray,
-    person_codes: np.ndarray,
-    channel_codes: np.ndarray,
+    group: np.ndarray,
     columns: Sequence[np.ndarray],
     n_persons: int,
     n_channels: int,
+    *,
+    group_rows: np.ndarray | None = None,
 ) -> list[tuple[_Track, ...]]:
     """Split long-format samples into per-person tracks of valid samples.
 
-    ``columns`` are the value columns (x, y, z or a quaternion's w, x, y, z), taken one by one
-    so that only the valid rows are ever copied (a long recording has millions of rows): each
-    track's values are gathered straight from them.
+    ``group`` is each row's ``person * n_channels + channel`` (-1: no person or channel), of
+    :func:`_key_type`; ``group_rows`` its rows per group when known. ``columns`` are the value
+    columns (x, y, z or a quaternion's w, x, y, z), taken one by one so that only the valid
+    rows are ever copied (a long recording has millions of rows): each track's values are
+    gathered straight from them.
     """
-    valid = np.isfinite(t) & (person_codes >= 0) & (channel_codes >= 0)
-    for column in columns:
-        valid &= np.isfinite(column)
+    valid: np.ndarray | None = None
+    for mask in (group >= 0, *(np.isfinite(c) for c in (t, *columns))):
+        if not mask.all():
+            valid = mask if valid is None else valid & mask
     n_groups = n_persons * n_channels
-    key_type = np.int16 if n_groups < 2**15 else np.int64  # small keys sort by radix
-    if valid.all():
+    if valid is None:
         rows: np.ndarray | None = None  # every row
-        group = (person_codes * n_channels + channel_codes).astype(key_type)
         t_rows = t
+        counts = np.bincount(group, minlength=n_groups) if group_rows is None else group_rows
     else:
         rows = np.flatnonzero(valid)
-        group = (person_codes[rows] * n_channels + channel_codes[rows]).astype(key_type)
+        del valid
+        group = group[rows]
         t_rows = t[rows]
-    del valid
-    counts = np.bincount(group, minlength=n_groups)
+        counts = np.bincount(group, minlength=n_groups)
     periodic = _periodic_tracks(group, t_rows, counts, rows, columns, n_persons, n_channels)
     if periodic is not None:
         return periodic
@@ -275,6 +279,20 @@ def _periodic_tracks(
     return out
 
 
+def _codes(series: Any) -> tuple[np.ndarray, list[str]]:
+    """:func:`category_codes`, a categorical's codes in its own small integer type."""
+    if len(series) and isinstance(series.dtype, pd.CategoricalDtype):
+        return series.cat.codes.to_numpy(), [str(c) for c in series.cat.categories]
+    if not len(series):
+        return np.zeros(0, np.int64), []
+    return category_codes(series)
+
+
+def _key_type(n_groups: int) -> type[np.signedinteger[Any]]:
+    """The integer type of group keys ``-1 .. n_groups - 1`` (small keys sort by radix)."""
+    return np.int16 if n_groups < 2**15 else np.int64
+
+
 def human_tracks(scene: Scene, skeleton: Skeleton) -> HumanTracks:
     """Split the scene's human (and head) streams per person, offsets applied.
 
@@ -283,33 +301,53 @@ def human_tracks(scene: Scene, skeleton: Skeleton) -> HumanTracks:
     """
     human = scene.human
     offsets = scene.meta.time_offset_s
-    empty = np.zeros(0, np.int64)
-    person_codes, person_names = category_codes(human["person"]) if len(human) else (empty, [])
-    counts = np.bincount(person_codes[person_codes >= 0], minlength=len(person_names))
-    persons = sorted({person_names[c] for c in np.flatnonzero(counts)}, key=_person_key)
-    person_index = {name: i for i, name in enumerate(persons)}
-    # Codes of -1 (missing) pick the appended -1.
-    remap = np.asarray([person_index.get(n, -1) for n in person_names] + [-1], dtype=np.int64)
-    person_codes = remap[person_codes]
-
-    kp_codes, kp_names = category_codes(human["keypoint"]) if len(human) else (empty, [])
+    person_codes, person_names = _codes(human["person"])
+    kp_codes, kp_names = _codes(human["keypoint"])
     unknown = [n for n in kp_names if n not in skeleton.keypoints]
     if unknown:
         raise SceneError(
             stream_path(scene, "human"),
             [Problem("column keypoint", keypoint_message(n, skeleton.keypoints)) for n in unknown],
         )
-    kp_remap = np.asarray([skeleton.keypoints.index(n) for n in kp_names] + [-1], dtype=np.int64)
-    kp_codes = kp_remap[kp_codes]
+    # One code per (person name, keypoint name) pair of a row, missing names (-1) included.
+    width = len(kp_names) + 1
+    n_pairs = (len(person_names) + 1) * width
+    pair_type: type[np.signedinteger[Any]] = np.int32 if n_pairs < 2**31 else np.int64
+    pair = (person_codes.astype(pair_type) + 1) * width + (kp_codes.astype(pair_type) + 1)
+    del kp_codes
+    rows_per_pair = np.bincount(pair, minlength=n_pairs).reshape(-1, width)
+    seen = np.flatnonzero(rows_per_pair[1:].sum(axis=1))  # names with a row
+    persons = sorted({person_names[c] for c in seen}, key=_person_key)
+    person_index = {name: i for i, name in enumerate(persons)}
+    n_keypoints = skeleton.n_keypoints
+    # The group (person index * K + keypoint index) of each pair; -1 where a name is missing.
+    remap = np.asarray([person_index.get(n, -1) for n in person_names], dtype=np.int64)
+    kp_remap = np.asarray([skeleton.keypoints.index(n) for n in kp_names], dtype=np.int64)
+    table = np.full((len(person_names) + 1, width), -1, dtype=np.int64)
+    table[1:, 1:] = remap[:, None] * n_keypoints + kp_remap[None, :]
+    table[1:][remap < 0] = -1
+    pair_group = table.reshape(-1)
+    key_type = _key_type(len(persons) * n_keypoints)
+    group = pair_group.astype(key_type)[pair]
+    del pair
+    known = pair_group >= 0
+    group_rows = np.bincount(
+        pair_group[known],
+        weights=rows_per_pair.reshape(-1)[known],
+        minlength=len(persons) * n_keypoints,
+    ).astype(np.int64)
 
-    t = human["t"].to_numpy(dtype=np.float64) + offsets.human if len(human) else np.zeros(0)
+    t = human["t"].to_numpy(dtype=np.float64) if len(human) else np.zeros(0)
+    if offsets.human != 0.0:
+        t = t + offsets.human
     xyz = [human[c].to_numpy(dtype=np.float64) for c in ("x", "y", "z")]  # views, no copy
-    tracks = _split_tracks(t, person_codes, kp_codes, xyz, len(persons), skeleton.n_keypoints)
+    tracks = _split_tracks(t, group, xyz, len(persons), n_keypoints, group_rows=group_rows)
+    del group
 
     head_tracks: tuple[tuple[_Track, ...], ...] | None = None
     if scene.head is not None:
         head = scene.head
-        codes, names = category_codes(head["person"]) if len(head) else (empty, [])
+        codes, names = _codes(head["person"])
         hremap = np.asarray([person_index.get(n, -1) for n in names] + [-1], dtype=np.int64)
         q = head[["qw", "qx", "qy", "qz"]].to_numpy(dtype=np.float64)
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -317,10 +355,8 @@ def human_tracks(scene: Scene, skeleton: Skeleton) -> HumanTracks:
             q = np.where(norm > 1e-12, q / norm, np.nan)
         th = head["t"].to_numpy(dtype=np.float64) + offsets.human
         columns = [q[:, i] for i in range(4)]
-        split = _split_tracks(
-            th, hremap[codes], np.zeros(len(head), np.int64), columns, len(persons), 1
-        )
-        head_tracks = tuple(split)
+        head_group = hremap.astype(_key_type(len(persons)))[codes]  # code -1 picks the last
+        head_tracks = tuple(_split_tracks(th, head_group, columns, len(persons), 1))
     return HumanTracks(
         persons=tuple(persons),
         keypoints=skeleton.keypoints,
