@@ -48,6 +48,10 @@ COLUMNS = (
 )
 
 
+#: Columns of the exceedance table that hold names; the others hold numbers.
+_LABEL_COLUMNS = frozenset({"indicator", "level", "person", "body_part", "link"})
+
+
 @dataclass(frozen=True)
 class Violation:
     """Frames that violate an ISO/TS 15066 condition, for :func:`find_exceedances`.
@@ -114,24 +118,64 @@ def runs_at_or_above(
     Runs whose gap (start of a run minus end of the previous run) is below ``merge_gap_s``
     are merged into one. ``ends_s`` is :func:`frame_end_times` of ``t_s`` when already known.
     """
-    above = np.asarray(values >= threshold)  # NaN compares False
+    firsts, lasts = _runs(t_s, np.asarray(values >= threshold), merge_gap_s, ends_s)
+    return list(zip(firsts.tolist(), lasts.tolist(), strict=True))
+
+
+def _runs(
+    t_s: NDArray[np.float64],
+    above: NDArray[np.bool_],
+    merge_gap_s: float,
+    ends_s: NDArray[np.float64] | None,
+) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """First and last frames of the merged runs of ``above`` (:func:`runs_at_or_above`)."""
     if not above.any():
-        return []
-    edges = np.diff(above.astype(np.int8), prepend=np.int8(0), append=np.int8(0))
+        empty = np.zeros(0, dtype=np.intp)
+        return empty, empty
+    padded = np.zeros(len(above) + 2, dtype=np.int8)
+    padded[1:-1] = above
+    edges = padded[1:] - padded[:-1]
     starts = np.flatnonzero(edges == 1)
     lasts = np.flatnonzero(edges == -1) - 1
     ends = frame_end_times(t_s) if ends_s is None else ends_s
     # A run joins the previous one (which ends at the previous run's last frame) when the gap
-    # between them is below merge_gap_s.
+    # between them is below merge_gap_s (NaN compares False: a new run).
     new = np.ones(len(starts), dtype=bool)
     new[1:] = ~(t_s[starts[1:]] - ends[lasts[:-1]] < merge_gap_s)
     first = np.flatnonzero(new)
     last = np.append(first[1:], len(starts)) - 1
-    return list(zip(starts[first].tolist(), lasts[last].tolist(), strict=True))
+    return starts[first], lasts[last]
+
+
+def _run_peaks(
+    values: NDArray[np.float64],
+    firsts: NDArray[np.intp],
+    lasts: NDArray[np.intp],
+    *,
+    smallest: bool = False,
+    mask: NDArray[np.bool_] | None = None,
+) -> NDArray[np.intp]:
+    """Per run, the frame of its largest value (``smallest``: of its smallest).
+
+    As ``first + np.nanargmax(values[first : last + 1])`` for each run: NaN (and, with
+    ``mask``, every frame outside it) counts as -inf, the first of equal values wins.
+    """
+    lengths = lasts - firsts + 1
+    offsets = np.concatenate(([0], np.cumsum(lengths)[:-1]))
+    frames = np.arange(int(lengths.sum())) + np.repeat(firsts - offsets, lengths)
+    run = values[frames]
+    if mask is not None:
+        run = np.where(mask[frames], run, np.nan)
+    if smallest:
+        run = -run
+    filled = np.where(np.isnan(run), -np.inf, run)
+    best = np.repeat(np.maximum.reduceat(filled, offsets), lengths)
+    candidates = np.where(filled == best, np.arange(len(frames)), len(frames))
+    return frames[np.minimum.reduceat(candidates, offsets)]
 
 
 def find_exceedances(
-    timeline: pd.DataFrame,
+    timeline: pd.DataFrame | Mapping[str, Any],
     thresholds: Mapping[str, Mapping[str, float]],
     *,
     merge_gap_s: float = 0.2,
@@ -145,7 +189,8 @@ def find_exceedances(
     Args:
         timeline: one row per frame with ``t`` and ``r_<indicator>`` columns, and the
             per-indicator attribution columns ``person_<indicator>``, plus
-            ``closest_body_part`` and ``closest_link`` (see :mod:`dra_report.assessment`).
+            ``closest_body_part`` and ``closest_link`` (see :mod:`dra_report.assessment`);
+            or a mapping of those columns' names to their arrays.
         thresholds: ``{indicator: {"warning": w, "critical": c}}``.
         merge_gap_s: runs closer than this (s) are merged.
         indicators: which indicators to scan.
@@ -162,54 +207,60 @@ def find_exceedances(
         One row per exceedance with the columns of :data:`COLUMNS`, sorted by start time,
         indicator and level.
     """
-    t = timeline["t"].to_numpy(dtype=np.float64)
+    t = np.asarray(timeline["t"], dtype=np.float64)
     ends = frame_end_times(t)
     # Plain arrays: a long recording can have thousands of runs, and row access is slow.
     at_peak = {
-        name: timeline[f"r_{name}"].to_numpy(dtype=np.float64)
+        name: np.asarray(timeline[f"r_{name}"], dtype=np.float64)
         for name in ("distance", "velocity", "phh", "total")
     }
 
     def column(name: str) -> NDArray[Any]:
-        return np.asarray(timeline[name].astype(object).to_numpy())
+        return np.asarray(timeline[name].astype(object))
 
     def labels(own: Mapping[str, Any], key: str) -> Any:
         value = own[key]
         return value if isinstance(value, CodedLabels) else np.asarray(value)
 
-    def row(
+    def at(per_frame: Any, frames: NDArray[np.intp]) -> list[Any]:
+        if isinstance(per_frame, CodedLabels):
+            return list(per_frame.names[per_frame.codes[frames]])
+        return [per_frame[i] for i in frames.tolist()]
+
+    columns: dict[str, list[Any]] = {name: [] for name in COLUMNS}
+
+    def add(
         name: str,
         level: str,
         threshold: float,
-        span: tuple[int, int],
-        peak_i: int,
+        runs: tuple[NDArray[np.intp], NDArray[np.intp]],
+        peaks: NDArray[np.intp],
         values: NDArray[np.float64],
         who: tuple[Any, Any, Any],
-    ) -> dict[str, Any]:
-        """The row of the run ``span = (first, last)`` peaking at ``peak_i``.
+    ) -> None:
+        """The rows of the runs ``(firsts, lasts)`` peaking at ``peaks``.
 
         ``who`` holds the person, body part and link of every frame.
         """
-        first, last = span
+        firsts, lasts = runs
+        count = len(firsts)
         persons, parts, links = who
-        return {
-            "indicator": name,
-            "level": level,
-            "threshold": threshold,
-            "start_s": float(t[first]),
-            "end_s": float(ends[last]),
-            "duration_s": float(ends[last] - t[first]),
-            "peak": float(values[peak_i]),
-            "peak_t": float(t[peak_i]),
-            "person": persons[peak_i],
-            "body_part": parts[peak_i],
-            "link": links[peak_i],
-            **{f"r_{n}_at_peak": float(v[peak_i]) for n, v in at_peak.items()},
-        }
+        columns["indicator"] += [name] * count
+        columns["level"] += [level] * count
+        columns["threshold"] += [threshold] * count
+        columns["start_s"] += t[firsts].tolist()
+        columns["end_s"] += ends[lasts].tolist()
+        columns["duration_s"] += (ends[lasts] - t[firsts]).tolist()
+        columns["peak"] += values[peaks].tolist()
+        columns["peak_t"] += t[peaks].tolist()
+        columns["person"] += at(persons, peaks)
+        columns["body_part"] += at(parts, peaks)
+        columns["link"] += at(links, peaks)
+        for n, v in at_peak.items():
+            columns[f"r_{n}_at_peak"] += v[peaks].tolist()
 
-    rows = []
     for indicator in indicators:
-        values = timeline[f"r_{indicator}"].to_numpy(dtype=np.float64)
+        values = np.asarray(timeline[f"r_{indicator}"], dtype=np.float64)
         own = (attribution or {}).get(indicator)
         if own is not None:
             persons, parts, links = (labels(own, k) for k in ("person", "body_part", "link"))
@@ -218,48 +269,36 @@ def find_exceedances(
             parts, links = column("closest_body_part"), column("closest_link")
         for level in ("warning", "critical"):
             threshold = float(thresholds[indicator][level])
-            for first, last in runs_at_or_above(t, values, threshold, merge_gap_s, ends_s=ends):
-                peak_i = first + int(np.nanargmax(values[first : last + 1]))
-                rows.append(
-                    row(
-                        indicator,
-                        level,
-                        threshold,
-                        (first, last),
-                        peak_i,
-                        values,
-                        (persons, parts, links),
-                    )
-                )
+            runs = _runs(t, np.asarray(values >= threshold), merge_gap_s, ends)
+            if len(runs[0]):
+                peaks = _run_peaks(values, *runs)
+                add(indicator, level, threshold, runs, peaks, values, (persons, parts, links))
     for name, violation in (violations or {}).items():
         own = (attribution or {})[name]
         persons, parts, links = (labels(own, k) for k in ("person", "body_part", "link"))
         values = np.asarray(violation.values, dtype=np.float64)
         mask = np.asarray(violation.mask, dtype=bool)
-        for first, last in runs_at_or_above(t, mask, 1.0, merge_gap_s, ends_s=ends):
-            run = np.where(mask[first : last + 1], values[first : last + 1], np.nan)
-            peak_i = first + _nan_arg(-run if violation.peak == "min" else run)
-            rows.append(
-                row(
-                    name,
-                    violation.level,
-                    float(violation.threshold),
-                    (first, last),
-                    peak_i,
-                    values,
-                    (persons, parts, links),
-                )
-            )
-    if not rows:
-        return pd.DataFrame(rows, columns=list(COLUMNS))
+        runs = _runs(t, mask, merge_gap_s, ends)
+        if len(runs[0]):
+            peaks = _run_peaks(values, *runs, smallest=violation.peak == "min", mask=mask)
+            threshold = float(violation.threshold)
+            add(name, violation.level, threshold, runs, peaks, values, (persons, parts, links))
+    if not columns["indicator"]:
+        return pd.DataFrame([], columns=list(COLUMNS))
     # Sorted by start time, then indicator and level in the order scanned (a stable sort).
     names = (*indicators, *(violations or {}))
     order = {name: i for i, name in enumerate((*names, "warning", "critical"))}
-    rows.sort(key=lambda r: (r["start_s"], order[r["indicator"]], order[r["level"]]))
-    return pd.DataFrame({name: [r[name] for r in rows] for name in COLUMNS})
-
-
-def _nan_arg(values: NDArray[np.float64]) -> int:
-    """Index of the largest value; ``inf`` wins, NaN never does (all NaN: the first)."""
-    filled = np.where(np.isnan(values), -np.inf, values)
-    return int(np.argmax(filled))
+    rank = np.lexsort(
+        (
+            [order[x] for x in columns["level"]],
+            [order[x] for x in columns["indicator"]],
+            columns["start_s"],
+        )
+    ).tolist()
+    table: dict[str, Any] = {}
+    for name, col in columns.items():
+        if name in _LABEL_COLUMNS:  # names, or NaN where unknown: pandas infers the type
+            table[name] = [col[i] for i in rank]
+        else:
+            table[name] = np.asarray(col, dtype=np.float64)[rank]
+    return pd.DataFrame(table)

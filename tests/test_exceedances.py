@@ -101,3 +101,92 @@ def test_exceedance_takes_person_part_and_link_of_its_own_indicator():
     # without it: the indicator's person column, the distance person's closest pair
     row = find_exceedances(tl, LEVELS).query("indicator == 'velocity'").iloc[0]
     assert (row.person, row.body_part, row.link) == ("p2", "forearm_left", "wrist_3_link")
+
+
+# ----------------------------------------------------------------- vectorised runs and peaks
+
+
+def reference_runs(t, values, threshold, merge_gap_s):
+    """Runs frame by frame, merged one after the other."""
+    ends = frame_end_times(t)
+    runs: list[list[int]] = []
+    for i, v in enumerate(values):
+        if not v >= threshold:
+            continue
+        if (runs and runs[-1][1] == i - 1) or (runs and t[i] - ends[runs[-1][1]] < merge_gap_s):
+            runs[-1][1] = i
+        else:
+            runs.append([i, i])
+    return [tuple(r) for r in runs]
+
+
+def noisy(seed: int, n: int = 300) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    t = np.cumsum(rng.uniform(0.005, 0.05, n))
+    values = np.round(rng.uniform(0, 1, n), 1)  # many equal values: ties
+    values[rng.uniform(size=n) < 0.1] = np.nan
+    values[rng.uniform(size=n) < 0.02] = np.inf
+    return t, values
+
+
+@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("merge_gap_s", [0.0, 0.03, 0.2])
+def test_runs_equal_a_frame_by_frame_reference(seed, merge_gap_s):
+    t, values = noisy(seed)
+    for threshold in (0.3, 0.7, 1.0):
+        assert runs_at_or_above(t, values, threshold, merge_gap_s) == reference_runs(
+            t, values, threshold, merge_gap_s
+        )
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_run_peaks_are_the_first_largest_value_of_each_run(seed):
+    from dra_report.exceedances import _run_peaks
+
+    t, values = noisy(seed)
+    values[seed] = -np.inf
+    mask = np.random.default_rng(seed).uniform(size=len(t)) < 0.8
+    runs = runs_at_or_above(t, np.where(np.isnan(values), 0.5, values), 0.3, 0.1)
+    firsts, lasts = (np.asarray(x, dtype=np.intp) for x in zip(*runs, strict=True))
+
+    def nan_arg(run):
+        return int(np.argmax(np.where(np.isnan(run), -np.inf, run)))
+
+    for smallest in (False, True):
+        for m in (None, mask):
+            expected = []
+            for first, last in runs:
+                run = values[first : last + 1]
+                if m is not None:
+                    run = np.where(m[first : last + 1], run, np.nan)
+                expected.append(first + nan_arg(-run if smallest else run))
+            got = _run_peaks(values, firsts, lasts, smallest=smallest, mask=m)
+            assert got.tolist() == expected
+
+
+def test_coded_labels_and_a_mapping_give_the_table_of_arrays_and_a_frame():
+    from dra_report.exceedances import CodedLabels, Violation
+
+    t, values = noisy(7, n=200)
+    rng = np.random.default_rng(8)
+    n = len(t)
+    cols = {"t": t, **{f"r_{k}": rng.permutation(values) for k in LEVELS}}
+    names = np.asarray(["a", "b", "c", np.nan], dtype=object)
+    codes = {k: rng.integers(-1, 3, n) for k in (*LEVELS, "ssm")}
+    coded = {
+        k: {
+            "person": CodedLabels(c, names),
+            "body_part": CodedLabels(c[::-1].copy(), names),
+            "link": CodedLabels(c, names),
+        }
+        for k, c in codes.items()
+    }
+    plain = {k: {key: v.names[v.codes] for key, v in own.items()} for k, own in coded.items()}
+    mask = rng.uniform(size=n) < 0.3
+    violations = {"ssm": Violation(mask, rng.normal(size=n), threshold=0.0, peak="min")}
+    a = find_exceedances(cols, LEVELS, attribution=coded, violations=violations)
+    b = find_exceedances(pd.DataFrame(cols), LEVELS, attribution=plain, violations=violations)
+    assert len(a) > 20 and set(a["indicator"]) == {*LEVELS, "ssm"}
+    pd.testing.assert_frame_equal(a, b)
+    start = a["start_s"].to_numpy()
+    assert np.all(np.diff(start) >= 0)

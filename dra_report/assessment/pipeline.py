@@ -388,7 +388,7 @@ def _assessment(
         ),
     }
     exceedances = find_exceedances(
-        timeline,
+        {**columns, **iso_columns},  # the timeline's arrays: no column look-ups
         thresholds,
         merge_gap_s=cell.spec.assessment.merge_gap_s,
         attribution=attribution,
