@@ -226,6 +226,16 @@ def _gather(columns: Sequence[np.ndarray], index: Any) -> np.ndarray:
     return values
 
 
+def _take_columns(table: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """``table[:, at]``: a view when ``at`` are consecutive columns, else :func:`numpy.take`.
+
+    (``np.take`` along an axis is many times faster than fancy indexing of a long table.)
+    """
+    if len(at) and np.array_equal(at, np.arange(at[0], at[0] + len(at))):
+        return table[:, int(at[0]) : int(at[0]) + len(at)]
+    return np.take(table, at, axis=1)
+
+
 def _periodic_tracks(
     group: np.ndarray,
     t_rows: np.ndarray,
@@ -256,7 +266,6 @@ def _periodic_tracks(
         return None
     position = np.empty(len(counts), dtype=np.intp)
     position[pattern] = np.arange(width)
-    table = None if rows is None else rows.reshape(height, width)
     out: list[tuple[_Track, ...]] = []
     for p in range(n_persons):
         channels = np.flatnonzero(counts[p * n_channels : (p + 1) * n_channels])
@@ -264,16 +273,13 @@ def _periodic_tracks(
             out.append(())
             continue
         at = position[p * n_channels + channels]
-        own = times[:, at]
+        own = _take_columns(times, at)
         if not np.all(own == own[:, :1]):
             return None
-        index: Any = (slice(None), at)
-        if np.array_equal(at, np.arange(at[0], at[0] + len(at))):
-            index = (slice(None), slice(int(at[0]), int(at[0]) + len(at)))  # no gathering
-        if table is None:
-            values = _gather([c.reshape(height, width) for c in columns], index)
+        if rows is None:
+            values = _gather([_take_columns(c.reshape(height, width), at) for c in columns], ...)
         else:
-            values = _gather(columns, table[index])
+            values = _gather(columns, _take_columns(rows.reshape(height, width), at))
         track = _Track(channels=channels.astype(np.intp), t_s=own[:, 0].copy(), values=values)
         out.append((track,))
     return out
