@@ -10,6 +10,11 @@ closest (limb, robot capsule) pair (the segment distance of
 deviation, the indicators (docs/method.md sections 1 and 2) and the ISO/TS 15066 quantities
 (section 7). The numpy path stays the reference: the monitor's tests compare the two (and
 the monitor's timeline with ``assess``'s) to 1e-9.
+
+:func:`_frame_core` is that computation; it allocates nothing (the caller passes a scratch
+array, one per thread) and costs a few microseconds per frame and person. The monitor calls
+it through :func:`_packed_frame_kernel`, the batch path of ``assess``
+(:mod:`dra_report.assessment.compiled`) directly, frame after frame with one scratch array.
 """
 
 from __future__ import annotations
@@ -38,219 +43,268 @@ INT_COLUMNS = ("human_index", "link_index", "quality", "gated", *ISO_FLAGS)
 #: Leading entries of :attr:`FrameKernel.packed_i`: J, L, C, H, R, F (the sizes of the arrays
 #: packed after it), the TCP slot, the head, nose and ear indices and ``use_quaternion``.
 _PACKED_HEADER = 12
+#: Consecutive robot capsules per group: a group's bounding sphere prunes them for a limb at once.
+_CAPSULE_GROUP = 3
 
 
-@njit(cache=True)
-def _matvec(r: Any, v0: float, v1: float, v2: float) -> tuple[float, float, float]:
+@njit(cache=True, inline="always")
+def _rows(m: Any, at: int, v0: float, v1: float, v2: float) -> tuple[float, float, float]:
+    """The 3x3 matrix stored row-major at ``m[at:at + 9]`` times ``(v0, v1, v2)``."""
     return (
-        r[0, 0] * v0 + r[0, 1] * v1 + r[0, 2] * v2,
-        r[1, 0] * v0 + r[1, 1] * v1 + r[1, 2] * v2,
-        r[2, 0] * v0 + r[2, 1] * v1 + r[2, 2] * v2,
+        m[at] * v0 + m[at + 1] * v1 + m[at + 2] * v2,
+        m[at + 3] * v0 + m[at + 4] * v1 + m[at + 5] * v2,
+        m[at + 6] * v0 + m[at + 7] * v1 + m[at + 8] * v2,
     )
 
 
-@njit(cache=True)
-def _kinematics(
-    q: Any,
-    qd: Any,
-    joint_parent: Any,
-    joint_prismatic: Any,
-    joint_rotation: Any,
-    joint_translation: Any,
-    joint_axis: Any,
-    root_rotation: Any,
-    root_origin: Any,
-    rot: Any,
-    org: Any,
-    omega: Any,
-    lin: Any,
-) -> None:
-    """Slots 0..J of rotation, origin, angular and linear velocity (robot.py's recursion)."""
-    rot[0] = root_rotation
-    org[0] = root_origin
-    omega[0] = 0.0
-    lin[0] = 0.0
-    placed = np.empty((3, 3))
-    for k in range(q.shape[0]):
-        p = joint_parent[k] + 1
-        rp = rot[p]
-        for i in range(3):
-            for j in range(3):
-                placed[i, j] = (
-                    rp[i, 0] * joint_rotation[k, 0, j]
-                    + rp[i, 1] * joint_rotation[k, 1, j]
-                    + rp[i, 2] * joint_rotation[k, 2, j]
-                )
-        t = joint_translation[k]
-        o = _matvec(rp, t[0], t[1], t[2])
-        a = joint_axis[k]
-        axis = _matvec(placed, a[0], a[1], a[2])
-        value, rate = q[k], qd[k]
-        s = k + 1
-        if joint_prismatic[k]:
-            for i in range(3):
-                for j in range(3):
-                    rot[s, i, j] = placed[i, j]
-                org[s, i] = org[p, i] + o[i] + axis[i] * value
-        else:
-            c, sn = math.cos(value), math.sin(value)
-            for i in range(3):
-                # placed @ skew(a), row i
-                pa0 = placed[i, 1] * a[2] - placed[i, 2] * a[1]
-                pa1 = placed[i, 2] * a[0] - placed[i, 0] * a[2]
-                pa2 = placed[i, 0] * a[1] - placed[i, 1] * a[0]
-                rot[s, i, 0] = c * placed[i, 0] + sn * pa0 + (1.0 - c) * axis[i] * a[0]
-                rot[s, i, 1] = c * placed[i, 1] + sn * pa1 + (1.0 - c) * axis[i] * a[1]
-                rot[s, i, 2] = c * placed[i, 2] + sn * pa2 + (1.0 - c) * axis[i] * a[2]
-                org[s, i] = org[p, i] + o[i]
-        lx = org[s, 0] - org[p, 0]
-        ly = org[s, 1] - org[p, 1]
-        lz = org[s, 2] - org[p, 2]
-        w = omega[p]
-        cx = lin[p, 0] + w[1] * lz - w[2] * ly
-        cy = lin[p, 1] + w[2] * lx - w[0] * lz
-        cz = lin[p, 2] + w[0] * ly - w[1] * lx
-        if joint_prismatic[k]:
-            omega[s] = omega[p]
-            lin[s, 0] = cx + axis[0] * rate
-            lin[s, 1] = cy + axis[1] * rate
-            lin[s, 2] = cz + axis[2] * rate
-        else:
-            for i in range(3):
-                omega[s, i] = omega[p, i] + axis[i] * rate
-            lin[s, 0], lin[s, 1], lin[s, 2] = cx, cy, cz
+@njit(cache=True, inline="always")
+def _scratch_layout(packed_i: Any) -> tuple[int, ...]:
+    """Offsets in the scratch array of :func:`_frame_core`; the last one is where seeds start.
+
+    Slots ``0..J`` of rotation (9 each), origin, angular and linear velocity (3 each); per
+    link frame its rotation and origin; per robot capsule its first end and axis vector (3
+    each), its bounding-sphere centre and radius; the same spheres around each group of
+    :data:`_CAPSULE_GROUP` consecutive capsules; then two seeds per person (the previous
+    frame's closest limb and capsule, -1 for none).
+    """
+    n_j, n_l, n_c = packed_i[0], packed_i[1], packed_i[2]
+    n_g = (n_c + _CAPSULE_GROUP - 1) // _CAPSULE_GROUP
+    s_rot = 0
+    s_org = s_rot + 9 * (n_j + 1)
+    s_omega = s_org + 3 * (n_j + 1)
+    s_lin = s_omega + 3 * (n_j + 1)
+    s_lrot = s_lin + 3 * (n_j + 1)
+    s_lpos = s_lrot + 9 * n_l
+    s_ra = s_lpos + 3 * n_l
+    s_rd = s_ra + 3 * n_c
+    s_rc = s_rd + 3 * n_c
+    s_rr = s_rc + 3 * n_c
+    s_gc = s_rr + n_c
+    s_gr = s_gc + 3 * n_g
+    s_seed = s_gr + n_g
+    return s_rot, s_org, s_omega, s_lin, s_lrot, s_lpos, s_ra, s_rd, s_rc, s_rr, s_gc, s_gr, s_seed
 
 
 @njit(cache=True)
-def _frame(
-    rot: Any, org: Any, slot: int, rotation: Any, translation: Any, r_out: Any, p_out: Any
-) -> None:
-    rs = rot[slot]
-    for i in range(3):
-        for j in range(3):
-            r_out[i, j] = (
-                rs[i, 0] * rotation[0, j] + rs[i, 1] * rotation[1, j] + rs[i, 2] * rotation[2, j]
-            )
-    t = _matvec(rs, translation[0], translation[1], translation[2])
-    for i in range(3):
-        p_out[i] = org[slot, i] + t[i]
+def _new_scratch(packed_i: Any, n_persons: int) -> Any:
+    """Scratch of :func:`_frame_core` with room for ``n_persons`` seeds, none set yet.
+
+    One per thread: the core writes into it. Persons beyond ``n_persons`` get no seed (the
+    same numbers, a little slower).
+    """
+    s_seed = _scratch_layout(packed_i)[-1]
+    scratch = np.empty(s_seed + 2 * n_persons)
+    scratch[s_seed:] = -1.0
+    return scratch
+
+
+@njit(cache=True, inline="always")
+def _pair_axis2(
+    kp: Any, f: int, t: int, scratch: Any, s_ra: int, s_rd: int, c: int
+) -> tuple[float, float, float]:
+    """Squared axis distance and ``(s, t)`` of limb ``kp[f] -> kp[t]`` and robot capsule ``c``."""
+    hx, hy, hz = kp[f, 0], kp[f, 1], kp[f, 2]
+    d1 = (kp[t, 0] - hx, kp[t, 1] - hy, kp[t, 2] - hz)
+    a = s_ra + 3 * c
+    r = (hx - scratch[a], hy - scratch[a + 1], hz - scratch[a + 2])
+    d = s_rd + 3 * c
+    d2 = (scratch[d], scratch[d + 1], scratch[d + 2])
+    return _segment(r, d1, d2)
 
 
 @njit(cache=True, error_model="numpy")
-def _frame_kernel(
+def _frame_core(
     q: Any,
     qd: Any,
     keypoints: Any,
     heads: Any,
     has_heads: bool,
-    joint_parent: Any,
-    joint_prismatic: Any,
-    joint_rotation: Any,
-    joint_translation: Any,
-    joint_axis: Any,
-    root_rotation: Any,
-    root_origin: Any,
-    link_slot: Any,
-    link_rotation: Any,
-    link_translation: Any,
-    tcp_slot: int,
-    tcp_rotation: Any,
-    tcp_translation: Any,
-    cap_link: Any,
-    cap_a: Any,
-    cap_b: Any,
-    cap_radius: Any,
-    hum_from: Any,
-    hum_to: Any,
-    hum_radius: Any,
-    hum_region: Any,
-    head_index: int,
-    nose_index: int,
-    ear_left: int,
-    ear_right: int,
-    quat_axis: Any,
-    use_quaternion: bool,
-    fp: Any,
-    pfl_limits: Any,
+    packed_f: Any,
+    packed_i: Any,
+    scratch: Any,
     out: Any,
     out_int: Any,
 ) -> float:
     """Every person's values of one frame into ``out``/``out_int``; returns the TCP speed.
 
-    ``fp`` holds the parameters: d_min, d_reach, alpha, v_min, v_max, beta, c_deg,
-    saturation_deg, w_d, w_v, w_p, gate (1 paper), velocity point (1 tcp), phh missing
-    (1 worst_case, 2 ignore), v_h, T_r, T_stop, C, Z_d, Z_r, S_s constant (NaN: none),
+    ``keypoints (P, K, 3)``, ``heads (P, 4)`` (read when ``has_heads``), the constants packed
+    as :meth:`FrameKernel._pack` lays them out, ``scratch`` from :func:`_new_scratch` (not
+    shared between threads), ``out (P, len(OUT_COLUMNS))`` and ``out_int (P, len(INT_COLUMNS))``.
+    Nothing is allocated: the kinematics, link frames and robot capsules go into ``scratch``,
+    everything else stays in scalars.
+
+    The closest pair starts from the previous frame's closest pair of the person (its seed in
+    ``scratch``), so that the bounding spheres of groups of capsules and of capsules prune
+    nearly every other pair at once; the pairs are then visited in order and a tie goes to
+    the later pair, so neither the seed nor the pruning changes a number.
+
+    The float parameters (``fp`` in the packed constants): d_min, d_reach, alpha, v_min, v_max,
+    beta, c_deg, saturation_deg, w_d, w_v, w_p, gate (1 paper), velocity point (1 tcp), phh
+    missing (1 worst_case, 2 ignore), v_h, T_r, T_stop, C, Z_d, Z_r, S_s constant (NaN: none),
     standstill speed.
     """
-    n_j = q.shape[0]
-    rot = np.empty((n_j + 1, 3, 3))
-    org = np.empty((n_j + 1, 3))
-    omega = np.empty((n_j + 1, 3))
-    lin = np.empty((n_j + 1, 3))
-    _kinematics(
-        q,
-        qd,
-        joint_parent,
-        joint_prismatic,
-        joint_rotation,
-        joint_translation,
-        joint_axis,
-        root_rotation,
-        root_origin,
-        rot,
-        org,
-        omega,
-        lin,
-    )
-    n_links = link_slot.shape[0]
-    lrot = np.empty((n_links, 3, 3))
-    lpos = np.empty((n_links, 3))
-    for m in range(n_links):
-        _frame(rot, org, link_slot[m], link_rotation[m], link_translation[m], lrot[m], lpos[m])
-    tcp_r = np.empty((3, 3))
-    tcp_p = np.empty(3)
-    _frame(rot, org, tcp_slot, tcp_rotation, tcp_translation, tcp_r, tcp_p)
+    pf, pi, sc = packed_f, packed_i, scratch
+    n_j, n_l, n_c, n_h, n_fp = pi[0], pi[1], pi[2], pi[3], pi[5]
+    tcp_slot, head_index, nose_index, ear_left, ear_right = pi[6], pi[7], pi[8], pi[9], pi[10]
+    use_quaternion = pi[11] != 0
+    i_parent = _PACKED_HEADER
+    i_kind = i_parent + n_j
+    i_link_slot = i_kind + n_j
+    i_cap_link = i_link_slot + n_l
+    i_from = i_cap_link + n_c
+    i_to = i_from + n_h
+    i_region = i_to + n_h
+    f_jrot = 0
+    f_jtra = 9 * n_j
+    f_jaxis = 12 * n_j
+    f_root_rot = 15 * n_j
+    f_root_org = f_root_rot + 9
+    f_lrot = f_root_org + 3
+    f_ltra = f_lrot + 9 * n_l
+    f_tcp_rot = f_ltra + 3 * n_l
+    f_tcp_tra = f_tcp_rot + 9
+    f_cap_a = f_tcp_tra + 3
+    f_cap_b = f_cap_a + 3 * n_c
+    f_cap_r = f_cap_b + 3 * n_c
+    f_hum_r = f_cap_r + n_c
+    f_quat = f_hum_r + n_h
+    f_fp = f_quat + 3
+    f_pfl = f_fp + n_fp
+    layout = _scratch_layout(pi)
+    s_rot, s_org, s_omega, s_lin, s_lrot, s_lpos, s_ra, s_rd = layout[:8]
+    s_rc, s_rr, s_gc, s_gr, s_seed = layout[8:]
+    n_seeds = (sc.shape[0] - s_seed) // 2
+
+    # Forward kinematics and velocities of the joint frames (robot.py's recursion), slot 0 the
+    # base: rotation, origin, angular and linear velocity per slot.
+    for i in range(9):
+        sc[s_rot + i] = pf[f_root_rot + i]
+    for i in range(3):
+        sc[s_org + i] = pf[f_root_org + i]
+        sc[s_omega + i] = 0.0
+        sc[s_lin + i] = 0.0
+    for k in range(n_j):
+        p = pi[i_parent + k] + 1
+        slot = k + 1
+        rp, rs, jr = s_rot + 9 * p, s_rot + 9 * slot, f_jrot + 9 * k
+        for i in range(3):  # placed = rot[p] @ joint_rotation[k], into rot[s]
+            for j in range(3):
+                sc[rs + 3 * i + j] = (
+                    sc[rp + 3 * i] * pf[jr + j]
+                    + sc[rp + 3 * i + 1] * pf[jr + 3 + j]
+                    + sc[rp + 3 * i + 2] * pf[jr + 6 + j]
+                )
+        t = f_jtra + 3 * k
+        o = _rows(sc, rp, pf[t], pf[t + 1], pf[t + 2])
+        ja = f_jaxis + 3 * k
+        a0, a1, a2 = pf[ja], pf[ja + 1], pf[ja + 2]
+        axis = _rows(sc, rs, a0, a1, a2)
+        value, rate = q[k], qd[k]
+        op, os_ = s_org + 3 * p, s_org + 3 * slot
+        prismatic = pi[i_kind + k] != 0
+        if prismatic:
+            for i in range(3):
+                sc[os_ + i] = sc[op + i] + o[i] + axis[i] * value
+        else:
+            cos_q, sin_q = math.cos(value), math.sin(value)
+            for i in range(3):
+                # placed @ skew(a), row i
+                r = rs + 3 * i
+                p0, p1, p2 = sc[r], sc[r + 1], sc[r + 2]
+                pa0 = p1 * a2 - p2 * a1
+                pa1 = p2 * a0 - p0 * a2
+                pa2 = p0 * a1 - p1 * a0
+                sc[r] = cos_q * p0 + sin_q * pa0 + (1.0 - cos_q) * axis[i] * a0
+                sc[r + 1] = cos_q * p1 + sin_q * pa1 + (1.0 - cos_q) * axis[i] * a1
+                sc[r + 2] = cos_q * p2 + sin_q * pa2 + (1.0 - cos_q) * axis[i] * a2
+                sc[os_ + i] = sc[op + i] + o[i]
+        lx = sc[os_] - sc[op]
+        ly = sc[os_ + 1] - sc[op + 1]
+        lz = sc[os_ + 2] - sc[op + 2]
+        wp, ws = s_omega + 3 * p, s_omega + 3 * slot
+        w0, w1, w2 = sc[wp], sc[wp + 1], sc[wp + 2]
+        vp, vs = s_lin + 3 * p, s_lin + 3 * slot
+        cx = sc[vp] + w1 * lz - w2 * ly
+        cy = sc[vp + 1] + w2 * lx - w0 * lz
+        cz = sc[vp + 2] + w0 * ly - w1 * lx
+        if prismatic:
+            sc[ws], sc[ws + 1], sc[ws + 2] = w0, w1, w2
+            sc[vs] = cx + axis[0] * rate
+            sc[vs + 1] = cy + axis[1] * rate
+            sc[vs + 2] = cz + axis[2] * rate
+        else:
+            for i in range(3):
+                sc[ws + i] = sc[wp + i] + axis[i] * rate
+            sc[vs], sc[vs + 1], sc[vs + 2] = cx, cy, cz
+
+    # Link frames: rotation rot[slot] @ R and origin org[slot] + rot[slot] @ t.
+    for m in range(n_l):
+        rs = s_rot + 9 * pi[i_link_slot + m]
+        os_ = s_org + 3 * pi[i_link_slot + m]
+        lr, lo = f_lrot + 9 * m, s_lrot + 9 * m
+        for i in range(3):
+            for j in range(3):
+                sc[lo + 3 * i + j] = (
+                    sc[rs + 3 * i] * pf[lr + j]
+                    + sc[rs + 3 * i + 1] * pf[lr + 3 + j]
+                    + sc[rs + 3 * i + 2] * pf[lr + 6 + j]
+                )
+        t = f_ltra + 3 * m
+        tr = _rows(sc, rs, pf[t], pf[t + 1], pf[t + 2])
+        for i in range(3):
+            sc[s_lpos + 3 * m + i] = sc[os_ + i] + tr[i]
     ts = tcp_slot
-    tlx, tly, tlz = tcp_p[0] - org[ts, 0], tcp_p[1] - org[ts, 1], tcp_p[2] - org[ts, 2]
-    tw = omega[ts]
-    tvx = lin[ts, 0] + tw[1] * tlz - tw[2] * tly
-    tvy = lin[ts, 1] + tw[2] * tlx - tw[0] * tlz
-    tvz = lin[ts, 2] + tw[0] * tly - tw[1] * tlx
+    rs, os_ = s_rot + 9 * ts, s_org + 3 * ts
+    tr = _rows(sc, rs, pf[f_tcp_tra], pf[f_tcp_tra + 1], pf[f_tcp_tra + 2])
+    tpx, tpy, tpz = sc[os_] + tr[0], sc[os_ + 1] + tr[1], sc[os_ + 2] + tr[2]
+    tlx, tly, tlz = tpx - sc[os_], tpy - sc[os_ + 1], tpz - sc[os_ + 2]
+    tw0, tw1, tw2 = sc[s_omega + 3 * ts], sc[s_omega + 3 * ts + 1], sc[s_omega + 3 * ts + 2]
+    tvx = sc[s_lin + 3 * ts] + tw1 * tlz - tw2 * tly
+    tvy = sc[s_lin + 3 * ts + 1] + tw2 * tlx - tw0 * tlz
+    tvz = sc[s_lin + 3 * ts + 2] + tw0 * tly - tw1 * tlx
     tcp_speed = math.sqrt(tvx * tvx + tvy * tvy + tvz * tvz)
 
-    n_c = cap_radius.shape[0]
-    ra = np.empty((n_c, 3))
-    rd = np.empty((n_c, 3))
-    r_centre = np.empty((n_c, 3))
-    r_reach = np.empty(n_c)  # half length + radius: no point of the capsule is farther
+    # Robot capsules in the base frame and their bounding spheres (half length + radius: no
+    # point of the capsule is farther from the centre).
     for c in range(n_c):
-        lk = cap_link[c]
-        a = _matvec(lrot[lk], cap_a[c, 0], cap_a[c, 1], cap_a[c, 2])
-        b = _matvec(lrot[lk], cap_b[c, 0], cap_b[c, 1], cap_b[c, 2])
+        lk = pi[i_cap_link + c]
+        lo = s_lrot + 9 * lk
+        ca, cb = f_cap_a + 3 * c, f_cap_b + 3 * c
+        a = _rows(sc, lo, pf[ca], pf[ca + 1], pf[ca + 2])
+        b = _rows(sc, lo, pf[cb], pf[cb + 1], pf[cb + 2])
+        ra, rd = s_ra + 3 * c, s_rd + 3 * c
         for i in range(3):
-            ra[c, i] = a[i] + lpos[lk, i]
-            rd[c, i] = (b[i] + lpos[lk, i]) - ra[c, i]
-            r_centre[c, i] = ra[c, i] + 0.5 * rd[c, i]
-        half = 0.5 * math.sqrt(rd[c, 0] ** 2 + rd[c, 1] ** 2 + rd[c, 2] ** 2)
-        r_reach[c] = half + cap_radius[c]
+            pos = sc[s_lpos + 3 * lk + i]
+            sc[ra + i] = a[i] + pos
+            sc[rd + i] = (b[i] + pos) - sc[ra + i]
+            sc[s_rc + 3 * c + i] = sc[ra + i] + 0.5 * sc[rd + i]
+        half = 0.5 * math.sqrt(sc[rd] ** 2 + sc[rd + 1] ** 2 + sc[rd + 2] ** 2)
+        sc[s_rr + c] = half + pf[f_cap_r + c]
+    n_g = (n_c + _CAPSULE_GROUP - 1) // _CAPSULE_GROUP
+    for g in range(n_g):  # a sphere around the group's spheres: centre their mean
+        first, last = g * _CAPSULE_GROUP, min(n_c, (g + 1) * _CAPSULE_GROUP)
+        gc = s_gc + 3 * g
+        for i in range(3):
+            total = 0.0
+            for c in range(first, last):
+                total += sc[s_rc + 3 * c + i]
+            sc[gc + i] = total / (last - first)
+        reach = 0.0
+        for c in range(first, last):
+            rc = s_rc + 3 * c
+            ex, ey, ez = sc[rc] - sc[gc], sc[rc + 1] - sc[gc + 1], sc[rc + 2] - sc[gc + 2]
+            reach = max(reach, math.sqrt(ex * ex + ey * ey + ez * ez) + sc[s_rr + c])
+        sc[s_gr + g] = reach
 
-    d_min, d_reach, alpha = fp[0], fp[1], fp[2]
-    v_min, v_max, beta = fp[3], fp[4], fp[5]
-    c_deg, sat_deg = fp[6], fp[7]
-    w_d, w_v, w_p = fp[8], fp[9], fp[10]
-    gate_paper, point_tcp, phh_missing = fp[11] == 1.0, fp[12] == 1.0, fp[13]
-    v_h, t_r, t_stop, c_in, z_d, z_r, s_const, still = (
-        fp[14],
-        fp[15],
-        fp[16],
-        fp[17],
-        fp[18],
-        fp[19],
-        fp[20],
-        fp[21],
-    )
+    d_min, d_reach, alpha = pf[f_fp], pf[f_fp + 1], pf[f_fp + 2]
+    v_min, v_max, beta = pf[f_fp + 3], pf[f_fp + 4], pf[f_fp + 5]
+    c_deg, sat_deg = pf[f_fp + 6], pf[f_fp + 7]
+    w_d, w_v, w_p = pf[f_fp + 8], pf[f_fp + 9], pf[f_fp + 10]
+    gate_paper, point_tcp = pf[f_fp + 11] == 1.0, pf[f_fp + 12] == 1.0
+    phh_missing, v_h, t_r = pf[f_fp + 13], pf[f_fp + 14], pf[f_fp + 15]
+    t_stop, c_in, z_d, z_r = pf[f_fp + 16], pf[f_fp + 17], pf[f_fp + 18], pf[f_fp + 19]
+    s_const, still = pf[f_fp + 20], pf[f_fp + 21]
     nan = math.nan
-    n_h = hum_radius.shape[0]
     for p in range(keypoints.shape[0]):
         kp = keypoints[p]
         n_known = 0
@@ -263,31 +317,47 @@ def _frame_kernel(
             quality |= 1
         elif n_known < kp.shape[0]:
             quality |= 2
-        # closest pair
+        # Closest pair. Bounding spheres: a pair whose spheres are farther apart than the best
+        # gap (with room for rounding) cannot be closer; NaN bounds never skip. The test
+        # |centre - centre| - reaches > best + 1e-9, squared (no root per pair), first against
+        # a group of capsules, then against each capsule of it. The pairs are visited in
+        # order and a tie goes to the later pair, as in assess; the person's closest pair of
+        # the previous frame (its seed) is evaluated first, which changes no result.
         best, bh, bc, bs, bt, baxis = math.inf, -1, -1, 0.0, 0.0, 0.0
+        if p < n_seeds and detected:
+            h, c = int(sc[s_seed + 2 * p]), int(sc[s_seed + 2 * p + 1])
+            if 0 <= h < n_h and 0 <= c < n_c:
+                dist2, s, tt = _pair_axis2(kp, pi[i_from + h], pi[i_to + h], sc, s_ra, s_rd, c)
+                axis_m = math.sqrt(dist2)
+                gap = axis_m - pf[f_hum_r + h] - pf[f_cap_r + c]
+                if gap <= best:
+                    best, bh, bc, bs, bt, baxis = gap, h, c, s, tt, axis_m
         for h in range(n_h):
-            f, t = hum_from[h], hum_to[h]
+            f, t = pi[i_from + h], pi[i_to + h]
             hx, hy, hz = kp[f, 0], kp[f, 1], kp[f, 2]
-            d1 = (kp[t, 0] - hx, kp[t, 1] - hy, kp[t, 2] - hz)
-            cx, cy, cz = hx + 0.5 * d1[0], hy + 0.5 * d1[1], hz + 0.5 * d1[2]
-            h_reach = 0.5 * math.sqrt(d1[0] ** 2 + d1[1] ** 2 + d1[2] ** 2) + hum_radius[h]
-            for c in range(n_c):
-                # Bounding spheres: a pair whose spheres are farther apart than the best gap
-                # (with room for rounding) cannot be closer; NaN bounds never skip. The test
-                # |centre - centre| - reaches > best + 1e-9, squared (no root per pair).
-                ex = cx - r_centre[c, 0]
-                ey = cy - r_centre[c, 1]
-                ez = cz - r_centre[c, 2]
-                room = best + 1e-9 + h_reach + r_reach[c]
+            e0, e1, e2 = kp[t, 0] - hx, kp[t, 1] - hy, kp[t, 2] - hz
+            cx, cy, cz = hx + 0.5 * e0, hy + 0.5 * e1, hz + 0.5 * e2
+            h_radius = pf[f_hum_r + h]
+            h_reach = 0.5 * math.sqrt(e0**2 + e1**2 + e2**2) + h_radius
+            for g in range(n_g):
+                gc = s_gc + 3 * g
+                ex, ey, ez = cx - sc[gc], cy - sc[gc + 1], cz - sc[gc + 2]
+                room = best + 1e-9 + h_reach + sc[s_gr + g]
                 if room < 0 or ex * ex + ey * ey + ez * ez > room * room:
                     continue
-                r = (hx - ra[c, 0], hy - ra[c, 1], hz - ra[c, 2])
-                d2 = (rd[c, 0], rd[c, 1], rd[c, 2])
-                dist2, s, tt = _segment(r, d1, d2)
-                axis_m = math.sqrt(dist2)
-                gap = axis_m - hum_radius[h] - cap_radius[c]
-                if gap <= best:  # a tie goes to the later pair, as in assess
-                    best, bh, bc, bs, bt, baxis = gap, h, c, s, tt, axis_m
+                for c in range(g * _CAPSULE_GROUP, min(n_c, (g + 1) * _CAPSULE_GROUP)):
+                    rc = s_rc + 3 * c
+                    ex, ey, ez = cx - sc[rc], cy - sc[rc + 1], cz - sc[rc + 2]
+                    room = best + 1e-9 + h_reach + sc[s_rr + c]
+                    if room < 0 or ex * ex + ey * ey + ez * ez > room * room:
+                        continue
+                    dist2, s, tt = _pair_axis2(kp, f, t, sc, s_ra, s_rd, c)
+                    axis_m = math.sqrt(dist2)
+                    gap = axis_m - h_radius - pf[f_cap_r + c]
+                    if gap <= best:  # a tie goes to the later pair, as in assess
+                        best, bh, bc, bs, bt, baxis = gap, h, c, s, tt, axis_m
+        if p < n_seeds:
+            sc[s_seed + 2 * p], sc[s_seed + 2 * p + 1] = bh, bc
         if bh < 0:
             distance = nan
             link = -1
@@ -296,35 +366,38 @@ def _frame_kernel(
             vpx = vpy = vpz = nan
         else:
             distance = max(best, 0.0)
-            f, t = hum_from[bh], hum_to[bh]
+            f, t = pi[i_from + bh], pi[i_to + bh]
             phx = kp[f, 0] + bs * (kp[t, 0] - kp[f, 0])
             phy = kp[f, 1] + bs * (kp[t, 1] - kp[f, 1])
             phz = kp[f, 2] + bs * (kp[t, 2] - kp[f, 2])
-            prx = ra[bc, 0] + bt * rd[bc, 0]
-            pry = ra[bc, 1] + bt * rd[bc, 1]
-            prz = ra[bc, 2] + bt * rd[bc, 2]
+            ra, rd = s_ra + 3 * bc, s_rd + 3 * bc
+            prx = sc[ra] + bt * sc[rd]
+            pry = sc[ra + 1] + bt * sc[rd + 1]
+            prz = sc[ra + 2] + bt * sc[rd + 2]
             if baxis > 0:
                 ux, uy, uz = (phx - prx) / baxis, (phy - pry) / baxis, (phz - prz) / baxis
                 sx, sy, sz = ux, uy, uz
             else:
                 ux = uy = uz = nan
                 sx = sy = sz = 0.0
-            hpx = phx - hum_radius[bh] * sx
-            hpy = phy - hum_radius[bh] * sy
-            hpz = phz - hum_radius[bh] * sz
-            px = prx + cap_radius[bc] * sx
-            py = pry + cap_radius[bc] * sy
-            pz = prz + cap_radius[bc] * sz
-            link = cap_link[bc]
-            sl = link_slot[link]
-            lx, ly, lz = px - org[sl, 0], py - org[sl, 1], pz - org[sl, 2]
-            w = omega[sl]
-            vpx = lin[sl, 0] + w[1] * lz - w[2] * ly
-            vpy = lin[sl, 1] + w[2] * lx - w[0] * lz
-            vpz = lin[sl, 2] + w[0] * ly - w[1] * lx
+            h_radius, c_radius = pf[f_hum_r + bh], pf[f_cap_r + bc]
+            hpx = phx - h_radius * sx
+            hpy = phy - h_radius * sy
+            hpz = phz - h_radius * sz
+            px = prx + c_radius * sx
+            py = pry + c_radius * sy
+            pz = prz + c_radius * sz
+            link = pi[i_cap_link + bc]
+            sl = pi[i_link_slot + link]
+            o, w, v = s_org + 3 * sl, s_omega + 3 * sl, s_lin + 3 * sl
+            lx, ly, lz = px - sc[o], py - sc[o + 1], pz - sc[o + 2]
+            w0, w1, w2 = sc[w], sc[w + 1], sc[w + 2]
+            vpx = sc[v] + w1 * lz - w2 * ly
+            vpy = sc[v + 1] + w2 * lx - w0 * lz
+            vpz = sc[v + 2] + w0 * ly - w1 * lx
         if point_tcp:
             vx, vy, vz = tvx, tvy, tvz
-            dx, dy, dz = hpx - tcp_p[0], hpy - tcp_p[1], hpz - tcp_p[2]
+            dx, dy, dz = hpx - tpx, hpy - tpy, hpz - tpz
         else:
             vx, vy, vz = vpx, vpy, vpz
             dx, dy, dz = ux, uy, uz
@@ -345,7 +418,7 @@ def _frame_kernel(
             norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
             if norm > 1e-12:
                 qw, qx, qy, qz = qw / norm, qx / norm, qy / norm, qz / norm
-                ax, ay, az = quat_axis[0], quat_axis[1], quat_axis[2]
+                ax, ay, az = pf[f_quat], pf[f_quat + 1], pf[f_quat + 2]
                 cx1 = qy * az - qz * ay
                 cy1 = qz * ax - qx * az
                 cz1 = qx * ay - qy * ax
@@ -361,8 +434,8 @@ def _frame_kernel(
             fx, fy = fx / fn, fy / fn
         else:
             fx = fy = nan
-        gx = tcp_p[0] - kp[head_index, 0]
-        gy = tcp_p[1] - kp[head_index, 1]
+        gx = tpx - kp[head_index, 0]
+        gy = tpy - kp[head_index, 1]
         if math.hypot(fx, fy) < 1e-9 or math.hypot(gx, gy) < 1e-9:
             phh = nan
         else:
@@ -416,8 +489,8 @@ def _frame_kernel(
         s_p = (v_h * (t_r + t_stop) + c_in + z_d + z_r) + v_r * t_r + s_s
         margin = d_h - s_p
         moving = v_speed >= still
-        region = hum_region[bh] if bh >= 0 else -1
-        limit = pfl_limits[region] if region >= 0 else nan
+        region = pi[i_region + bh] if bh >= 0 else -1
+        limit = pf[f_pfl + region] if region >= 0 else nan
         if v_r == 0:
             rho = 0.0
         elif limit == 0 and v_r > 0:
@@ -444,15 +517,6 @@ def _all_finite(values: Any) -> bool:
     return bool(np.isfinite(values).all())
 
 
-@njit(cache=True, inline="always")
-def _take(packed: Any, at: int, shape: Any) -> tuple[Any, int]:
-    """The array of ``shape`` packed at ``packed[at:]`` (a view), and the offset after it."""
-    size = 1
-    for n in shape:
-        size *= n
-    return packed[at : at + size].reshape(shape), at + size
-
-
 @njit(cache=True, error_model="numpy")
 def _packed_frame_kernel(
     q: Any,
@@ -465,75 +529,106 @@ def _packed_frame_kernel(
     out: Any,
     out_int: Any,
 ) -> float:
-    """:func:`_frame_kernel` with the constants packed in two arrays (:class:`FrameKernel`).
+    """:func:`_frame_core` with a scratch array of its own (one allocation, no seeds).
 
-    Each argument of a call from Python is typed and unboxed: nine arguments instead of 36
-    take several microseconds less per frame. The layout is :meth:`FrameKernel._pack`'s.
+    The monitor's call: each argument of a call from Python is typed and unboxed, so the
+    constants come packed in two arrays (:meth:`FrameKernel._pack`'s layout).
     """
-    n_j, n_l, n_c = packed_i[0], packed_i[1], packed_i[2]
-    n_h, n_r, n_fp = packed_i[3], packed_i[4], packed_i[5]
-    at = _PACKED_HEADER
-    joint_parent, at = _take(packed_i, at, (n_j,))
-    joint_kind, at = _take(packed_i, at, (n_j,))
-    link_slot, at = _take(packed_i, at, (n_l,))
-    cap_link, at = _take(packed_i, at, (n_c,))
-    hum_from, at = _take(packed_i, at, (n_h,))
-    hum_to, at = _take(packed_i, at, (n_h,))
-    hum_region, at = _take(packed_i, at, (n_h,))
-    joint_rotation, at = _take(packed_f, 0, (n_j, 3, 3))
-    joint_translation, at = _take(packed_f, at, (n_j, 3))
-    joint_axis, at = _take(packed_f, at, (n_j, 3))
-    root_rotation, at = _take(packed_f, at, (3, 3))
-    root_origin, at = _take(packed_f, at, (3,))
-    link_rotation, at = _take(packed_f, at, (n_l, 3, 3))
-    link_translation, at = _take(packed_f, at, (n_l, 3))
-    tcp_rotation, at = _take(packed_f, at, (3, 3))
-    tcp_translation, at = _take(packed_f, at, (3,))
-    cap_a, at = _take(packed_f, at, (n_c, 3))
-    cap_b, at = _take(packed_f, at, (n_c, 3))
-    cap_radius, at = _take(packed_f, at, (n_c,))
-    hum_radius, at = _take(packed_f, at, (n_h,))
-    quat_axis, at = _take(packed_f, at, (3,))
-    fp, at = _take(packed_f, at, (n_fp,))
-    pfl_limits, at = _take(packed_f, at, (n_r,))
-    return _frame_kernel(
-        q,
-        qd,
-        keypoints,
-        heads,
-        has_heads,
-        joint_parent,
-        joint_kind != 0,
+    scratch = _new_scratch(packed_i, 0)
+    return _frame_core(
+        q, qd, keypoints, heads, has_heads, packed_f, packed_i, scratch, out, out_int
+    )
+
+
+def _frame_kernel(
+    q: Any,
+    qd: Any,
+    keypoints: Any,
+    heads: Any,
+    has_heads: bool,
+    joint_parent: Any,
+    joint_prismatic: Any,
+    joint_rotation: Any,
+    joint_translation: Any,
+    joint_axis: Any,
+    root_rotation: Any,
+    root_origin: Any,
+    link_slot: Any,
+    link_rotation: Any,
+    link_translation: Any,
+    tcp_slot: int,
+    tcp_rotation: Any,
+    tcp_translation: Any,
+    cap_link: Any,
+    cap_a: Any,
+    cap_b: Any,
+    cap_radius: Any,
+    hum_from: Any,
+    hum_to: Any,
+    hum_radius: Any,
+    hum_region: Any,
+    head_index: int,
+    nose_index: int,
+    ear_left: int,
+    ear_right: int,
+    quat_axis: Any,
+    use_quaternion: bool,
+    fp: Any,
+    pfl_limits: Any,
+    out: Any,
+    out_int: Any,
+) -> float:
+    """One frame with the constants as separate arrays: packs them, then :func:`_frame_core`.
+
+    The readable form of the constants (their names are :class:`FrameKernel`'s attributes);
+    the monitor and ``assess`` keep them packed and call the core directly.
+    """
+    header = (
+        len(joint_parent),
+        len(link_slot),
+        len(cap_link),
+        len(hum_from),
+        len(pfl_limits),
+        len(fp),
+        tcp_slot,
+        head_index,
+        nose_index,
+        ear_left,
+        ear_right,
+        int(use_quaternion),
+    )
+    ints = (joint_parent, joint_prismatic, link_slot, cap_link, hum_from, hum_to, hum_region)
+    floats = (
         joint_rotation,
         joint_translation,
         joint_axis,
         root_rotation,
         root_origin,
-        link_slot,
         link_rotation,
         link_translation,
-        packed_i[6],
         tcp_rotation,
         tcp_translation,
-        cap_link,
         cap_a,
         cap_b,
         cap_radius,
-        hum_from,
-        hum_to,
         hum_radius,
-        hum_region,
-        packed_i[7],
-        packed_i[8],
-        packed_i[9],
-        packed_i[10],
         quat_axis,
-        packed_i[11] != 0,
         fp,
         pfl_limits,
-        out,
-        out_int,
     )
+    packed_f, packed_i = _pack(header, ints, floats)
+    return float(
+        _packed_frame_kernel(q, qd, keypoints, heads, has_heads, packed_f, packed_i, out, out_int)
+    )
+
+
+def _pack(
+    header: tuple[int, ...], ints: tuple[Any, ...], floats: tuple[Any, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """The header and integer constants in one int64 array, the float constants in another."""
+    packed_i = np.concatenate([np.asarray(header), *(np.ravel(a) for a in ints)])
+    packed_f = np.concatenate([np.ravel(a) for a in floats])
+    return packed_f.astype(np.float64), packed_i.astype(np.int64)
 
 
 class FrameKernel:
@@ -656,9 +751,7 @@ class FrameKernel:
             *self.ears,
             int(self.use_quaternion),
         )
-        packed_i = np.concatenate([np.asarray(header), *ints]).astype(np.int64)
-        packed_f = np.concatenate([np.ravel(a) for a in floats]).astype(np.float64)
-        return packed_f, packed_i
+        return _pack(header, ints, floats)
 
     def __call__(
         self,

@@ -1,4 +1,4 @@
-"""The monitor's compiled frame kernel: the packed constants give the unpacked call's numbers."""
+"""The compiled frame kernel: packed and unpacked constants, seeds and pruning change nothing."""
 
 from __future__ import annotations
 
@@ -10,7 +10,9 @@ from dra_report.kernels import (
     OUT_COLUMNS,
     FrameKernel,
     _all_finite,
+    _frame_core,
     _frame_kernel,
+    _new_scratch,
     _packed_frame_kernel,
 )
 
@@ -115,3 +117,80 @@ def test_all_finite():
     assert _all_finite(np.array([0.0, -1e308, 3.0]))
     assert not _all_finite(np.array([0.0, np.nan]))
     assert not _all_finite(np.array([-np.inf, 1.0]))
+
+
+def _random_frames(kernel, rng, n_frames, n_p=3):
+    """Joint states and keypoints: a person, an incomplete one, nobody; small steps in time."""
+    j, k = len(kernel.joint_parent), 32
+    q0, kp0 = rng.uniform(-2, 2, j), rng.uniform(-1.5, 1.5, (n_p, k, 3))
+    for _ in range(n_frames):
+        q0 = q0 + rng.normal(0, 0.05, j)
+        kp0 = kp0 + rng.normal(0, 0.03, kp0.shape)
+        kp = kp0.copy()
+        if n_p == 3:
+            kp[1, rng.integers(0, k, 5)] = np.nan
+            kp[2] = np.nan
+        yield q0, rng.uniform(-1, 1, j), kp
+
+
+def test_seeds_change_no_number(kernel):
+    """The previous frame's closest pair, evaluated first, prunes more and changes nothing."""
+    rng = np.random.default_rng(11)
+    n_p = 3
+    seeded = _new_scratch(kernel.packed_i, n_p)
+    stale = _new_scratch(kernel.packed_i, n_p)
+    for i, (q, qd, kp) in enumerate(_random_frames(kernel, rng, 40, n_p)):
+        heads = np.zeros((n_p, 4))
+        expected = np.empty((n_p, len(OUT_COLUMNS))), np.empty((n_p, len(INT_COLUMNS)), np.int64)
+        got = np.empty_like(expected[0]), np.empty_like(expected[1])
+        speed = _packed_frame_kernel(q, qd, kp, heads, False, *packed(kernel), *expected)
+        assert _frame_core(q, qd, kp, heads, False, *packed(kernel), seeded, *got) == speed
+        np.testing.assert_array_equal(got[0], expected[0])
+        np.testing.assert_array_equal(got[1], expected[1])
+        # A seed from an unrelated frame (or out of range) still gives the same numbers.
+        s_seed = len(stale) - 2 * n_p
+        stale[s_seed:] = rng.integers(-3, 40, 2 * n_p)
+        assert _frame_core(q, qd, kp, heads, False, *packed(kernel), stale, *got) == speed
+        np.testing.assert_array_equal(got[0], expected[0])
+        np.testing.assert_array_equal(got[1], expected[1])
+        if i > 0:  # the seed is the closest pair just found
+            assert seeded[s_seed] == expected[1][0, 0]
+
+
+def packed(kernel):
+    return kernel.packed_f, kernel.packed_i
+
+
+def test_closest_pair_is_the_exhaustive_minimum(kernel):
+    """Pruning keeps the pair of the smallest gap: the gap equals the minimum over all pairs."""
+    from dra_report.retiming.kernel import _segment
+
+    rng = np.random.default_rng(5)
+    n_p = 1
+    scratch = _new_scratch(kernel.packed_i, n_p)
+    for q, qd, kp in _random_frames(kernel, rng, 30, n_p):
+        out = np.empty((n_p, len(OUT_COLUMNS)))
+        out_int = np.empty((n_p, len(INT_COLUMNS)), np.int64)
+        _frame_core(q, qd, kp, np.zeros((1, 4)), False, *packed(kernel), scratch, out, out_int)
+        s_ra = _scratch_ra(kernel)
+        n_c = len(kernel.cap_link)
+        ra = scratch[s_ra : s_ra + 3 * n_c].reshape(n_c, 3)
+        rd = scratch[s_ra + 3 * n_c : s_ra + 6 * n_c].reshape(n_c, 3)
+        gaps = np.empty((len(kernel.hum_from), n_c))
+        for h, (f, t) in enumerate(zip(kernel.hum_from, kernel.hum_to, strict=True)):
+            p0 = kp[0, f]
+            for c in range(n_c):
+                r = tuple(p0 - ra[c])
+                d2, _, _ = _segment(r, tuple(kp[0, t] - p0), tuple(rd[c]))
+                gaps[h, c] = np.sqrt(d2) - kernel.hum_radius[h] - kernel.cap_radius[c]
+        h, c = np.argwhere(gaps == gaps.min())[-1]  # a tie goes to the later pair
+        assert out[0, OUT_COLUMNS.index("distance_m")] == max(gaps.min(), 0.0)
+        assert out_int[0, INT_COLUMNS.index("human_index")] == h
+        assert out_int[0, INT_COLUMNS.index("link_index")] == kernel.cap_link[c]
+
+
+def _scratch_ra(kernel):
+    """Where the capsules' first ends start in the scratch array."""
+    from dra_report.kernels import _scratch_layout
+
+    return _scratch_layout.py_func(kernel.packed_i)[6]

@@ -7,7 +7,7 @@ kernel (compiled once, cached on disk) takes a range of robot frames and, for ea
 its own, interpolates every person's keypoints and head quaternion onto the robot time (the
 rule of :func:`dra_report.scene.align_humans`: linear between the two valid samples around it
 when they are at most ``max_gap_s`` apart, normalised linear along the shorter arc for
-quaternions) and evaluates the monitor's frame kernel (:func:`dra_report.kernels._frame_kernel`):
+quaternions) and evaluates the monitor's frame kernel (:func:`dra_report.kernels._frame_core`):
 forward kinematics, the closest (limb, robot capsule) pair, the velocity of the closest robot
 point and the head yaw deviation (docs/method.md section 1), the indicators (section 2) and the
 ISO/TS 15066 quantities (section 7). Frames are spread over threads with ``prange``.
@@ -30,7 +30,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from dra_report.kernels import INT_COLUMNS, OUT_COLUMNS, FrameKernel, _frame_kernel
+from dra_report.kernels import INT_COLUMNS, OUT_COLUMNS, FrameKernel, _frame_core, _new_scratch
 
 if TYPE_CHECKING:
     from dra_report.assessment.pipeline import _Frames
@@ -87,35 +87,8 @@ def _frames_kernel(
     head_bounds: Any,
     head_times: Any,
     head_values: Any,
-    joint_parent: Any,
-    joint_prismatic: Any,
-    joint_rotation: Any,
-    joint_translation: Any,
-    joint_axis: Any,
-    root_rotation: Any,
-    root_origin: Any,
-    link_slot: Any,
-    link_rotation: Any,
-    link_translation: Any,
-    tcp_slot: int,
-    tcp_rotation: Any,
-    tcp_translation: Any,
-    cap_link: Any,
-    cap_a: Any,
-    cap_b: Any,
-    cap_radius: Any,
-    hum_from: Any,
-    hum_to: Any,
-    hum_radius: Any,
-    hum_region: Any,
-    head_index: int,
-    nose_index: int,
-    ear_left: int,
-    ear_right: int,
-    quat_axis: Any,
-    use_quaternion: bool,
-    fp: Any,
-    pfl_limits: Any,
+    packed_f: Any,
+    packed_i: Any,
     out: Any,
     out_int: Any,
     tcp_speed: Any,
@@ -136,6 +109,7 @@ def _frames_kernel(
         kp = np.empty((n_persons, n_keypoints, 3))
         heads = np.empty((max(n_persons, 1), 4))
         known = np.zeros(max(n_persons, 1), dtype=np.int64)
+        scratch = _new_scratch(packed_i, n_persons)
         for i in range(block * _BLOCK_FRAMES, min(n, (block + 1) * _BLOCK_FRAMES)):
             ti = t[i]
             kp[:] = np.nan
@@ -184,43 +158,8 @@ def _frames_kernel(
                         heads[p, d] = heads[p, d] / norm
             for p in range(n_persons):
                 complete[i, p] = known[p] == n_keypoints
-            tcp_speed[i] = _frame_kernel(
-                q[i],
-                qd[i],
-                kp,
-                heads,
-                has_heads,
-                joint_parent,
-                joint_prismatic,
-                joint_rotation,
-                joint_translation,
-                joint_axis,
-                root_rotation,
-                root_origin,
-                link_slot,
-                link_rotation,
-                link_translation,
-                tcp_slot,
-                tcp_rotation,
-                tcp_translation,
-                cap_link,
-                cap_a,
-                cap_b,
-                cap_radius,
-                hum_from,
-                hum_to,
-                hum_radius,
-                hum_region,
-                head_index,
-                nose_index,
-                ear_left,
-                ear_right,
-                quat_axis,
-                use_quaternion,
-                fp,
-                pfl_limits,
-                out[i],
-                out_int[i],
+            tcp_speed[i] = _frame_core(
+                q[i], qd[i], kp, heads, has_heads, packed_f, packed_i, scratch, out[i], out_int[i]
             )
 
 
@@ -318,7 +257,6 @@ def evaluate(
     out = np.empty((step, n_p, len(OUT_COLUMNS)))
     out_int = np.empty((step, n_p, len(INT_COLUMNS)), dtype=np.int64)
     complete = np.empty((step, n_p), dtype=bool)
-    slot, tcp_rotation, tcp_translation = kernel.tcp
     q = np.ascontiguousarray(q, dtype=np.float64)
     qd = np.ascontiguousarray(qd, dtype=np.float64)
     t_s = np.ascontiguousarray(t_s, dtype=np.float64)
@@ -349,35 +287,8 @@ def evaluate(
                 flat.head_bounds,
                 flat.head_times,
                 flat.head_values,
-                kernel.joint_parent,
-                kernel.joint_prismatic,
-                kernel.joint_rotation,
-                kernel.joint_translation,
-                kernel.joint_axis,
-                kernel.root_rotation,
-                kernel.root_origin,
-                kernel.link_slot,
-                kernel.link_rotation,
-                kernel.link_translation,
-                slot,
-                tcp_rotation,
-                tcp_translation,
-                kernel.cap_link,
-                kernel.cap_a,
-                kernel.cap_b,
-                kernel.cap_radius,
-                kernel.hum_from,
-                kernel.hum_to,
-                kernel.hum_radius,
-                kernel.hum_region,
-                kernel.head_index,
-                kernel.nose,
-                kernel.ears[0],
-                kernel.ears[1],
-                kernel.quat_axis,
-                kernel.use_quaternion,
-                kernel.fp,
-                kernel.pfl_limits,
+                kernel.packed_f,
+                kernel.packed_i,
                 out[:m],
                 out_int[:m],
                 frames.tcp_speed[start:stop],
