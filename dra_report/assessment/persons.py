@@ -126,6 +126,8 @@ class _PairLabels:
     part_names: _Names
     region_names: _Names
     link_names: _Names
+    part_lookup: np.ndarray  # part code per human capsule, then -1 (for index -1: unknown)
+    region_lookup: np.ndarray
 
     @classmethod
     def of(cls, body: _HumanBody, link_names: tuple[str, ...]) -> _PairLabels:
@@ -136,15 +138,19 @@ class _PairLabels:
             return hit[1]
         parts = list(dict.fromkeys(body.names))
         regions = list(dict.fromkeys(body.regions))
+        part_code = np.asarray([parts.index(x) for x in body.names], dtype=np.int64)
+        region_code = np.asarray([regions.index(x) for x in body.regions], dtype=np.int64)
         labels = cls(
             parts=parts,
-            part_code=np.asarray([parts.index(x) for x in body.names], dtype=np.int64),
+            part_code=part_code,
             regions=regions,
-            region_code=np.asarray([regions.index(x) for x in body.regions], dtype=np.int64),
+            region_code=region_code,
             links=list(link_names),
             part_names=_Names.of(parts),
             region_names=_Names.of(regions),
             link_names=_Names.of(list(link_names)),
+            part_lookup=_lookup(part_code, len(parts)),
+            region_lookup=_lookup(region_code, len(regions)),
         )
         with _NAMES_LOCK:
             if len(_PAIR_LABELS) >= 64:
@@ -152,18 +158,19 @@ class _PairLabels:
             _PAIR_LABELS[key] = (body, labels)
         return labels
 
-    def codes(self, human: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Codes of the body part and of the region of the human capsules ``human`` (-1 unknown)."""
-        known = human >= 0
-        h = np.maximum(human, 0)
-        return np.where(known, self.part_code[h], -1), np.where(known, self.region_code[h], -1)
+    def part_codes(self, human: np.ndarray) -> np.ndarray:
+        """Codes of the body parts of the human capsules ``human`` (-1: unknown, -1)."""
+        return self.part_lookup[human]
+
+    def region_codes(self, human: np.ndarray) -> np.ndarray:
+        """Codes of the body regions of the human capsules ``human`` (-1: unknown, -1)."""
+        return self.region_lookup[human]
 
     def columns(self, human: np.ndarray, link: np.ndarray) -> dict[str, pd.Categorical]:
         """``closest_body_part``, ``closest_region``, ``closest_link`` of the given pairs."""
-        part, region = self.codes(human)
         return {
-            "closest_body_part": self.part_names.categorical(part),
-            "closest_region": self.region_names.categorical(region),
+            "closest_body_part": self.part_names.categorical(self.part_codes(human)),
+            "closest_region": self.region_names.categorical(self.region_codes(human)),
             "closest_link": self.link_names.categorical(link),
         }
 
@@ -171,12 +178,17 @@ class _PairLabels:
         self, person: np.ndarray, names: _Names, human: np.ndarray, link: np.ndarray
     ) -> dict[str, CodedLabels]:
         """The person (codes into ``names``), body part and link per frame, for the exceedances."""
-        part, _ = self.codes(human)
         return {
             "person": names.labels(person),
-            "body_part": self.part_names.labels(part),
+            "body_part": self.part_names.labels(self.part_codes(human)),
             "link": self.link_names.labels(link),
         }
+
+
+def _lookup(code: np.ndarray, n_names: int) -> np.ndarray:
+    """``code`` and a last -1, in the integer type pandas keeps the codes of ``n_names`` in."""
+    dtype = np.int8 if n_names < np.iinfo(np.int8).max else np.int64
+    return np.append(code, -1).astype(dtype)
 
 
 #: :meth:`_PairLabels.of` per body (the same object) and links.
@@ -212,10 +224,20 @@ def _frame_quality(quality: np.ndarray, total_person: np.ndarray) -> np.ndarray:
 
 
 def _pick(values: np.ndarray, person: np.ndarray) -> np.ndarray:
-    """``values[person[i], i]`` per frame ``i`` of a ``(P, N)`` array (a copy)."""
+    """``values[person[i], i]`` per frame ``i`` of a ``(P, N)`` array.
+
+    With one person a view of its row (the timeline's frame copies its columns).
+    """
     if len(values) == 1:  # one person: ``person`` is all 0
-        return values[0].copy()
+        return values[0]
     return values[person, np.arange(values.shape[1])]
+
+
+def _person_codes(values: np.ndarray, person: np.ndarray) -> np.ndarray:
+    """The person behind each frame's value, -1 where the value is unknown (NaN)."""
+    if len(values) and not person.any():  # everyone is person 0 (one person)
+        return -np.isnan(values).view(np.int8)
+    return np.where(np.isnan(values), -1, person)
 
 
 def _frame_values(
@@ -257,7 +279,7 @@ def _frame_values(
     cols["cos_theta"] = _pick(per["cos_theta"], who["velocity"])
     cols["phh_deg"] = _pick(per["phh_deg"], who["phh"])
     names = _person_names(persons)
-    codes = {name: np.where(np.isnan(cols[f"r_{name}"]), -1, who[name]) for name in who}
+    codes = {name: _person_codes(cols[f"r_{name}"], who[name]) for name in who}
     for name in who:
         cols[f"person_{name}"] = names.categorical(codes[name])
     cols.update(labels.columns(_pick(human_idx, who["distance"]), _pick(link_idx, who["distance"])))
@@ -364,14 +386,14 @@ def _iso_frame_values(
     cols["robot_moving"] = _pick(moving, ssm)
     cols["ssm_violation"] = _pick(iso_f["ssm_violation"], ssm)
     names = _person_names(persons)
-    ssm_codes = np.where(np.isnan(cols["ssm_margin_m"]), -1, ssm)
+    ssm_codes = _person_codes(cols["ssm_margin_m"], ssm)
     cols["person_ssm"] = names.categorical(ssm_codes)
     cols["pfl_limit_mps"] = _pick(iso_q["pfl_limit_mps"], pfl)
     cols["pfl_ratio"] = _pick(ratio, pfl)
     cols["pfl_violation"] = _pick(pfl_violation, pfl)
     pfl_human, pfl_link = _pick(human_idx, pfl), _pick(link_idx, pfl)
-    cols["pfl_region"] = labels.region_names.categorical(labels.codes(pfl_human)[1])
-    pfl_codes = np.where(np.isnan(cols["pfl_ratio"]), -1, pfl)
+    cols["pfl_region"] = labels.region_names.categorical(labels.region_codes(pfl_human))
+    pfl_codes = _person_codes(cols["pfl_ratio"], pfl)
     cols["person_pfl"] = names.categorical(pfl_codes)
     attribution = {
         "ssm": labels.attribution(ssm_codes, names, _pick(human_idx, ssm), _pick(link_idx, ssm)),
