@@ -159,3 +159,26 @@ def test_cell_is_prepared_once(example_cell, monkeypatch):
     monkeypatch.setattr(scene_package, "load_scene_skeleton", lambda s: pytest.fail("parsed"))
     assess(example_cell, scene)
     assert built == []
+
+
+def test_warm_up_loads_the_signatures_of_the_real_calls(example_cell, monkeypatch):
+    """After warm_up, neither assess nor the monitor needs another signature of a kernel."""
+    from dra_report.assessment import assess, compiled
+    from dra_report.kernels import _all_finite, _packed_frame_kernel
+    from dra_report.monitor import Monitor
+    from dra_report.scene import load_scene
+
+    compiled.warm_up()
+    kernels = (compiled._frames_kernel, _packed_frame_kernel, _all_finite)
+    assert all(len(kernel.signatures) >= 1 for kernel in kernels)
+    before = [list(kernel.signatures) for kernel in kernels]
+    scene = load_scene(EXAMPLE_SCENES / "handover_dangerous")
+    whole = assess(example_cell, scene)
+    monkeypatch.setattr(compiled, "_CHUNK_FRAMES", 128)  # several calls: offsets, not slices
+    assert_tables_match(assess(example_cell, scene).timeline, whole.timeline)
+    monitor = Monitor(example_cell, "azure_kinect_32", persons=("1",))
+    j = example_cell.robot.n_joints
+    kp = np.zeros((32, 3))
+    monitor.update(0.0, np.zeros(j), people={"1": kp})
+    monitor.update(0.1, [0.1] * j, np.zeros(j), people={"1": kp + 0.1})
+    assert [list(kernel.signatures) for kernel in kernels] == before

@@ -18,6 +18,10 @@ on every example scene and on a scene with several persons, every timeline colum
 Threads: :func:`assess` runs this kernel on :data:`dra_report.assessment.pipeline._WORKERS`
 threads, the numpy path's count: at most two, and at most ``NUMBA_NUM_THREADS`` when that is
 set (``NUMBA_NUM_THREADS=1`` makes both paths single-threaded, as a batch worker wants).
+
+Start-up: :func:`warm_up` calls every kernel of this path and of the monitor once on tiny
+inputs, so that a process loads them from numba's on-disk cache (and starts the kernel's
+threads) before its first real frame; a batch worker calls it before its first item.
 """
 
 from __future__ import annotations
@@ -30,14 +34,23 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from dra_report.kernels import INT_COLUMNS, OUT_COLUMNS, FrameKernel, _frame_core, _new_scratch
+from dra_report.kernels import (
+    INT_COLUMNS,
+    OUT_COLUMNS,
+    FrameKernel,
+    _all_finite,
+    _frame_core,
+    _new_scratch,
+    _pack,
+    _packed_frame_kernel,
+)
 
 if TYPE_CHECKING:
     from dra_report.assessment.pipeline import _Frames
     from dra_report.scene import GapInterval, HumanTracks
     from dra_report.skeletons import Skeleton
 
-__all__ = ["FlatTracks", "evaluate"]
+__all__ = ["FlatTracks", "evaluate", "warm_up"]
 
 #: Frames evaluated by one thread between two looks at the work queue.
 _BLOCK_FRAMES = 512
@@ -70,6 +83,8 @@ def _bracket(times: Any, lo: int, hi: int, t: float, max_gap_s: float) -> tuple[
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def _frames_kernel(
+    start: int,
+    stop: int,
     t: Any,
     q: Any,
     qd: Any,
@@ -96,13 +111,15 @@ def _frames_kernel(
     covered: Any,
     head_covered: Any,
 ) -> None:
-    """Frames ``t`` (analysis times) with joint states ``q``/``qd``: every person's values.
+    """Frames ``start:stop`` of ``t`` (analysis times), ``q``/``qd`` (joint states): their values.
 
-    Writes ``out (N, P, len(OUT_COLUMNS))``, ``out_int (N, P, len(INT_COLUMNS))``,
-    ``tcp_speed (N,)``, ``complete (N, P)``, ``covered (T, N)`` (each keypoint track's frames
-    with data) and ``head_covered (P, N)``.
+    Writes rows ``i - start`` of ``out (M, P, len(OUT_COLUMNS))``, ``out_int (M, P,
+    len(INT_COLUMNS))`` and ``complete (M, P)``, and columns ``i`` of ``tcp_speed (N,)``,
+    ``covered (T, N)`` (each keypoint track's frames with data) and ``head_covered (P, N)``.
+    Whole arrays and offsets rather than slices: every argument is C-contiguous, so there is
+    one signature (the one :func:`warm_up` loads).
     """
-    n = t.shape[0]
+    n = stop - start
     n_tracks = track_person.shape[0]
     n_blocks = (n + _BLOCK_FRAMES - 1) // _BLOCK_FRAMES
     for block in prange(n_blocks):
@@ -110,7 +127,8 @@ def _frames_kernel(
         heads = np.empty((max(n_persons, 1), 4))
         known = np.zeros(max(n_persons, 1), dtype=np.int64)
         scratch = _new_scratch(packed_i, n_persons)
-        for i in range(block * _BLOCK_FRAMES, min(n, (block + 1) * _BLOCK_FRAMES)):
+        for row in range(block * _BLOCK_FRAMES, min(n, (block + 1) * _BLOCK_FRAMES)):
+            i = start + row
             ti = t[i]
             kp[:] = np.nan
             known[:] = 0
@@ -157,9 +175,18 @@ def _frames_kernel(
                     for d in range(4):
                         heads[p, d] = heads[p, d] / norm
             for p in range(n_persons):
-                complete[i, p] = known[p] == n_keypoints
+                complete[row, p] = known[p] == n_keypoints
             tcp_speed[i] = _frame_core(
-                q[i], qd[i], kp, heads, has_heads, packed_f, packed_i, scratch, out[i], out_int[i]
+                q[i],
+                qd[i],
+                kp,
+                heads,
+                has_heads,
+                packed_f,
+                packed_i,
+                scratch,
+                out[row],
+                out_int[row],
             )
 
 
@@ -270,9 +297,11 @@ def evaluate(
             stop = min(n, start + step)
             m = stop - start
             _frames_kernel(
-                t_s[start:stop],
-                q[start:stop],
-                qd[start:stop],
+                start,
+                stop,
+                t_s,
+                q,
+                qd,
                 n_p,
                 n_k,
                 float(max_gap_s),
@@ -289,12 +318,12 @@ def evaluate(
                 flat.head_values,
                 kernel.packed_f,
                 kernel.packed_i,
-                out[:m],
-                out_int[:m],
-                frames.tcp_speed[start:stop],
-                complete[:m],
-                covered[:, start:stop],
-                head_covered[:, start:stop],
+                out,
+                out_int,
+                frames.tcp_speed,
+                complete,
+                covered,
+                head_covered,
             )
             _store(frames, slice(start, stop), out[:m], out_int[:m], complete[:m])
     finally:
@@ -354,3 +383,77 @@ def _gaps(
         if flat.has_heads:
             report(p, [None], ~head_covered[p])
     return gaps
+
+
+def warm_up() -> None:
+    """Load the compiled kernels of ``assess`` and of the monitor before the first real frame.
+
+    Numba compiles each kernel once per machine and keeps it in its on-disk cache; a new
+    process still loads it at the kernel's first call (some tenths of a second), and the
+    parallel kernel starts its threads then. A batch worker calls this once before its first
+    item so that no item carries that cost. The inputs are tiny (one frame, one person with
+    two keypoints, a one-joint robot with one capsule) but of the types the real calls pass
+    (C-contiguous float64, int64 and bool arrays), so the signatures loaded are theirs.
+    """
+    n_fp = 22  # the parameters of FrameKernel.fp
+    header = (1, 1, 1, 1, 1, n_fp, 1, 0, -1, 0, 0, 0)  # J, L, C, H, R, F, TCP slot, head ...
+    ints = (
+        np.array([-1]),  # joint parent
+        np.array([0]),  # revolute
+        np.array([1]),  # link slot
+        np.array([0]),  # capsule link
+        np.array([0]),  # limb from
+        np.array([1]),  # limb to
+        np.array([0]),  # limb region
+    )
+    eye = np.eye(3)
+    axis = np.array([0.0, 0.0, 1.0])
+    floats: tuple[np.ndarray, ...] = (
+        *(eye, np.zeros(3), axis),  # joint rotation, translation, axis
+        *(eye, np.zeros(3)),  # root
+        *(eye, np.zeros(3)),  # link frame
+        *(eye, np.zeros(3)),  # TCP
+        *(np.zeros(3), axis, np.array([0.05])),  # capsule ends and radius
+        *(np.array([0.1]), np.array([1.0, 0.0, 0.0])),  # limb radius, quaternion axis
+        *(np.full(n_fp, 0.5), np.ones(1)),  # parameters, PFL speed limits
+    )
+    packed_f, packed_i = _pack(header, ints, floats)
+    q, qd = np.zeros((1, 1)), np.ones((1, 1))
+    values = np.array([0.5, 0.0, 0.0, 0.5, 0.0, 1.0])  # one sample of two keypoints
+    out = np.empty((1, 1, len(OUT_COLUMNS)))
+    out_int = np.empty((1, 1, len(INT_COLUMNS)), dtype=np.int64)
+    _frames_kernel(
+        0,
+        1,
+        np.zeros(1),
+        q,
+        qd,
+        1,
+        2,
+        0.1,
+        np.zeros(1, dtype=np.int64),  # track person
+        np.array([0, 1]),  # track bounds
+        np.zeros(1),  # track times
+        np.array([0, 2]),  # track channel bounds
+        np.array([0, 1]),  # channels
+        np.zeros(1, dtype=np.int64),  # value start
+        values,
+        True,
+        np.array([0, 1]),  # head bounds
+        np.zeros(1),  # head times
+        np.array([[1.0, 0.0, 0.0, 0.0]]),  # head quaternions
+        packed_f,
+        packed_i,
+        out,
+        out_int,
+        np.empty(1),  # TCP speed
+        np.empty((1, 1), dtype=bool),  # complete
+        np.empty((1, 1), dtype=bool),  # covered
+        np.empty((1, 1), dtype=bool),  # head covered
+    )
+    keypoints = values.reshape(1, 2, 3)
+    heads = np.array([[1.0, 0.0, 0.0, 0.0]])
+    _packed_frame_kernel(
+        q[0], qd[0], keypoints, heads, True, packed_f, packed_i, out[0], out_int[0]
+    )
+    _all_finite(q[0])
