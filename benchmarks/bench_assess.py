@@ -23,6 +23,7 @@ Usage::
 
     python benchmarks/bench_assess.py              # all figures
     python benchmarks/bench_assess.py --frames 200000 --skip-memory
+    python benchmarks/bench_assess.py --kernel      # the frame kernel alone, us per frame
 """
 
 from __future__ import annotations
@@ -169,6 +170,57 @@ FIXED_COST_TARGET_S = 0.005
 ISO_BUDGET = 0.25
 
 
+def kernel_us_per_frame(cell, frames: int = 20_000, repeat: int = 7) -> tuple[float, float]:
+    """Microseconds per frame of the frame kernel alone, one thread: median and best of runs.
+
+    The kernel of the compiled path (:func:`dra_report.kernels._frame_core`, one scratch array,
+    frame after frame as a thread of ``assess`` runs it) on the 500 Hz scene's frames with
+    its one person aligned beforehand.
+    """
+    from numba import njit
+
+    from dra_report.kernels import INT_COLUMNS, OUT_COLUMNS, _frame_core, _new_scratch
+    from dra_report.scene import align_humans, load_scene_skeleton
+
+    scene = tiled_scene(frames, robot_rate_hz=500.0)
+    skeleton = load_scene_skeleton(scene)
+    kp = np.ascontiguousarray(align_humans(scene, skeleton).keypoints_m.transpose(1, 0, 2, 3))
+    kernel = _prepared_kernel(cell, skeleton)
+    q = np.ascontiguousarray(scene.robot.q_rad)
+    qd = scene.robot.qd_rad_s
+    qd = np.ascontiguousarray(np.gradient(q, scene.robot.t_s, axis=0) if qd is None else qd)
+
+    @njit
+    def run(q, qd, kp, packed_f, packed_i, out, out_int):
+        heads = np.zeros((kp.shape[1], 4))
+        scratch = _new_scratch(packed_i, kp.shape[1])
+        for i in range(q.shape[0]):
+            _frame_core(q[i], qd[i], kp[i], heads, False, packed_f, packed_i, scratch, out, out_int)
+
+    n_p = kp.shape[1]
+    out = np.empty((n_p, len(OUT_COLUMNS)))
+    out_int = np.empty((n_p, len(INT_COLUMNS)), dtype=np.int64)
+    args = (kernel.packed_f, kernel.packed_i, out, out_int)
+    run(q[:2], qd[:2], kp[:2], *args)
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        run(q, qd, kp, *args)
+        times.append((time.perf_counter() - start) / len(q) * 1e6)
+    return float(np.median(times)), float(min(times))
+
+
+def _prepared_kernel(cell, skeleton):
+    """The frame kernel's constants for ``cell`` and ``skeleton`` as ``assess`` builds them."""
+    from dra_report.assessment.quantities import _HumanBody, _RobotSurface
+    from dra_report.kernels import FrameKernel
+    from dra_report.parameters import derive_parameters
+
+    return FrameKernel(
+        cell.robot, _RobotSurface(cell), _HumanBody.of(skeleton), skeleton, derive_parameters(cell)
+    )
+
+
 def time_iso_stage(cell, scene) -> tuple[float, float]:
     """Seconds of one ``assess`` call, and the seconds of it spent in the ISO/TS 15066 stage.
 
@@ -284,6 +336,9 @@ def main() -> None:
         action="store_true",
         help="only the issue-14 figures (both scene kinds, fixed cost per call)",
     )
+    parser.add_argument(
+        "--kernel", action="store_true", help="only the frame kernel's microseconds per frame"
+    )
     parser.add_argument("--memory-child", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.memory_child:
@@ -293,6 +348,13 @@ def main() -> None:
     from dra_report.cell import load_cell
 
     cell = load_cell(CELL)
+    if args.kernel:
+        median, best = kernel_us_per_frame(cell)
+        print(
+            f"frame kernel alone (one thread, one person, 500 Hz scene): {median:.2f} us per "
+            f"frame (median of 7 runs of 20,000 frames; best {best:.2f} us)"
+        )
+        return
     compiled = not args.numpy
     path = "numpy path" if args.numpy else "compiled path"
     for label, kind in (
