@@ -273,7 +273,16 @@ def _worker_state() -> dict:
         "config": {key: dask.config.get(key) for key in LOCAL_CLUSTER_CONFIG},
         "numba_threads": os.environ.get("NUMBA_NUM_THREADS"),
         "imported": [m for m in WARM_UP_MODULES if m in sys.modules],
+        "kernels_loaded": all(len(k.signatures) > 0 for k in _compiled_kernels()),
     }
+
+
+def _compiled_kernels() -> list:
+    """The dispatchers a batch item calls from Python (the inlined helpers have none)."""
+    from dra_report import kernels
+    from dra_report.assessment import compiled
+
+    return [compiled._frames_kernel, kernels._packed_frame_kernel]
 
 
 def test_local_cluster_polls_less_and_workers_are_warmed_up():
@@ -287,6 +296,7 @@ def test_local_cluster_polls_less_and_workers_are_warmed_up():
     assert scheduler["config"] == LOCAL_CLUSTER_CONFIG
     assert state["numba_threads"] == "1"
     assert state["imported"] == list(WARM_UP_MODULES)
+    assert state["kernels_loaded"] and _compiled_kernels()
 
 
 @pytest.mark.slow

@@ -292,10 +292,14 @@ def _warm_up() -> None:
 
     Each worker process imports once; without this, every worker would pay it again inside
     its first item: the pipeline, the robot model and geometry (pinocchio, coal), the
-    Parquet writer (pyarrow, zstandard) and the item code.
+    Parquet writer (pyarrow, zstandard) and the item code. Then the compiled kernels are
+    loaded from numba's on-disk cache (:func:`dra_report.assessment.compiled.warm_up`).
     """
     for name in WARM_UP_MODULES:
         importlib.import_module(name)
+    from dra_report.assessment.compiled import warm_up
+
+    warm_up()
 
 
 def run_batch(
