@@ -237,22 +237,6 @@ def _frame_core(
                 sc[ws + i] = sc[wp + i] + axis[i] * rate
             sc[vs], sc[vs + 1], sc[vs + 2] = cx, cy, cz
 
-    # Link frames: rotation rot[slot] @ R and origin org[slot] + rot[slot] @ t.
-    for m in range(n_l):
-        rs = s_rot + 9 * pi[i_link_slot + m]
-        os_ = s_org + 3 * pi[i_link_slot + m]
-        lr, lo = f_lrot + 9 * m, s_lrot + 9 * m
-        for i in range(3):
-            for j in range(3):
-                sc[lo + 3 * i + j] = (
-                    sc[rs + 3 * i] * pf[lr + j]
-                    + sc[rs + 3 * i + 1] * pf[lr + 3 + j]
-                    + sc[rs + 3 * i + 2] * pf[lr + 6 + j]
-                )
-        t = f_ltra + 3 * m
-        tr = _rows(sc, rs, pf[t], pf[t + 1], pf[t + 2])
-        for i in range(3):
-            sc[s_lpos + 3 * m + i] = sc[os_ + i] + tr[i]
     ts = tcp_slot
     rs, os_ = s_rot + 9 * ts, s_org + 3 * ts
     tr = _rows(sc, rs, pf[f_tcp_tra], pf[f_tcp_tra + 1], pf[f_tcp_tra + 2])
@@ -265,10 +249,28 @@ def _frame_core(
     tcp_speed = math.sqrt(tvx * tvx + tvy * tvy + tvz * tvz)
 
     # Robot capsules in the base frame and their bounding spheres (half length + radius: no
-    # point of the capsule is farther from the centre).
+    # point of the capsule is farther from the centre); the frames of the links that carry
+    # capsules, each once when a link's capsules are consecutive.
+    last = -1
     for c in range(n_c):
         lk = pi[i_cap_link + c]
         lo = s_lrot + 9 * lk
+        if lk != last:  # the link's frame: rot[slot] @ R, org[slot] + rot[slot] @ t
+            last, m = lk, lk
+            rs = s_rot + 9 * pi[i_link_slot + m]
+            os_ = s_org + 3 * pi[i_link_slot + m]
+            lr = f_lrot + 9 * m
+            for i in range(3):
+                for j in range(3):
+                    sc[lo + 3 * i + j] = (
+                        sc[rs + 3 * i] * pf[lr + j]
+                        + sc[rs + 3 * i + 1] * pf[lr + 3 + j]
+                        + sc[rs + 3 * i + 2] * pf[lr + 6 + j]
+                    )
+            t = f_ltra + 3 * m
+            tr = _rows(sc, rs, pf[t], pf[t + 1], pf[t + 2])
+            for i in range(3):
+                sc[s_lpos + 3 * m + i] = sc[os_ + i] + tr[i]
         ca, cb = f_cap_a + 3 * c, f_cap_b + 3 * c
         a = _rows(sc, lo, pf[ca], pf[ca + 1], pf[ca + 2])
         b = _rows(sc, lo, pf[cb], pf[cb + 1], pf[cb + 2])
