@@ -58,6 +58,18 @@ def _rows(m: Any, at: int, v0: float, v1: float, v2: float) -> tuple[float, floa
 
 
 @njit(cache=True, inline="always")
+def _compose(sc: Any, at: int, left: int, pf: Any, right: int) -> None:
+    """``sc[at:at + 9] = sc[left:left + 9] @ pf[right:right + 9]`` (3x3, row-major)."""
+    for i in range(3):
+        for j in range(3):
+            sc[at + 3 * i + j] = (
+                sc[left + 3 * i] * pf[right + j]
+                + sc[left + 3 * i + 1] * pf[right + 3 + j]
+                + sc[left + 3 * i + 2] * pf[right + 6 + j]
+            )
+
+
+@njit(cache=True, inline="always")
 def _scratch_layout(packed_i: Any) -> tuple[int, ...]:
     """Offsets in the scratch array of :func:`_frame_core`; the last one is where seeds start.
 
@@ -187,13 +199,7 @@ def _frame_core(
         p = pi[i_parent + k] + 1
         slot = k + 1
         rp, rs, jr = s_rot + 9 * p, s_rot + 9 * slot, f_jrot + 9 * k
-        for i in range(3):  # placed = rot[p] @ joint_rotation[k], into rot[s]
-            for j in range(3):
-                sc[rs + 3 * i + j] = (
-                    sc[rp + 3 * i] * pf[jr + j]
-                    + sc[rp + 3 * i + 1] * pf[jr + 3 + j]
-                    + sc[rp + 3 * i + 2] * pf[jr + 6 + j]
-                )
+        _compose(sc, rs, rp, pf, jr)  # placed = rot[p] @ joint_rotation[k], into rot[s]
         t = f_jtra + 3 * k
         o = _rows(sc, rp, pf[t], pf[t + 1], pf[t + 2])
         ja = f_jaxis + 3 * k
@@ -259,14 +265,7 @@ def _frame_core(
             last, m = lk, lk
             rs = s_rot + 9 * pi[i_link_slot + m]
             os_ = s_org + 3 * pi[i_link_slot + m]
-            lr = f_lrot + 9 * m
-            for i in range(3):
-                for j in range(3):
-                    sc[lo + 3 * i + j] = (
-                        sc[rs + 3 * i] * pf[lr + j]
-                        + sc[rs + 3 * i + 1] * pf[lr + 3 + j]
-                        + sc[rs + 3 * i + 2] * pf[lr + 6 + j]
-                    )
+            _compose(sc, lo, rs, pf, f_lrot + 9 * m)
             t = f_ltra + 3 * m
             tr = _rows(sc, rs, pf[t], pf[t + 1], pf[t + 2])
             for i in range(3):
