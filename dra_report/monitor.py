@@ -43,7 +43,7 @@ from dra_report.assessment.persons import (
 from dra_report.assessment.pipeline import _assessment, _Frames, recorded_joint_states
 from dra_report.assessment.quantities import _HumanBody, _person_frames, _RobotSurface
 from dra_report.errors import InputError, Problem
-from dra_report.kernels import INT_COLUMNS, OUT_COLUMNS, _all_finite, _packed_frame_kernel
+from dra_report.kernels import INT_COLUMNS, OUT_COLUMNS, _all_finite, _frame_core, _new_scratch
 
 if TYPE_CHECKING:
     from dra_report.assessment import Assessment
@@ -294,6 +294,9 @@ class Monitor:
         n_p = len(self._persons)
         self._kp = np.full((n_p, *self._kp_shape), np.nan)
         self._head = np.full((n_p, 4), np.nan)
+        # The kernel's scratch, with each person's closest pair of the previous frame as the
+        # seed of the next search (a new person: a new scratch, the seeds start again).
+        self._scratch: np.ndarray | None = None
 
     def _resize(self, n_p: int, cap: int) -> None:
         """Room for ``n_p`` persons and ``cap`` frames; a new person is absent before."""
@@ -401,7 +404,10 @@ class Monitor:
                 heads[index[person]] = value
         kernel = self._kernel
         if kernel is not None:  # FrameKernel.__call__ without its Python frame
-            self._raw_tcp[i] = _packed_frame_kernel(
+            scratch = self._scratch
+            if scratch is None:
+                scratch = self._scratch = _new_scratch(kernel.packed_i, n_p)
+            self._raw_tcp[i] = _frame_core(
                 q,
                 qd,
                 kp,
@@ -409,6 +415,7 @@ class Monitor:
                 heads is not None,
                 kernel.packed_f,
                 kernel.packed_i,
+                scratch,
                 self._raw_f[i],
                 self._raw_i[i],
             )

@@ -456,4 +456,8 @@ def warm_up() -> None:
     _packed_frame_kernel(
         q[0], qd[0], keypoints, heads, True, packed_f, packed_i, out[0], out_int[0]
     )
+    scratch = _new_scratch(packed_i, 1)  # the monitor's own call: a scratch kept between frames
+    _frame_core(
+        q[0], qd[0], keypoints, heads, True, packed_f, packed_i, scratch, out[0], out_int[0]
+    )
     _all_finite(q[0])
