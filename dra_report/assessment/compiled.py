@@ -222,7 +222,12 @@ class FlatTracks:
         sizes = [track.values.size for _, track in flat]
 
         def cat(parts: list[np.ndarray], dtype: Any) -> np.ndarray:
-            return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype)
+            """The parts end to end: one copy at most (none for one contiguous part)."""
+            if not parts:
+                return np.zeros(0, dtype)
+            if len(parts) == 1:
+                return np.ascontiguousarray(parts[0], dtype=dtype)
+            return np.concatenate(parts).astype(dtype, copy=False)
 
         head_parts = [own[0] if own else None for own in (tracks.head or ())]
         head_counts = [0 if h is None else len(h.t_s) for h in head_parts]
