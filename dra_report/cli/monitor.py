@@ -170,7 +170,10 @@ def register(subparsers: Any) -> None:
     p = subparsers.add_parser(
         "monitor",
         help="play a recording through the online monitor with a live view",
-        description=__doc__.splitlines()[0] if __doc__ else None,
+        description="Play a recorded scene through the online monitor (dra_report.Monitor) at "
+        "real time or X times faster, with a live view of the indicators, the distance, the "
+        "closest body part and link, the SSM margin and the exceedances as they open and "
+        "close. Ctrl-C ends it and prints the summary.",
     )
     p.add_argument("cell", type=Path, help="cell file (cell.yaml)")
     p.add_argument("scene", type=Path, help="scene folder")
