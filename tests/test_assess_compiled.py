@@ -188,3 +188,38 @@ def test_warm_up_loads_the_signatures_of_the_real_calls(example_cell, monkeypatc
     monitor.update(0.0, np.zeros(j), people={"1": kp})
     monitor.update(0.1, [0.1] * j, np.zeros(j), people={"1": kp + 0.1})
     assert [list(kernel.signatures) for kernel in kernels] == before
+
+
+def test_running_bracket_equals_the_binary_search():
+    """The kernel's running index gives ``_bracket``'s (left, right, weight) at every frame.
+
+    Track times with gaps longer than the tolerance, repeated samples and frames on samples;
+    frame times increasing with gaps, repeats, jumps back (a new block) and NaN.
+    """
+    from dra_report.assessment.compiled import _advance, _bracket, _bracket_at
+
+    rng = np.random.default_rng(14)
+    max_gap_s = 0.05
+    for trial in range(40):
+        steps = rng.choice([0.0, 0.01, 0.033, 0.2], size=int(rng.integers(1, 60)))
+        samples = 5.0 + np.cumsum(steps)
+        pad = np.full(3, -7.0)  # samples of other tracks around [lo, hi)
+        times = np.concatenate((pad, samples, pad + 20.0))
+        lo, hi = len(pad), len(pad) + len(samples)
+        frames = np.concatenate(
+            (
+                np.sort(rng.uniform(4.5, samples[-1] + 0.5, size=80)),
+                samples[rng.integers(0, len(samples), size=10)],  # on samples, out of order
+                [samples[-1] + 1.0, np.nan, 4.0, 4.0, samples[0], samples[-1]],
+            )
+        )
+        if trial % 2:
+            frames = np.sort(frames)
+        right, previous = 0, np.nan
+        for t in frames:
+            right = _advance(times, lo, hi, right, t, previous)
+            assert right == np.searchsorted(samples, t, side="right"), (trial, t)
+            assert _bracket_at(times, lo, hi, right, t, max_gap_s) == _bracket(
+                times, lo, hi, t, max_gap_s
+            )
+            previous = t

@@ -64,8 +64,32 @@ def _bracket(times: Any, lo: int, hi: int, t: float, max_gap_s: float) -> tuple[
 
     The rule and the arithmetic of ``dra_report.scene.align._bracket``.
     """
-    m = hi - lo
     right = int(np.searchsorted(times[lo:hi], t, side="right"))
+    return _bracket_at(times, lo, hi, right, t, max_gap_s)
+
+
+@njit(cache=True, inline="always")
+def _advance(times: Any, lo: int, hi: int, right: int, t: float, previous_t: float) -> int:
+    """``np.searchsorted(times[lo:hi], t, side="right")`` knowing ``right`` is it at ``previous_t``.
+
+    The samples ``times[lo:hi]`` are sorted: when ``t >= previous_t`` the count of samples at
+    or before ``t`` is ``right`` plus the next ones up to ``t``, counted one by one (frames a
+    few samples apart: O(1) per frame); otherwise (``t`` earlier, or either time NaN) a binary
+    search.
+    """
+    if t >= previous_t:
+        while lo + right < hi and times[lo + right] <= t:
+            right += 1
+        return right
+    return int(np.searchsorted(times[lo:hi], t, side="right"))
+
+
+@njit(cache=True, inline="always")
+def _bracket_at(
+    times: Any, lo: int, hi: int, right: int, t: float, max_gap_s: float
+) -> tuple[int, int, float]:
+    """:func:`_bracket` given ``right = np.searchsorted(times[lo:hi], t, side="right")``."""
+    m = hi - lo
     left = right - 1
     lc = min(max(left, 0), m - 1)
     rc = min(max(right, 0), m - 1)
@@ -123,24 +147,42 @@ def _frames_kernel(
     n_tracks = track_person.shape[0]
     n_blocks = (n + _BLOCK_FRAMES - 1) // _BLOCK_FRAMES
     for block in prange(n_blocks):
-        kp = np.empty((n_persons, n_keypoints, 3))
-        heads = np.empty((max(n_persons, 1), 4))
+        kp = np.full((n_persons, n_keypoints, 3), np.nan)
+        heads = np.full((max(n_persons, 1), 4), np.nan)
         known = np.zeros(max(n_persons, 1), dtype=np.int64)
         scratch = _new_scratch(packed_i, n_persons)
+        # Each track's searchsorted count at the previous frame, advanced frame by frame.
+        cursor = np.zeros(n_tracks, dtype=np.int64)
+        head_cursor = np.zeros(max(n_persons, 1), dtype=np.int64)
+        previous_t = np.nan  # the first frame of the block searches
+        # A person's tracks hold disjoint keypoints (align_humans' grouping): a track without
+        # data then blanks only its own keypoints. Should two share one, every frame starts
+        # from all NaN, as the later track's values overwrite the earlier's.
+        owners = np.zeros((n_persons, n_keypoints), dtype=np.int64)
+        for j in range(n_tracks):
+            for m in range(track_channel_bounds[j], track_channel_bounds[j + 1]):
+                owners[track_person[j], track_channels[m]] += 1
+        shared = (owners > 1).any()
         for row in range(block * _BLOCK_FRAMES, min(n, (block + 1) * _BLOCK_FRAMES)):
             i = start + row
             ti = t[i]
-            kp[:] = np.nan
+            if shared:
+                kp[:] = np.nan
             known[:] = 0
             for j in range(n_tracks):
                 p = track_person[j]
-                lc, rc, w = _bracket(
-                    track_times, track_bounds[j], track_bounds[j + 1], ti, max_gap_s
-                )
+                lo, hi = track_bounds[j], track_bounds[j + 1]
+                right = _advance(track_times, lo, hi, cursor[j], ti, previous_t)
+                cursor[j] = right
+                lc, rc, w = _bracket_at(track_times, lo, hi, right, ti, max_gap_s)
                 covered[j, i] = lc >= 0
-                if lc < 0:
-                    continue
                 c0, c1 = track_channel_bounds[j], track_channel_bounds[j + 1]
+                if lc < 0:
+                    if not shared:
+                        for m in range(c0, c1):
+                            k = track_channels[m]
+                            kp[p, k, 0] = kp[p, k, 1] = kp[p, k, 2] = np.nan
+                    continue
                 g = c1 - c0
                 base = track_value_start[j]
                 for m in range(g):
@@ -153,13 +195,15 @@ def _frames_kernel(
                 known[p] += g
             if has_heads:
                 for p in range(n_persons):
-                    heads[p, :] = np.nan
                     head_covered[p, i] = False
                     lo, hi = head_bounds[p], head_bounds[p + 1]
                     if hi == lo:
-                        continue
-                    lc, rc, w = _bracket(head_times, lo, hi, ti, max_gap_s)
+                        continue  # heads[p] stays NaN
+                    right = _advance(head_times, lo, hi, head_cursor[p], ti, previous_t)
+                    head_cursor[p] = right
+                    lc, rc, w = _bracket_at(head_times, lo, hi, right, ti, max_gap_s)
                     if lc < 0:
+                        heads[p, :] = np.nan
                         continue
                     head_covered[p, i] = True
                     v0 = head_values[lc]
@@ -188,6 +232,7 @@ def _frames_kernel(
                 out[row],
                 out_int[row],
             )
+            previous_t = ti
 
 
 @dataclass(frozen=True, eq=False)
