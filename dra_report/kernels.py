@@ -45,9 +45,6 @@ INT_COLUMNS = ("human_index", "link_index", "quality", "gated", *ISO_FLAGS)
 _PACKED_HEADER = 12
 #: Consecutive robot capsules per group: a group's bounding sphere prunes them for a limb at once.
 _CAPSULE_GROUP = 3
-#: Frames a carried lower bound lives at most: then every bound and movement sum starts again
-#: (the sums' rounding stays far below the pruning's 1e-9 room).
-_CARRY_FRAMES = 256
 
 
 @njit(cache=True, inline="always")
@@ -79,10 +76,8 @@ def _scratch_layout(packed_i: Any) -> tuple[int, ...]:
     Slots ``0..J`` of rotation (9 each), origin, angular and linear velocity (3 each); per
     link frame its rotation and origin; per robot capsule its first end and axis vector (3
     each), its bounding-sphere centre and radius; the same spheres around each group of
-    :data:`_CAPSULE_GROUP` consecutive capsules; the previous frame's capsule ends (6 per
-    capsule), each group's summed movement, the frames since the carried bounds started;
-    then two seeds per person (the previous frame's closest limb and capsule, -1 for none),
-    then per person :func:`_carry_size` values (see :func:`_frame_core`).
+    :data:`_CAPSULE_GROUP` consecutive capsules; then two seeds per person (the previous
+    frame's closest limb and capsule, -1 for none).
     """
     n_j, n_l, n_c = packed_i[0], packed_i[1], packed_i[2]
     n_g = (n_c + _CAPSULE_GROUP - 1) // _CAPSULE_GROUP
@@ -98,58 +93,20 @@ def _scratch_layout(packed_i: Any) -> tuple[int, ...]:
     s_rr = s_rc + 3 * n_c
     s_gc = s_rr + n_c
     s_gr = s_gc + 3 * n_g
-    s_prev = s_gr + n_g
-    s_gm = s_prev + 6 * n_c
-    s_count = s_gm + n_g
-    s_seed = s_count + 1
-    return (
-        s_rot,
-        s_org,
-        s_omega,
-        s_lin,
-        s_lrot,
-        s_lpos,
-        s_ra,
-        s_rd,
-        s_rc,
-        s_rr,
-        s_gc,
-        s_gr,
-        s_prev,
-        s_gm,
-        s_count,
-        s_seed,
-    )
-
-
-@njit(cache=True, inline="always")
-def _carry_size(packed_i: Any) -> int:
-    """Scratch values per person after the seeds: limb ends, summed movements, bounds."""
-    n_c, n_h = packed_i[2], packed_i[3]
-    n_g = (n_c + _CAPSULE_GROUP - 1) // _CAPSULE_GROUP
-    return 7 * n_h + n_h * n_g
+    s_seed = s_gr + n_g
+    return s_rot, s_org, s_omega, s_lin, s_lrot, s_lpos, s_ra, s_rd, s_rc, s_rr, s_gc, s_gr, s_seed
 
 
 @njit(cache=True)
 def _new_scratch(packed_i: Any, n_persons: int) -> Any:
     """Scratch of :func:`_frame_core` with room for ``n_persons`` seeds, none set yet.
 
-    One per thread: the core writes into it. Persons beyond ``n_persons`` get no seed and no
-    carried bounds (the same numbers, a little slower).
+    One per thread: the core writes into it. Persons beyond ``n_persons`` get no seed (the
+    same numbers, a little slower).
     """
-    layout = _scratch_layout(packed_i)
-    s_prev, s_gm, s_seed = layout[12], layout[13], layout[15]
-    n_h = packed_i[3]
-    carry = _carry_size(packed_i)
-    scratch = np.empty(s_seed + (2 + carry) * n_persons)
-    scratch[s_prev:s_gm] = np.nan  # no previous frame: the first one sets no movement
-    scratch[s_gm:s_seed] = 0.0  # the groups' summed movements and the frame count
-    scratch[s_seed : s_seed + 2 * n_persons] = -1.0
-    for p in range(n_persons):
-        base = s_seed + 2 * n_persons + carry * p
-        scratch[base : base + 6 * n_h] = np.nan
-        scratch[base + 6 * n_h : base + 7 * n_h] = 0.0
-        scratch[base + 7 * n_h : base + carry] = -np.inf
+    s_seed = _scratch_layout(packed_i)[-1]
+    scratch = np.empty(s_seed + 2 * n_persons)
+    scratch[s_seed:] = -1.0
     return scratch
 
 
@@ -190,10 +147,8 @@ def _frame_core(
 
     The closest pair starts from the previous frame's closest pair of the person (its seed in
     ``scratch``), so that the bounding spheres of groups of capsules and of capsules prune
-    nearly every other pair at once; a lower bound of each (limb, group of capsules) gap
-    carried from earlier frames, less how far their ends moved since, prunes most of the
-    rest. The pairs are then visited in order and a tie goes to the later pair, so neither
-    the seed nor the pruning changes a number.
+    nearly every other pair at once; the pairs are then visited in order and a tie goes to
+    the later pair, so neither the seed nor the pruning changes a number.
 
     The float parameters (``fp`` in the packed constants): d_min, d_reach, alpha, v_min, v_max,
     beta, c_deg, saturation_deg, w_d, w_v, w_p, gate (1 paper), velocity point (1 tcp), phh
@@ -229,10 +184,8 @@ def _frame_core(
     f_pfl = f_fp + n_fp
     layout = _scratch_layout(pi)
     s_rot, s_org, s_omega, s_lin, s_lrot, s_lpos, s_ra, s_rd = layout[:8]
-    s_rc, s_rr, s_gc, s_gr, s_prev, s_gm, s_count, s_seed = layout[8:]
-    n_carry = _carry_size(pi)
-    n_seeds = (sc.shape[0] - s_seed) // (2 + n_carry)
-    s_carry = s_seed + 2 * n_seeds
+    s_rc, s_rr, s_gc, s_gr, s_seed = layout[8:]
+    n_seeds = (sc.shape[0] - s_seed) // 2
 
     # Forward kinematics and velocities of the joint frames (robot.py's recursion), slot 0 the
     # base: rotation, origin, angular and linear velocity per slot.
@@ -344,51 +297,6 @@ def _frame_core(
             reach = max(reach, math.sqrt(ex * ex + ey * ey + ez * ez) + sc[s_rr + c])
         sc[s_gr + g] = reach
 
-    # Carried lower bounds (persons with a seed). Per person, limb and group of capsules: a
-    # lower bound of the gap between the limb and the group's capsules found at an earlier
-    # frame (an exact gap or a bounding-sphere bound), stored plus the limb's and the group's
-    # summed movements then. A segment's points move at most as far as its farther end, so
-    # the bound minus the movements summed since still bounds the gap from below. Each frame
-    # adds the farther end's displacement to each limb's and group's sum; a NaN displacement
-    # (no previous frame, a missing keypoint) voids the bounds it touches. Every
-    # _CARRY_FRAMES frames all bounds are voided and the sums start from zero.
-    if n_seeds > 0:
-        if sc[s_count] >= _CARRY_FRAMES:
-            sc[s_count] = 0.0
-            for g in range(n_g):
-                sc[s_gm + g] = 0.0
-            for p in range(n_seeds):
-                base = s_carry + n_carry * p
-                for i in range(n_h):
-                    sc[base + 6 * n_h + i] = 0.0
-                for i in range(n_h * n_g):
-                    sc[base + 7 * n_h + i] = -math.inf
-        sc[s_count] += 1.0
-        for g in range(n_g):
-            moved, void = 0.0, False
-            for c in range(g * _CAPSULE_GROUP, min(n_c, (g + 1) * _CAPSULE_GROUP)):
-                ra, rd, pv = s_ra + 3 * c, s_rd + 3 * c, s_prev + 6 * c
-                da = 0.0
-                db = 0.0
-                for i in range(3):
-                    a_i = sc[ra + i]
-                    b_i = a_i + sc[rd + i]
-                    da += (a_i - sc[pv + i]) ** 2
-                    db += (b_i - sc[pv + 3 + i]) ** 2
-                    sc[pv + i], sc[pv + 3 + i] = a_i, b_i
-                step = math.sqrt(max(da, db))
-                if math.isnan(step) or math.isnan(da) or math.isnan(db):
-                    void = True
-                elif step > moved:
-                    moved = step
-            if void:
-                for p in range(n_seeds):
-                    b0 = s_carry + n_carry * p + 7 * n_h
-                    for h in range(n_h):
-                        sc[b0 + h * n_g + g] = -math.inf
-            else:
-                sc[s_gm + g] += moved
-
     d_min, d_reach, alpha = pf[f_fp], pf[f_fp + 1], pf[f_fp + 2]
     v_min, v_max, beta = pf[f_fp + 3], pf[f_fp + 4], pf[f_fp + 5]
     c_deg, sat_deg = pf[f_fp + 6], pf[f_fp + 7]
@@ -417,25 +325,6 @@ def _frame_core(
         # order and a tie goes to the later pair, as in assess; the person's closest pair of
         # the previous frame (its seed) is evaluated first, which changes no result.
         best, bh, bc, bs, bt, baxis = math.inf, -1, -1, 0.0, 0.0, 0.0
-        carry = p < n_seeds
-        s_hp = s_carry + n_carry * p  # limb ends of the previous frame (6 per limb)
-        s_hm = s_hp + 6 * n_h  # each limb's summed movement
-        s_b = s_hm + n_h  # the bounds, (limb, group)
-        if carry:
-            for h in range(n_h):
-                f, t = pi[i_from + h], pi[i_to + h]
-                hp = s_hp + 6 * h
-                df = 0.0
-                dt = 0.0
-                for i in range(3):
-                    df += (kp[f, i] - sc[hp + i]) ** 2
-                    dt += (kp[t, i] - sc[hp + 3 + i]) ** 2
-                    sc[hp + i], sc[hp + 3 + i] = kp[f, i], kp[t, i]
-                if math.isnan(df) or math.isnan(dt):
-                    for g in range(n_g):
-                        sc[s_b + h * n_g + g] = -math.inf
-                else:
-                    sc[s_hm + h] += math.sqrt(max(df, dt))
         if p < n_seeds and detected:
             h, c = int(sc[s_seed + 2 * p]), int(sc[s_seed + 2 * p + 1])
             if 0 <= h < n_h and 0 <= c < n_c:
@@ -451,37 +340,23 @@ def _frame_core(
             cx, cy, cz = hx + 0.5 * e0, hy + 0.5 * e1, hz + 0.5 * e2
             h_radius = pf[f_hum_r + h]
             h_reach = 0.5 * math.sqrt(e0**2 + e1**2 + e2**2) + h_radius
-            moved_h = sc[s_hm + h] if carry else 0.0
             for g in range(n_g):
-                at = s_b + h * n_g + g
-                moved = moved_h + sc[s_gm + g]
-                if carry and sc[at] - moved > best + 1e-9:
-                    continue  # the carried bound: no capsule of the group is as close
                 gc = s_gc + 3 * g
                 ex, ey, ez = cx - sc[gc], cy - sc[gc + 1], cz - sc[gc + 2]
-                e2 = ex * ex + ey * ey + ez * ez
                 room = best + 1e-9 + h_reach + sc[s_gr + g]
-                if room < 0 or e2 > room * room:
-                    if carry:
-                        sc[at] = math.sqrt(e2) - h_reach - sc[s_gr + g] + moved
+                if room < 0 or ex * ex + ey * ey + ez * ez > room * room:
                     continue
-                low = math.inf
                 for c in range(g * _CAPSULE_GROUP, min(n_c, (g + 1) * _CAPSULE_GROUP)):
                     rc = s_rc + 3 * c
                     ex, ey, ez = cx - sc[rc], cy - sc[rc + 1], cz - sc[rc + 2]
-                    e2 = ex * ex + ey * ey + ez * ez
                     room = best + 1e-9 + h_reach + sc[s_rr + c]
-                    if room < 0 or e2 > room * room:
-                        low = min(low, math.sqrt(e2) - h_reach - sc[s_rr + c])
+                    if room < 0 or ex * ex + ey * ey + ez * ez > room * room:
                         continue
                     dist2, s, tt = _pair_axis2(kp, f, t, sc, s_ra, s_rd, c)
                     axis_m = math.sqrt(dist2)
                     gap = axis_m - h_radius - pf[f_cap_r + c]
-                    low = min(low, gap) if not math.isnan(gap) else -math.inf
                     if gap <= best:  # a tie goes to the later pair, as in assess
                         best, bh, bc, bs, bt, baxis = gap, h, c, s, tt, axis_m
-                if carry:
-                    sc[at] = low + moved if not math.isnan(low) else -math.inf
         if p < n_seeds:
             sc[s_seed + 2 * p], sc[s_seed + 2 * p + 1] = bh, bc
         if bh < 0:

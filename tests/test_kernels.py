@@ -14,7 +14,6 @@ from dra_report.kernels import (
     _frame_kernel,
     _new_scratch,
     _packed_frame_kernel,
-    _scratch_layout,
 )
 
 
@@ -149,8 +148,8 @@ def test_seeds_change_no_number(kernel):
         np.testing.assert_array_equal(got[0], expected[0])
         np.testing.assert_array_equal(got[1], expected[1])
         # A seed from an unrelated frame (or out of range) still gives the same numbers.
-        s_seed = _scratch_layout.py_func(kernel.packed_i)[-1]
-        stale[s_seed : s_seed + 2 * n_p] = rng.integers(-3, 40, 2 * n_p)
+        s_seed = len(stale) - 2 * n_p
+        stale[s_seed:] = rng.integers(-3, 40, 2 * n_p)
         assert _frame_core(q, qd, kp, heads, False, *packed(kernel), stale, *got) == speed
         np.testing.assert_array_equal(got[0], expected[0])
         np.testing.assert_array_equal(got[1], expected[1])
@@ -195,59 +194,3 @@ def _scratch_ra(kernel):
     from dra_report.kernels import _scratch_layout
 
     return _scratch_layout.py_func(kernel.packed_i)[6]
-
-
-def test_carried_bounds_keep_the_exhaustive_closest_pair(kernel):
-    """Over a long random walk the carried bounds change no number and keep the closest pair.
-
-    Steps of every size (the bounds decay by the movement), a keypoint now and then missing
-    (its limbs' bounds are voided), more frames than a bound lives (the restart); each frame
-    equals the kernel without carried bounds (nor seeds), and the gap is the exhaustive
-    minimum over every (limb, capsule) pair with a tie to the later pair.
-    """
-    from dra_report.kernels import _carry_size
-    from dra_report.retiming.kernel import _segment
-
-    rng = np.random.default_rng(23)
-    n_p, k, j = 2, 32, len(kernel.joint_parent)
-    n_c, n_h = len(kernel.cap_link), len(kernel.hum_from)
-    carried = _new_scratch(kernel.packed_i, n_p)
-    s_ra = _scratch_ra(kernel)
-    s_seed = _scratch_layout.py_func(kernel.packed_i)[-1]
-    bounds = s_seed + 2 * n_p + 7 * n_h  # person 0's bounds
-    end = s_seed + 2 * n_p + _carry_size.py_func(kernel.packed_i)
-    q0, kp0 = rng.uniform(-2, 2, j), rng.uniform(-1.2, 1.2, (n_p, k, 3))
-    carried_frames = 0
-    for i in range(600):
-        scale = rng.choice([0.0, 1e-4, 3e-3, 0.03, 0.2])
-        q0 = q0 + rng.normal(0, scale, j)
-        kp0 = kp0 + rng.normal(0, scale, kp0.shape)
-        kp = kp0.copy()
-        if i % 37 == 5:
-            kp[0, rng.integers(0, k)] = np.nan
-        qd, heads = rng.uniform(-1, 1, j), np.zeros((n_p, 4))
-        expected = np.empty((n_p, len(OUT_COLUMNS))), np.empty((n_p, len(INT_COLUMNS)), np.int64)
-        got = np.empty_like(expected[0]), np.empty_like(expected[1])
-        speed = _packed_frame_kernel(q0, qd, kp, heads, False, *packed(kernel), *expected)
-        assert _frame_core(q0, qd, kp, heads, False, *packed(kernel), carried, *got) == speed
-        np.testing.assert_array_equal(got[0], expected[0])
-        np.testing.assert_array_equal(got[1], expected[1])
-        carried_frames += np.isfinite(carried[bounds:end]).any()
-        ra = carried[s_ra : s_ra + 3 * n_c].reshape(n_c, 3)
-        rd = carried[s_ra + 3 * n_c : s_ra + 6 * n_c].reshape(n_c, 3)
-        for p in range(n_p):
-            gaps = np.full((n_h, n_c), np.nan)
-            for h, (f, t) in enumerate(zip(kernel.hum_from, kernel.hum_to, strict=True)):
-                for c in range(n_c):
-                    r = tuple(kp[p, f] - ra[c])
-                    d2, _, _ = _segment(r, tuple(kp[p, t] - kp[p, f]), tuple(rd[c]))
-                    gaps[h, c] = np.sqrt(d2) - kernel.hum_radius[h] - kernel.cap_radius[c]
-            if np.isnan(gaps).all():
-                assert got[1][p, INT_COLUMNS.index("human_index")] == -1
-                continue
-            low = np.nanmin(gaps)
-            h, c = np.argwhere(gaps == low)[-1]
-            assert got[0][p, OUT_COLUMNS.index("distance_m")] == max(low, 0.0)
-            assert got[1][p, INT_COLUMNS.index("human_index")] == h
-            assert got[1][p, INT_COLUMNS.index("link_index")] == kernel.cap_link[c]
-    assert carried_frames > 300  # bounds were carried most of the time
