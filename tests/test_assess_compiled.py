@@ -161,6 +161,30 @@ def test_cell_is_prepared_once(example_cell, monkeypatch):
     assert built == []
 
 
+def test_cell_cache_stays_bounded_with_new_parameters_each_call(example_cell):
+    """A caller deriving the parameters anew on every call keeps a bounded cache per cell."""
+    from dra_report.assessment import assess, pipeline
+    from dra_report.parameters import derive_parameters
+    from dra_report.scene import load_scene
+
+    scene = load_scene(EXAMPLE_SCENES / "handover_dangerous")
+    short = dataclasses.replace(
+        scene,
+        robot=dataclasses.replace(
+            scene.robot,
+            t_s=scene.robot.t_s[:50],
+            q_rad=scene.robot.q_rad[:50],
+            qd_rad_s=None if scene.robot.qd_rad_s is None else scene.robot.qd_rad_s[:50],
+        ),
+    )
+    reference = assess(example_cell, short).timeline
+    for _ in range(pipeline._PER_CELL_ENTRIES + 4):
+        timeline = assess(example_cell, short, parameters=derive_parameters(example_cell)).timeline
+        assert_tables_match(timeline, reference)
+    cache = pipeline._cell_cache(example_cell)
+    assert len(cache.kernels) == pipeline._PER_CELL_ENTRIES
+
+
 def test_warm_up_loads_the_signatures_of_the_real_calls(example_cell, monkeypatch):
     """After warm_up, neither assess nor the monitor needs another signature of a kernel."""
     from dra_report.assessment import assess, compiled

@@ -101,7 +101,7 @@ class _CellCache:
         hit = self.bodies.get(id(skeleton))
         if hit is None or hit[0] is not skeleton:
             hit = (skeleton, _HumanBody.of(skeleton))
-            self.bodies[id(skeleton)] = hit
+            _keep(self.bodies, id(skeleton), hit)
         return hit[1]
 
     def kernel(self, cell: Cell, skeleton: Skeleton, params: Parameters) -> Any:
@@ -113,8 +113,21 @@ class _CellCache:
         if hit is None or hit[0] is not skeleton or hit[1] is not params:
             kernel = FrameKernel(cell.robot, self.surface, self.body(skeleton), skeleton, params)
             hit = (skeleton, params, kernel)
-            self.kernels[key] = hit
+            _keep(self.kernels, key, hit)
         return hit[2]
+
+
+#: Entries kept per cell of each kind (skeletons, parameter sets): a caller passing new
+#: parameters on every call must not grow the cache without bound.
+_PER_CELL_ENTRIES = 8
+
+
+def _keep(entries: dict[Any, Any], key: Any, value: Any) -> None:
+    """Store ``value``, dropping the oldest entries beyond :data:`_PER_CELL_ENTRIES`."""
+    entries.pop(key, None)
+    entries[key] = value
+    while len(entries) > _PER_CELL_ENTRIES:
+        del entries[next(iter(entries))]
 
 
 _CELL_CACHES: dict[int, tuple[weakref.ref[Cell], _CellCache]] = {}
