@@ -1,4 +1,4 @@
-"""The monitor's compiled single-frame path (capsule mode): one call per frame.
+"""The compiled frame kernel (capsule mode): one frame, every person, one call.
 
 :func:`dra_report.assessment.quantities._person_frames` evaluates a chunk of frames with numpy;
 for one frame its hundred-odd array calls cost far more than the arithmetic. :class:`FrameKernel`
@@ -12,9 +12,12 @@ deviation, the indicators (docs/method.md sections 1 and 2) and the ISO/TS 15066
 the monitor's timeline with ``assess``'s) to 1e-9.
 
 :func:`_frame_core` is that computation; it allocates nothing (the caller passes a scratch
-array, one per thread) and costs a few microseconds per frame and person. The monitor calls
-it through :func:`_packed_frame_kernel`, the batch path of ``assess``
-(:mod:`dra_report.assessment.compiled`) directly, frame after frame with one scratch array.
+array, one per thread, that also holds each person's previous closest pair as the seed of the
+next search) and costs a few microseconds per frame and person. The monitor
+(:class:`dra_report.monitor.Monitor`) calls it once per update with a scratch kept between
+frames; the batch path of ``assess`` (:mod:`dra_report.assessment.compiled`) calls it frame
+after frame inside a ``prange`` block, one scratch per block; :func:`_packed_frame_kernel`
+(:meth:`FrameKernel.__call__`) is the one-off call with a scratch of its own.
 """
 
 from __future__ import annotations
