@@ -289,10 +289,18 @@ def not_utf8_problem(path: Path, *, line_word: str = "line") -> Problem:
     return Problem("", "not UTF-8 text; save the file as UTF-8")
 
 
-def read_yaml_mapping(path: Path, error: type[InputError] = InputError) -> dict[str, Any]:
+def read_yaml_mapping(
+    path: Path, error: type[InputError] = InputError, *, expected: str = ""
+) -> dict[str, Any]:
     """Read a YAML file that must hold a mapping, with :func:`load_yaml` (safe loading only).
 
     A byte-order mark is accepted (spreadsheet programs and some editors write one).
+
+    Args:
+        path: the file.
+        error: the :class:`InputError` subclass raised.
+        expected: the keys the mapping should hold, said when the file holds something else
+            (``translation, quaternion or matrix``); empty for no hint.
 
     Raises:
         InputError: (of class ``error``) missing file, not UTF-8, YAML syntax error, a key
@@ -307,5 +315,7 @@ def read_yaml_mapping(path: Path, error: type[InputError] = InputError) -> dict[
     except UnicodeDecodeError:
         raise error(path, [not_utf8_problem(path)]) from None
     if not isinstance(data, dict):
-        raise error(path, [Problem("", f"must be a YAML mapping, got {type(data).__name__}")])
+        keys = f" ({expected})" if expected else ""
+        found = type(data).__name__
+        raise error(path, [Problem("", f"must be a YAML mapping{keys}, got {found}")])
     return data

@@ -138,8 +138,24 @@ def test_transform_file_is_read_as_the_other_yaml_files(tmp_path):
     with pytest.raises(InputError, match="file not found"):
         load_transform(path)
     path.write_text("- 0.8\n- 0.0\n")
-    with pytest.raises(InputError, match="must be a YAML mapping, got list"):
+    with pytest.raises(InputError, match=r"must be a YAML mapping .*, got list"):
         load_transform(path)
+
+
+def test_transform_file_that_is_not_a_mapping_names_the_keys(tmp_path):
+    """The transform file's error says which keys it should hold (the generic one does not)."""
+    from dra_report.importers.transform import load_transform
+
+    path = tmp_path / "t.yaml"
+    path.write_text("- 0.8\n- 0.0\n")
+    with pytest.raises(InputError) as caught:
+        load_transform(path)
+    assert caught.value.problems[0].message == (
+        "must be a YAML mapping (translation and quaternion, or matrix), got list"
+    )
+    with pytest.raises(InputError) as caught:
+        read_yaml_mapping(path)
+    assert caught.value.problems[0].message == "must be a YAML mapping, got list"
 
 
 def test_catalog_duplicate_key_and_non_finite_value(tmp_path):

@@ -83,7 +83,7 @@ def load_transform(path: str | Path) -> RigidTransform:
             a matrix that is not a rigid transform, or a translation in millimetres.
     """
     path = Path(path)
-    raw = read_yaml_mapping(path)
+    raw = read_yaml_mapping(path, expected="translation and quaternion, or matrix")
     try:
         data = _TransformFile.model_validate(raw)
     except ValidationError as exc:
