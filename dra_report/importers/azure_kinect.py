@@ -33,18 +33,9 @@ import numpy as np
 import pandas as pd
 
 from dra_report.errors import InputError, Problem
+from dra_report.importers import result
 from dra_report.importers.checks import check_metres, check_millimetres
 from dra_report.importers.registry import PEOPLE, Importer, ImportRequest
-from dra_report.importers.result import (
-    CLOCK_AZURE_KINECT,
-    Dropped,
-    ImportReport,
-    ImportResult,
-    StreamSummary,
-    TopicSummary,
-    median_rate_hz,
-    resolve_time_origin,
-)
 from dra_report.importers.transform import RigidTransform
 from dra_report.skeletons import load_skeleton
 
@@ -107,7 +98,7 @@ def read_azure_kinect(
     base_frame: str = "base",
     time_origin: str | float = "first",
     head_orientation: bool = False,
-) -> ImportResult:
+) -> result.ImportResult:
     """Read an Azure Kinect Body Tracking offline JSON file.
 
     Args:
@@ -290,18 +281,18 @@ def _build(
     base_frame: str,
     time_origin: str | float,
     head_orientation: bool,
-) -> ImportResult:
+) -> result.ImportResult:
     """Build: the human (and head) tables on the time origin, and the import report."""
     source = str(path)
     times, ids, q = bodies.t_us, bodies.body_ids, bodies.q_wxyz
-    dropped: list[Dropped] = []
+    dropped: list[result.Dropped] = []
     order = np.lexsort((ids, times))
     times, ids, xyz_m, q = times[order], ids[order], xyz_m[order], q[order]
     same = np.zeros(len(times), dtype=bool)
     same[1:] = (times[1:] == times[:-1]) & (ids[1:] == ids[:-1])
     if same.any():
         dropped.append(
-            Dropped(
+            result.Dropped(
                 "frames",
                 int(same.sum()),
                 "bodies",
@@ -312,10 +303,12 @@ def _build(
         times, ids, xyz_m, q = times[keep], ids[keep], xyz_m[keep], q[keep]
     missing = ~np.isfinite(xyz_m).all(axis=-1)
     if missing.any():
-        dropped.append(Dropped("joint_positions", int(missing.sum()), "joints", "NaN or infinite"))
+        dropped.append(
+            result.Dropped("joint_positions", int(missing.sum()), "joints", "NaN or infinite")
+        )
 
     first_us = int(bodies.frame_times_us.min())
-    origin_s, origin_note = resolve_time_origin(source, time_origin, first_us / 1e6)
+    origin_s, origin_note = result.resolve_time_origin(source, time_origin, first_us / 1e6)
     origin_us = first_us if time_origin == "first" else round(origin_s * 1e6)
     t_s = (times - origin_us) / 1e6
     joint_index = bodies.joint_index
@@ -350,27 +343,27 @@ def _build(
         )
     unique_t = np.unique(t_s)
     topics = [
-        TopicSummary(
+        result.TopicSummary(
             "frames",
             "body tracking frames",
             bodies.n_frames,
-            median_rate_hz(np.unique(bodies.frame_times_us) / 1e6),
+            result.median_rate_hz(np.unique(bodies.frame_times_us) / 1e6),
             "human",
         ),
-        TopicSummary(
+        result.TopicSummary(
             "bodies", f"{n_joints} joints each, mm, depth camera frame", n_bodies, None, "human"
         ),
     ]
-    report = ImportReport(
+    report = result.ImportReport(
         source=source,
         format="azure-kinect: Body Tracking SDK offline JSON",
         topics=tuple(topics),
         streams=(
-            StreamSummary(
+            result.StreamSummary(
                 "human",
                 "frames[].bodies[]",
                 len(unique_t),
-                median_rate_hz(unique_t),
+                result.median_rate_hz(unique_t),
                 float(unique_t[0]),
                 float(unique_t[-1]),
                 "timestamp_usec",
@@ -382,8 +375,8 @@ def _build(
         dropped=tuple(dropped),
         notes=tuple(notes),
     )
-    return ImportResult(
-        base_frame, CLOCK_AZURE_KINECT, origin_us / 1e6, report, human=human, head=head
+    return result.ImportResult(
+        base_frame, result.CLOCK_AZURE_KINECT, origin_us / 1e6, report, human=human, head=head
     )
 
 
@@ -408,7 +401,7 @@ def _head(t_s: np.ndarray, person: np.ndarray, q_wxyz: np.ndarray) -> pd.DataFra
 # --------------------------------------------------------------------------- registry entry
 
 
-def _read(paths: Sequence[Path], request: ImportRequest) -> ImportResult:
+def _read(paths: Sequence[Path], request: ImportRequest) -> result.ImportResult:
     return read_azure_kinect(
         paths[0],
         transform=request.transform,

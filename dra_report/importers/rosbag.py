@@ -48,17 +48,8 @@ import numpy as np
 import pandas as pd
 
 from dra_report.errors import InputError, Problem, unknown_name_message
+from dra_report.importers import result
 from dra_report.importers.registry import PEOPLE, ROBOT, Argument, Importer, ImportRequest
-from dra_report.importers.result import (
-    CLOCK_ROS,
-    Dropped,
-    ImportReport,
-    ImportResult,
-    StreamSummary,
-    TopicSummary,
-    median_rate_hz,
-    resolve_time_origin,
-)
 from dra_report.importers.ros_messages import (
     Decoder,
     Joints,
@@ -315,7 +306,7 @@ def read_rosbag(
     time_origin: str | float = "first",
     head_orientation: bool = False,
     ros_distro: str = "humble",
-) -> ImportResult:
+) -> result.ImportResult:
     """Read a robot stream and/or people from a ROS bag.
 
     Args:
@@ -358,7 +349,7 @@ def read_rosbag(
         wanted[skeleton_topic] = _MARKER_ARRAY
         wanted.setdefault(tf_topic, _TF_MESSAGE)
     bag = _read_bag(path_list, source, wanted, _typestore(ros_distro))
-    dropped: list[Dropped] = []
+    dropped: list[result.Dropped] = []
     notes: list[str] = []
     joints = None
     if robot:
@@ -382,7 +373,7 @@ def read_rosbag(
         )
     firsts = [int(s.t_ns[0]) for s in (joints, found) if s is not None and len(s.t_ns)]
     first_ns = min(firsts) if firsts else bag.start_ns
-    origin_s, origin_note = resolve_time_origin(source, time_origin, first_ns / 1e9)
+    origin_s, origin_note = result.resolve_time_origin(source, time_origin, first_ns / 1e9)
     origin_ns = first_ns if time_origin == "first" else round(origin_s * 1e9)
     notes.append(f"clock: ROS time; {origin_note}")
     used = {joint_topic: "robot", skeleton_topic: "human", tf_topic: "transform"}
@@ -400,21 +391,21 @@ def _result(
     head_orientation: bool,
     used: dict[str, str],
     base_frame: str,
-    dropped: list[Dropped],
+    dropped: list[result.Dropped],
     notes: list[str],
-) -> ImportResult:
+) -> result.ImportResult:
     """Build: the streams on the time origin, and the import report."""
-    streams: list[StreamSummary] = []
+    streams: list[result.StreamSummary] = []
     robot_stream = None
     if joints is not None:
         t_s = (joints.t_ns - origin_ns) / 1e9
         robot_stream = RobotStream(t_s, joints.names, joints.q_rad, joints.qd_rad_s)
         streams.append(
-            StreamSummary(
+            result.StreamSummary(
                 "robot",
                 next(t for t, u in used.items() if u == "robot"),
                 len(t_s),
-                median_rate_hz(t_s),
+                result.median_rate_hz(t_s),
                 float(t_s[0]),
                 float(t_s[-1]),
                 joints.time_source,
@@ -428,11 +419,11 @@ def _result(
         times = np.unique(human["t"].to_numpy()) if len(human) else np.zeros(0)
         persons = tuple(str(p) for p in pd.unique(human["person"])) if len(human) else ()
         streams.append(
-            StreamSummary(
+            result.StreamSummary(
                 "human",
                 next(t for t, u in used.items() if u == "human"),
                 len(times),
-                median_rate_hz(times),
+                result.median_rate_hz(times),
                 float(times[0]) if len(times) else math.nan,
                 float(times[-1]) if len(times) else math.nan,
                 found.time_source,
@@ -446,7 +437,7 @@ def _result(
                 "head.csv from the HEAD marker orientations (Azure Kinect joint frame); the "
                 "shipped azure_kinect_32 skeleton uses the keypoint rule and ignores them"
             )
-    report = ImportReport(
+    report = result.ImportReport(
         source=source,
         format=f"rosbag: {bag.kind}",
         topics=_topic_summaries(bag, used),
@@ -454,9 +445,9 @@ def _result(
         dropped=tuple(dropped),
         notes=tuple(notes),
     )
-    return ImportResult(
+    return result.ImportResult(
         base_frame,
-        CLOCK_ROS,
+        result.CLOCK_ROS,
         origin_ns / 1e9,
         report,
         robot=robot_stream,
@@ -466,7 +457,7 @@ def _result(
     )
 
 
-def _topic_summaries(bag: _Bag, used: dict[str, str]) -> tuple[TopicSummary, ...]:
+def _topic_summaries(bag: _Bag, used: dict[str, str]) -> tuple[result.TopicSummary, ...]:
     """Every topic of the bag, with its rate and what the import took from it."""
     duration_s = max(bag.end_ns - bag.start_ns, 0) / 1e9
     summaries = []
@@ -479,7 +470,7 @@ def _topic_summaries(bag: _Bag, used: dict[str, str]) -> tuple[TopicSummary, ...
         else:
             rate = info.msgcount / duration_s if duration_s > 0 and info.msgcount > 1 else None
         summaries.append(
-            TopicSummary(
+            result.TopicSummary(
                 name,
                 info.msgtype or "?",
                 info.msgcount,
@@ -493,7 +484,7 @@ def _topic_summaries(bag: _Bag, used: dict[str, str]) -> tuple[TopicSummary, ...
 # --------------------------------------------------------------------------- registry entry
 
 
-def _read(paths: Sequence[Path], request: ImportRequest) -> ImportResult:
+def _read(paths: Sequence[Path], request: ImportRequest) -> result.ImportResult:
     return read_rosbag(
         paths,
         robot=request.robot,

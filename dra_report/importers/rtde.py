@@ -25,18 +25,9 @@ import numpy as np
 import pandas as pd
 
 from dra_report.errors import InputError, Problem
+from dra_report.importers import result
 from dra_report.importers.checks import check_joint_units, check_time_forwards, first_per_time
 from dra_report.importers.registry import ROBOT, Importer, ImportRequest
-from dra_report.importers.result import (
-    CLOCK_RTDE,
-    Dropped,
-    ImportReport,
-    ImportResult,
-    StreamSummary,
-    TopicSummary,
-    median_rate_hz,
-    resolve_time_origin,
-)
 from dra_report.scene import RobotStream
 from dra_report.scene.checks import to_float
 
@@ -66,7 +57,7 @@ def read_rtde(
     joint_names: Sequence[str] | None = None,
     time_origin: str | float = "first",
     base_frame: str = "base",
-) -> ImportResult:
+) -> result.ImportResult:
     """Read a UR RTDE CSV log.
 
     Args:
@@ -211,26 +202,28 @@ def _build(
     names: tuple[str, ...],
     time_origin: str | float,
     base_frame: str,
-) -> ImportResult:
+) -> result.ImportResult:
     """Build: the robot stream (repeated timestamps dropped) and the import report."""
     source = str(path)
-    dropped: list[Dropped] = []
+    dropped: list[result.Dropped] = []
     t_raw = values["timestamp"]
     keep = first_per_time(t_raw, "timestamp", dropped, "rows")
     q = np.column_stack([values[c] for c in _Q_COLUMNS])[keep]
     check_joint_units(source, "columns actual_q_0..5", q, names)
     has_qd = all(c in values for c in _QD_COLUMNS)
     qd = np.column_stack([values[c] for c in _QD_COLUMNS])[keep] if has_qd else None
-    origin_s, origin_note = resolve_time_origin(source, time_origin, float(t_raw[0]))
+    origin_s, origin_note = result.resolve_time_origin(source, time_origin, float(t_raw[0]))
     t_s = t_raw[keep] - origin_s
-    rate = median_rate_hz(t_s)
+    rate = result.median_rate_hz(t_s)
     topics = [
-        TopicSummary("timestamp", "controller time (s)", n_rows, rate, "robot t"),
-        TopicSummary("actual_q_0..5", "joint positions (rad)", n_rows, rate, "robot q"),
+        result.TopicSummary("timestamp", "controller time (s)", n_rows, rate, "robot t"),
+        result.TopicSummary("actual_q_0..5", "joint positions (rad)", n_rows, rate, "robot q"),
     ]
     if has_qd:
         topics.append(
-            TopicSummary("actual_qd_0..5", "joint velocities (rad/s)", n_rows, rate, "robot qd")
+            result.TopicSummary(
+                "actual_qd_0..5", "joint velocities (rad/s)", n_rows, rate, "robot qd"
+            )
         )
     groups: dict[str, int] = {}
     for c in header:
@@ -238,16 +231,16 @@ def _build(
             stem = c.rsplit("_", 1)[0] if c.rsplit("_", 1)[-1].isdigit() else c
             groups[stem] = groups.get(stem, 0) + 1
     topics += [
-        TopicSummary(f"{stem}_0..{n - 1}" if n > 1 else stem, "not used", n_rows, rate)
+        result.TopicSummary(f"{stem}_0..{n - 1}" if n > 1 else stem, "not used", n_rows, rate)
         for stem, n in groups.items()
     ]
     mapping = ", ".join(f"actual_q_{i} -> {n}" for i, n in enumerate(names))
-    report = ImportReport(
+    report = result.ImportReport(
         source=source,
         format=f"rtde: {'comma' if delimiter == ',' else 'space'}-delimited CSV",
         topics=tuple(topics),
         streams=(
-            StreamSummary(
+            result.StreamSummary(
                 "robot",
                 "actual_q_0..5",
                 len(t_s),
@@ -262,15 +255,15 @@ def _build(
         dropped=tuple(dropped),
         notes=(f"clock: UR controller time; {origin_note}", f"joints: {mapping}"),
     )
-    return ImportResult(
-        base_frame, CLOCK_RTDE, origin_s, report, robot=RobotStream(t_s, names, q, qd)
+    return result.ImportResult(
+        base_frame, result.CLOCK_RTDE, origin_s, report, robot=RobotStream(t_s, names, q, qd)
     )
 
 
 # --------------------------------------------------------------------------- registry entry
 
 
-def _read(paths: Sequence[Path], request: ImportRequest) -> ImportResult:
+def _read(paths: Sequence[Path], request: ImportRequest) -> result.ImportResult:
     return read_rtde(
         paths[0],
         joint_names=request.joint_names,
