@@ -82,6 +82,42 @@ def test_console_script_help_and_version():
         assert proc.stdout.strip()
 
 
+def _subcommands(parser, prefix=()):
+    """(command words, help line, parser) of every subcommand that runs a handler."""
+    import argparse
+
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            lines = {a.dest: a.help for a in action._choices_actions}
+            for name, sub in action.choices.items():
+                if sub.get_default("handler") is not None:
+                    yield (*prefix, name), lines[name], sub
+                yield from _subcommands(sub, (*prefix, name))
+
+
+def test_every_subcommand_is_described_by_its_handler_docstring():
+    """help: the docstring's first line as an option help; description: the rest, one line."""
+    from dra_report.cli import build_parser
+
+    commands = {words: (line, sub) for words, line, sub in _subcommands(build_parser())}
+    assert ("log", "verify") in commands
+    assert "import" in {words[0] for words in commands}
+    for words, (line, sub) in commands.items():
+        if words == ("import",):  # its help and description list the formats
+            continue
+        doc = sub.get_default("handler").__doc__
+        assert line and line[0].islower() and not line.endswith("."), words
+        assert line[0].upper() + line[1:] + "." in doc, words
+        assert sub.description and "\n" not in sub.description, words
+        assert sub.description.split()[:3] == doc.split("\n\n", 1)[1].split()[:3], words
+    line, sub = commands[("validate",)]
+    assert line == "check a cell file and report every problem in it"
+    assert sub.description == (
+        "Check a cell file (schema, URDF, frame names). Exit code 0 when valid, 2 with every "
+        "problem listed."
+    )
+
+
 def example_scene(name="handover_non_dangerous"):
     from tests.conftest import EXAMPLE_SCENES
 

@@ -7,14 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from dra_report.cli.common import (
-    EXIT_OK,
-    add_output_options,
-    add_register_option,
-    output_of,
-    print_run,
-    print_warning,
-)
+from dra_report.cli import common
 from dra_report.numbers import fixed
 
 #: Frames below which a scene is assessed without a progress bar.
@@ -48,7 +41,7 @@ def format_summary(name: str, summary: Any, coverage: float, n_exceedances: int)
 
 def _print_assessed(result: Any) -> int:
     for warning in result.warnings:
-        print_warning(warning)
+        common.print_warning(warning)
     ((row, folders),) = zip(result.assessments.values(), result.scene_folders.values(), strict=True)
     for assessment, folder in zip(row, folders, strict=True):
         print(
@@ -62,8 +55,8 @@ def _print_assessed(result: Any) -> int:
     for runs_of in result.replays.values():
         for run in runs_of:
             print(replay_line(run))
-    print_run(result)
-    return EXIT_OK
+    common.print_run(result)
+    return common.EXIT_OK
 
 
 def replay_line(run: Any) -> str:
@@ -85,13 +78,17 @@ def replay_line(run: Any) -> str:
 
 
 def cmd_assess(args: argparse.Namespace) -> int:
-    """``dra-report assess CELL SCENE... --out DIR``."""
+    """Assess recorded scenes and write timelines and exceedances.
+
+    Run scenes through the hazard indicators of a cell and write, per scene, the timeline, the
+    exceedances and a summary (CSV and Parquet).
+    """
     from dra_report import runs
 
     result = runs.assess(
         args.cell,
         args.scenes,
-        output_of(args),
+        common.output_of(args),
         register_path=args.register,
         progress=progress_bar,
     )
@@ -99,12 +96,16 @@ def cmd_assess(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    """``dra-report demo --out DIR``: the shipped example cell on every shipped scene."""
+    """Assess the shipped example cell on the six example scenes.
+
+    Assess the shipped UR10 example cell on the six shipped example scenes and write the
+    results to DIR.
+    """
     from dra_report import runs
 
     cell, scenes = runs.demo_inputs()
     print(f"demo: cell {cell.name}, scenes {', '.join(p.name for p in scenes)}")
-    result = runs.demo(output_of(args), register_path=args.register, progress=progress_bar)
+    result = runs.demo(common.output_of(args), register_path=args.register, progress=progress_bar)
     return _print_assessed(result)
 
 
@@ -120,26 +121,15 @@ def add_mcap_option(p: argparse.ArgumentParser) -> None:
 
 def register(sub: Any) -> None:
     """Add ``assess`` and ``demo`` to the ``dra-report`` subparsers."""
-    p = sub.add_parser(
-        "assess",
-        help="assess recorded scenes and write timelines and exceedances",
-        description="Run scenes through the hazard indicators of a cell and write, "
-        "per scene, the timeline, the exceedances and a summary (CSV and Parquet).",
-    )
-    p.add_argument("cell", type=Path, metavar="CELL", help="cell YAML file")
+    p = common.add_command(sub, "assess", cmd_assess)
+    common.add_cell_argument(p)
     p.add_argument("scenes", type=Path, nargs="+", metavar="SCENE", help="scene folder(s)")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    add_register_option(p)
+    common.add_out_option(p)
+    common.add_register_option(p)
     add_mcap_option(p)
-    add_output_options(p)
-    p.set_defaults(handler=cmd_assess)
+    common.add_output_options(p)
 
-    p = sub.add_parser(
-        "demo",
-        help="assess the shipped example cell on the six example scenes",
-        description="Assess the shipped UR10 example cell on the six shipped "
-        "example scenes and write the results to DIR.",
-    )
+    p = common.add_command(sub, "demo", cmd_demo)
     p.add_argument(
         "--out",
         type=Path,
@@ -147,7 +137,6 @@ def register(sub: Any) -> None:
         metavar="DIR",
         help="output folder (default: %(default)s)",
     )
-    add_register_option(p, " (default: the shipped example register)")
+    common.add_register_option(p, " (default: the shipped example register)")
     add_mcap_option(p)
-    add_output_options(p)
-    p.set_defaults(handler=cmd_demo)
+    common.add_output_options(p)

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from dra_report.cli.common import EXIT_OK, add_output_options, output_of, print_warning
+from dra_report.cli import common
 
 #: Exit code when the batch ran but some items failed (batch_summary.csv says which).
 EXIT_ITEMS_FAILED = 4
@@ -40,18 +40,25 @@ def _progress(p: Any) -> None:
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
-    """``dra-report batch PLAN --out DIR [--scheduler ADDRESS] [--workers N]``."""
+    """Assess every cell of a plan on every scene of it, on a Dask cluster.
+
+    Assess every cell file of a batch plan (docs/formats.md section 7) on every scene of it,
+    each item once, on a local Dask cluster (this machine's cores) or an existing one, and
+    write one Parquet dataset per table partitioned by cell and scene, batch_summary.csv, the
+    batch report and the manifest. A rerun of the same plan into the same folder resumes. Exit
+    code 4 when some items failed.
+    """
     from dra_report.batch import run_batch
 
     result = run_batch(
         args.plan,
-        output_of(args),
+        common.output_of(args),
         scheduler=args.scheduler,
         workers=args.workers,
         progress=_progress,
     )
     for item in result.failed:
-        print_warning(f"{item.cell} x {item.scene} failed: {item.error}")
+        common.print_warning(f"{item.cell} x {item.scene} failed: {item.error}")
     ok = len(result.items) - len(result.failed)
     print(f"{ok} of {len(result.items)} items assessed, {len(result.failed)} failed")
     print(f"summary: {result.output_dir / 'batch_summary.csv'}")
@@ -59,22 +66,14 @@ def cmd_batch(args: argparse.Namespace) -> int:
         pdf = f", {result.report.pdf_path}" if result.report.pdf_path else ""
         print(f"report: {result.report.html_path}{pdf}")
     print(f"manifest: {result.manifest_path}")
-    return EXIT_ITEMS_FAILED if result.failed else EXIT_OK
+    return EXIT_ITEMS_FAILED if result.failed else common.EXIT_OK
 
 
 def register(sub: Any) -> None:
     """Add ``batch`` to the ``dra-report`` subparsers."""
-    p = sub.add_parser(
-        "batch",
-        help="assess every cell of a plan on every scene of it, on a Dask cluster",
-        description="Assess every cell file of a batch plan (docs/formats.md section 7) on "
-        "every scene of it, each item once, on a local Dask cluster (this machine's cores) or "
-        "an existing one, and write one Parquet dataset per table partitioned by cell and "
-        "scene, batch_summary.csv, the batch report and the manifest. A rerun of the same "
-        "plan into the same folder resumes. Exit code 4 when some items failed.",
-    )
+    p = common.add_command(sub, "batch", cmd_batch)
     p.add_argument("plan", type=Path, metavar="PLAN", help="batch plan YAML file")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    common.add_out_option(p)
     p.add_argument(
         "--scheduler",
         metavar="ADDRESS",
@@ -88,5 +87,4 @@ def register(sub: Any) -> None:
         help="worker processes of the local cluster (default: the cores); with --scheduler, "
         "the workers to wait for",
     )
-    add_output_options(p)
-    p.set_defaults(handler=cmd_batch)
+    common.add_output_options(p)

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 from typing import Any
 
-from dra_report.cli.common import EXIT_OK
+from dra_report.cli.common import EXIT_OK, add_cell_argument, add_command
 from dra_report.numbers import significant
 
 #: Significant digits of a derived parameter, as in the report's derivation table.
@@ -15,7 +14,11 @@ DIGITS = 4
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    """``dra-report validate CELL``."""
+    """Check a cell file and report every problem in it.
+
+    Check a cell file (schema, URDF, frame names). Exit code 0 when valid, 2 with every problem
+    listed.
+    """
     from dra_report.cell import load_cell
 
     cell = load_cell(args.cell)
@@ -53,7 +56,11 @@ def format_derivations(params: Any) -> str:
 
 
 def cmd_derive(args: argparse.Namespace) -> int:
-    """``dra-report derive CELL [--json]``."""
+    """Print the derived parameters with formulas and sources.
+
+    Derive reach, d_reach, d_min, alpha, k_V and c from a cell file and print each with its
+    formula, inputs and their sources.
+    """
     from dra_report.cell import load_cell
     from dra_report.parameters import derive_parameters
 
@@ -74,21 +81,7 @@ def cmd_derive(args: argparse.Namespace) -> int:
 
 def register(sub: Any) -> None:
     """Add ``validate`` and ``derive`` to the ``dra-report`` subparsers."""
-    p = sub.add_parser(
-        "validate",
-        help="check a cell file and report every problem in it",
-        description="Check a cell file (schema, URDF, frame names). Exit code 0 "
-        "when valid, 2 with every problem listed.",
-    )
-    p.add_argument("cell", type=Path, metavar="CELL", help="cell YAML file")
-    p.set_defaults(handler=cmd_validate)
-
-    p = sub.add_parser(
-        "derive",
-        help="print the derived parameters with formulas and sources",
-        description="Derive reach, d_reach, d_min, alpha, k_V and c from a cell "
-        "file and print each with its formula, inputs and their sources.",
-    )
-    p.add_argument("cell", type=Path, metavar="CELL", help="cell YAML file")
+    add_cell_argument(add_command(sub, "validate", cmd_validate))
+    p = add_command(sub, "derive", cmd_derive)
+    add_cell_argument(p)
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    p.set_defaults(handler=cmd_derive)

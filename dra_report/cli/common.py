@@ -1,16 +1,19 @@
 """What the ``dra-report`` subcommands share: exit codes, the output options, printing a run.
 
-A run's subcommand turns its arguments into a :class:`dra_report.runs.Output` with
-:func:`output_of` and prints the returned :class:`dra_report.runs.RunResult` with
-:func:`print_run`.
+A subcommand is added with :func:`add_command`, which takes its help and description from
+its handler's docstring. A run's subcommand turns its arguments into a
+:class:`dra_report.runs.Output` with :func:`output_of` and prints the returned
+:class:`dra_report.runs.RunResult` with :func:`print_run`.
 """
 
 from __future__ import annotations
 
 import argparse
 import datetime as _dt
+import inspect
 import shlex
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -37,6 +40,43 @@ def print_error(message: str) -> None:
 def print_warning(message: str) -> None:
     """``dra-report: warning: <message>`` on stderr."""
     print(f"dra-report: warning: {message}", file=sys.stderr)
+
+
+def add_command(
+    subparsers: Any, name: str, handler: Callable[[argparse.Namespace], int]
+) -> argparse.ArgumentParser:
+    """Add a subcommand run by ``handler``, described by the handler's docstring.
+
+    The docstring's first line is the subcommand's line in ``dra-report --help`` (lower case,
+    without the full stop, like the options' help); the paragraphs after it are the
+    description of ``dra-report NAME --help``.
+
+    Args:
+        subparsers: the object returned by ``parser.add_subparsers()``.
+        name: the subcommand.
+        handler: the function that runs it (``handler(args) -> exit code``).
+
+    Returns:
+        The subcommand's parser, for its arguments.
+    """
+    summary, _, body = (inspect.getdoc(handler) or "").partition("\n\n")
+    p: argparse.ArgumentParser = subparsers.add_parser(
+        name,
+        help=summary[:1].lower() + summary[1:].removesuffix("."),
+        description=" ".join(body.split()),
+    )
+    p.set_defaults(handler=handler)
+    return p
+
+
+def add_cell_argument(p: argparse.ArgumentParser, help: str = "cell YAML file") -> None:
+    """The positional ``CELL`` argument: the cell file."""
+    p.add_argument("cell", type=Path, metavar="CELL", help=help)
+
+
+def add_out_option(p: argparse.ArgumentParser) -> None:
+    """``--out DIR`` (required): the output folder of a run."""
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
 
 
 def add_log_option(parser: argparse.ArgumentParser) -> None:

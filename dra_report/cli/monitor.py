@@ -18,7 +18,7 @@ from collections import deque
 from pathlib import Path
 from typing import Any
 
-from dra_report.cli.common import EXIT_OK
+from dra_report.cli.common import EXIT_OK, add_command
 from dra_report.errors import InputError, Problem
 
 __all__ = ["cmd_monitor", "register"]
@@ -85,7 +85,13 @@ def _view(monitor: Any, frame: Any, events: deque[str], speed: float) -> Any:
 
 
 def cmd_monitor(args: argparse.Namespace) -> int:
-    """``dra-report monitor CELL SCENE [--speed X]``."""
+    """Play a recording through the online monitor with a live view.
+
+    Play a recorded scene through the online monitor (dra_report.Monitor) at real time or X
+    times faster, with a live view of the indicators, the distance, the closest body part and
+    link, the SSM margin and the exceedances as they open and close. Ctrl-C ends it and prints
+    the summary.
+    """
     from rich.console import Console
     from rich.live import Live
 
@@ -167,14 +173,7 @@ def register(subparsers: Any) -> None:
     Args:
         subparsers: the object returned by ``parser.add_subparsers()``.
     """
-    p = subparsers.add_parser(
-        "monitor",
-        help="play a recording through the online monitor with a live view",
-        description="Play a recorded scene through the online monitor (dra_report.Monitor) at "
-        "real time or X times faster, with a live view of the indicators, the distance, the "
-        "closest body part and link, the SSM margin and the exceedances as they open and "
-        "close. Ctrl-C ends it and prints the summary.",
-    )
+    p = add_command(subparsers, "monitor", cmd_monitor)
     p.add_argument("cell", type=Path, help="cell file (cell.yaml)")
     p.add_argument("scene", type=Path, help="scene folder")
     p.add_argument(
@@ -183,4 +182,3 @@ def register(subparsers: Any) -> None:
         default=1.0,
         help="playback speed: 1 real time, X times faster, 0 as fast as possible",
     )
-    p.set_defaults(handler=cmd_monitor)

@@ -10,14 +10,20 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from dra_report.cli.common import EXIT_DIFFERS, EXIT_OK
+from dra_report.cli.common import EXIT_DIFFERS, EXIT_OK, add_command
 from dra_report.provenance import verify, verify_log
 
 __all__ = ["cmd_log_verify", "cmd_verify", "register"]
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
-    """``dra-report verify DIR [--no-rerun]``."""
+    """Check an output folder against its manifest and rerun the assessment.
+
+    Re-hash every input and output file listed in DIR/manifest.json, rerun the assessment from
+    the recorded inputs and compare its timelines and exceedances with the recorded ones.
+    Reports are re-hashed only (they hold the date). Exit code 0 when everything matches, 3
+    when anything differs, 2 when the manifest is unreadable.
+    """
     result = verify(args.dir, rerun=not args.no_rerun)
     for difference in result.differences:
         print(difference)
@@ -38,7 +44,11 @@ def cmd_verify(args: argparse.Namespace) -> int:
 
 
 def cmd_log_verify(args: argparse.Namespace) -> int:
-    """``dra-report log verify PATH``."""
+    """Check the log's hash chain.
+
+    Check that no entry of the log was edited, removed or reordered. Exit code 0 when intact, 3
+    when not, 2 when the log cannot be read.
+    """
     problems = verify_log(args.path)
     for problem in problems:
         print(problem)
@@ -56,17 +66,9 @@ def register(subparsers: Any) -> None:
     Args:
         subparsers: the object returned by ``parser.add_subparsers()``.
     """
-    p = subparsers.add_parser(
-        "verify",
-        help="check an output folder against its manifest and rerun the assessment",
-        description="Re-hash every input and output file listed in DIR/manifest.json, rerun "
-        "the assessment from the recorded inputs and compare its timelines and exceedances "
-        "with the recorded ones. Reports are re-hashed only (they hold the date). Exit code 0 "
-        "when everything matches, 3 when anything differs, 2 when the manifest is unreadable.",
-    )
+    p = add_command(subparsers, "verify", cmd_verify)
     p.add_argument("dir", type=Path, metavar="DIR", help="output folder holding manifest.json")
     p.add_argument("--no-rerun", action="store_true", help="re-hash the files only, do not rerun")
-    p.set_defaults(handler=cmd_verify)
 
     p = subparsers.add_parser(
         "log",
@@ -74,11 +76,5 @@ def register(subparsers: Any) -> None:
         description="Work with the append-only assessment log (JSON Lines, one entry per run).",
     )
     log_sub = p.add_subparsers(dest="log_command", metavar="ACTION", required=True)
-    v = log_sub.add_parser(
-        "verify",
-        help="check the log's hash chain",
-        description="Check that no entry of the log was edited, removed or reordered. Exit "
-        "code 0 when intact, 3 when not, 2 when the log cannot be read.",
-    )
+    v = add_command(log_sub, "verify", cmd_log_verify)
     v.add_argument("path", type=Path, metavar="PATH", help="the log (audit.jsonl)")
-    v.set_defaults(handler=cmd_log_verify)
