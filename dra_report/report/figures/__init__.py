@@ -24,17 +24,17 @@ in :mod:`~dra_report.report.figures.style`; one module per family of figures:
                               :mod:`~dra_report.report.figures.views`
 ``comparison-<scenario>``     dangerous vs non-dangerous run, the paper's four case-study
                               plots as four panels of one figure
-``configurations-<scene>``    one scene in several cells (``dra-report compare``)
-``sweep-iso15066-<scene>``    SSM and PFL violation times against the swept values (in
-                              :mod:`~dra_report.report.figures.ssm`)
-``sweep-<scene>``             key figures against the swept values (``dra-report sweep``);
-                              these three in :mod:`~dra_report.report.figures.compare`
+``configurations-<scene>``    one scene in several cells (``dra-report compare``); both
+                              in :mod:`~dra_report.report.figures.compare`
 ``<scene>-replay-progress``   what-if replay: path progress s(t) against the recording
 ``<scene>-replay-scale``      its speed scale over time, bands by reason
 ``<scene>-replay-indicators`` the indicators of the recording and the replay overlaid
-``replay-tradeoff``           critical time against cycle time (``dra-report compare``)
-``sweep-tradeoff-<scene>``    critical and cycle time against the swept values; these five
-                              in :mod:`~dra_report.report.figures.replay`
+``replay-tradeoff``           critical time against cycle time (``dra-report compare``);
+                              these four in :mod:`~dra_report.report.figures.replay`
+``sweep-<scene>``             key figures against the swept values (``dra-report sweep``)
+``sweep-iso15066-<scene>``    SSM and PFL violation times against the swept values
+``sweep-tradeoff-<scene>``    critical and cycle time against the swept values; these
+                              three in :mod:`~dra_report.report.figures.sweep`
 ============================  =============================================================
 
 Figure names are unique within one report, usable as HTML ids and file names. Numbers in
@@ -43,19 +43,11 @@ captions and labels are printed by :mod:`dra_report.numbers`.
 
 from __future__ import annotations
 
-from dra_report.report.figures.compare import (
-    comparison_figures,
-    configuration_overlay,
-    sweep_figures,
-)
+from dra_report.report.figures.compare import comparison_figures, configuration_overlay
 from dra_report.report.figures.method import method_figures
-from dra_report.report.figures.replay import (
-    replay_figures,
-    sweep_tradeoff_figures,
-    tradeoff_scatter,
-)
+from dra_report.report.figures.replay import replay_figures, tradeoff_scatter
 from dra_report.report.figures.scene import scene_figures
-from dra_report.report.figures.ssm import ssm_figure, sweep_iso15066_figures
+from dra_report.report.figures.ssm import ssm_figure
 from dra_report.report.figures.style import (
     DPI,
     HAZARD_CMAP,
@@ -64,6 +56,11 @@ from dra_report.report.figures.style import (
     WIDTH_CM,
     Figure,
     downsample_minmax,
+)
+from dra_report.report.figures.sweep import (
+    sweep_figures,
+    sweep_iso15066_figures,
+    sweep_tradeoff_figures,
 )
 
 __all__ = [

@@ -1,14 +1,14 @@
-"""Figures that set runs side by side: conditions, cell configurations and sweeps.
+"""Figures that set runs side by side: conditions and cell configurations.
 
-``comparison-<scenario>`` (the paper's dangerous vs non-dangerous case study),
-``configurations-<scene>`` (one scene in several cells, ``dra-report compare``) and
-``sweep-<scene>`` (key figures against the swept values, ``dra-report sweep``).
+``comparison-<scenario>`` (the paper's dangerous vs non-dangerous case study) and
+``configurations-<scene>`` (one scene in several cells, ``dra-report compare``). A sweep's
+figures are in :mod:`dra_report.report.figures.sweep`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,7 +17,6 @@ from dra_report.report.figures.style import (
     DARK,
     DASHES,
     INDICATOR_STYLE,
-    LEVEL,
     OKABE_ITO,
     Figure,
     indicator_panels,
@@ -26,9 +25,6 @@ from dra_report.report.figures.style import (
     render_png,
     set_margins,
     slug,
-    sweep_groups,
-    sweep_line,
-    sweep_panels,
 )
 
 if TYPE_CHECKING:
@@ -165,61 +161,3 @@ def configuration_overlay(runs: Sequence[tuple[str, Assessment]]) -> Figure:
         return render_png(
             fig, f"configurations-{slug(scene)}", f"{scene}: cell configurations", caption
         )
-
-
-def sweep_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
-    """Key figures of a parameter sweep against the swept value(s).
-
-    Args:
-        table: :func:`dra_report.comparison.sweep_table` (one row per variant, scene, indicator).
-        keys: the swept cell keys (one or two); with two, one line per value of the second.
-
-    Returns:
-        ``sweep-<scene>`` per scene: maximum of every indicator and time at or above the
-        critical level of the total, against the first swept key.
-    """
-    figures = []
-    x_key = keys[0]
-    group_key = keys[1] if len(keys) > 1 else None
-    for scene in dict.fromkeys(table["scene"]):
-        sub = table[table["scene"] == scene]
-        with sweep_panels(9.0) as (fig, ax_max, ax_time):
-            for ls, suffix, gsub in sweep_groups(sub, group_key):
-                for name in INDICATOR_STYLE:
-                    rows = gsub[gsub["indicator"] == name].sort_values(x_key)
-                    symbol, _, colour = INDICATOR_STYLE[name]
-                    sweep_line(
-                        ax_max,
-                        rows[x_key],
-                        rows["max"],
-                        ls=ls,
-                        color=colour,
-                        label=f"{symbol}{suffix}",
-                    )
-                rows = gsub[gsub["indicator"] == "total"].sort_values(x_key)
-                for level, marker in (("critical", "o"), ("warning", "s")):
-                    sweep_line(
-                        ax_time,
-                        rows[x_key],
-                        rows[f"time_{level}_s"],
-                        marker=marker,
-                        ls=ls,
-                        color=LEVEL[level],
-                        label=f"{level}{suffix}",
-                    )
-            ax_max.set_ylim(-0.02, 1.05)
-            ax_max.set_ylabel("maximum of the indicator (–)")
-            ax_time.set_ylabel("time of R_total at or above level (s)")
-            for ax in (ax_max, ax_time):
-                ax.set_xlabel(x_key)
-                ax.legend(fontsize=6)
-            fig.suptitle(f"{scene}: sweep of {', '.join(keys)}", fontsize=8)
-            caption = (
-                f"Scene {scene}: the maximum of every indicator (left) and the time the total "
-                f"hazard spends at or above the warning and critical levels (right), against "
-                f"{x_key}"
-                + (f", one line style per value of {group_key}" if group_key else "")
-                + "."
-            )
-            figures.append(render_png(fig, f"sweep-{slug(scene)}", f"{scene}: sweep", caption))
-    return figures

@@ -10,21 +10,21 @@ Per scene (:func:`replay_figures`):
 
 Across configurations: ``replay-tradeoff`` (:func:`tradeoff_scatter`, ``dra-report compare``:
 critical time of the total hazard against the cycle time, one point per configuration and
-scene) and ``sweep-tradeoff-<scene>`` (:func:`sweep_tradeoff_figures`, ``dra-report sweep``).
+scene); a sweep's ``sweep-tradeoff-<scene>`` is in :mod:`dra_report.report.figures.sweep`.
 Every value comes from the replay and the two assessments; nothing is re-derived here.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from dra_report.exceedances import frame_end_times
-from dra_report.numbers import fixed, in_text
+from dra_report.numbers import fixed
 from dra_report.report.figures.style import (
     DASHES,
     GREY,
@@ -36,8 +36,6 @@ from dra_report.report.figures.style import (
     run_lengths,
     set_margins,
     slug,
-    sweep_groups,
-    sweep_line,
     time_limits,
 )
 from dra_report.retiming.results import REASONS
@@ -271,81 +269,3 @@ def tradeoff_scatter(table: Any) -> Figure | None:
             )
         )
         return render_png(fig, "replay-tradeoff", "Safety against cycle time", caption)
-
-
-def sweep_tradeoff_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
-    """``sweep-tradeoff-<scene>``: the trade-off curve of a sweep with a replay.
-
-    Args:
-        table: the sweep table (:func:`dra_report.comparison.sweep_table` with the replay
-            columns of :func:`dra_report.retiming.tradeoff.add_replay_columns`).
-        keys: the swept keys (the first on the x axis of the left panel).
-    """
-    if "cycle_time_s" not in table.columns:
-        return []
-    figures = []
-    x_key = keys[0]
-    total = table[table["indicator"] == "total"]
-    for scene in dict.fromkeys(total["scene"]):
-        rows = total[total["scene"] == scene].sort_values(list(keys))
-        with new_figure(7.0) as fig:
-            set_margins(fig, left=1.6, right=0.5, top=0.9, bottom=1.2, wspace=0.35)
-            ax_value, ax_curve = fig.subplots(1, 2)
-            group_key = keys[1] if len(keys) > 1 else None
-            for ls, suffix, grows in sweep_groups(rows, group_key):
-                grows = grows.sort_values(x_key)
-                for column, marker, colour, label in (
-                    ("replay_time_critical_s", "o", "vermillion", "critical time (replay)"),
-                    ("cycle_time_s", "s", "blue", "cycle time"),
-                ):
-                    sweep_line(
-                        ax_value,
-                        grows[x_key],
-                        grows[column],
-                        marker=marker,
-                        ls=ls,
-                        color=OKABE_ITO[colour],
-                        label=f"{label}{suffix}",
-                    )
-                sweep_line(
-                    ax_curve,
-                    grows["cycle_time_s"],
-                    grows["replay_time_critical_s"],
-                    ls=ls,
-                    color=OKABE_ITO["green"],
-                )
-            ax_value.set_xlabel(x_key)
-            ax_value.set_ylabel("time (s)")
-            ax_value.legend(fontsize=6)
-            for row in rows.itertuples(index=False):
-                ax_curve.annotate(
-                    str(row.variant),
-                    (row.cycle_time_s, row.replay_time_critical_s),
-                    fontsize=5,
-                    xytext=(2, 2),
-                    textcoords="offset points",
-                )
-            ax_curve.margins(x=0.2, y=0.15)
-            ax_curve.set_xlabel("cycle time (s)")
-            ax_curve.set_ylabel("critical time of R_total (s)")
-            fig.suptitle(f"{scene}: trade-off, sweep of {', '.join(keys)}", fontsize=8)
-            missing = int(rows["cycle_time_s"].isna().sum())
-            caption = (
-                f"Scene {scene}: the time with the total hazard of the replay at or above "
-                f"critical and the cycle time of the path against {x_key} (left), and the one "
-                "against the other, each point a variant (right)."
-                + (
-                    f" {missing} variant{'s' if missing != 1 else ''} did not complete the path "
-                    "within the people's recording (no cycle time)."
-                    if missing
-                    else ""
-                )
-                + " Smallest critical time "
-                + f"{in_text(float(rows['replay_time_critical_s'].min()), 3)} s."
-            )
-            figures.append(
-                render_png(
-                    fig, f"sweep-tradeoff-{slug(str(scene))}", f"{scene}: trade-off", caption
-                )
-            )
-    return figures

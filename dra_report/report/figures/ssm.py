@@ -1,19 +1,18 @@
-"""The ISO/TS 15066 figures: d_H(t) against S_p(t) per scene, and the sweep's violation times.
+"""The ISO/TS 15066 figure of a scene: d_H(t) against S_p(t).
 
 docs/method.md section 7.
 
 ``<scene>-ssm``: the separation distance of the SSM person (the person with the smallest SSM
 margin, timeline column ``person_ssm``) against the protective separation distance S_p, the
 SSM violations shaded, and a strip showing when the robot point closest to that person moved.
-Every value comes from the timeline; nothing is re-derived here. ``sweep-iso15066-<scene>``:
-the SSM and PFL violation times and the smallest SSM margin against the swept value(s).
+Every value comes from the timeline; nothing is re-derived here. The sweep's ISO/TS 15066
+figure is in :mod:`dra_report.report.figures.sweep`.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -31,9 +30,6 @@ from dra_report.report.figures.style import (
     run_lengths,
     set_margins,
     slug,
-    sweep_groups,
-    sweep_line,
-    sweep_panels,
     time_limits,
 )
 
@@ -114,59 +110,3 @@ def ssm_figure(a: Assessment) -> Figure | None:
             f"{name}: separation distance against the protective separation distance",
             caption,
         )
-
-
-def sweep_iso15066_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
-    """``sweep-iso15066-<scene>``: SSM and PFL violation times against the swept value(s).
-
-    Args:
-        table: :func:`dra_report.comparison.sweep_iso15066_table`.
-        keys: the swept cell keys (one or two); with two, one line style per value of the
-            second.
-    """
-    figures = []
-    x_key = keys[0]
-    group_key = keys[1] if len(keys) > 1 else None
-    for scene in dict.fromkeys(table["scene"]):
-        sub = table[table["scene"] == scene]
-        with sweep_panels(7.0) as (fig, ax_time, ax_margin):
-            for ls, suffix, gsub in sweep_groups(sub, group_key):
-                rows = gsub.sort_values(x_key)
-                for column, label, colour in (
-                    ("ssm_violation_s", "SSM violation", OKABE_ITO["blue"]),
-                    ("pfl_violation_s", "PFL violation", OKABE_ITO["vermillion"]),
-                ):
-                    sweep_line(
-                        ax_time,
-                        rows[x_key],
-                        rows[column],
-                        ls=ls,
-                        color=colour,
-                        label=f"{label}{suffix}",
-                    )
-                sweep_line(
-                    ax_margin,
-                    rows[x_key],
-                    rows["ssm_margin_min_m"],
-                    ls=ls,
-                    color=OKABE_ITO["blue"],
-                    label=f"smallest margin{suffix}",
-                )
-            ax_time.set_ylabel("time in violation (s)")
-            ax_margin.set_ylabel(r"smallest SSM margin $d_\mathrm{H} - S_p$ (m)")
-            ax_margin.axhline(0.0, color=GREY, lw=0.8, ls=":")
-            for ax in (ax_time, ax_margin):
-                ax.set_xlabel(x_key)
-                ax.legend(fontsize=6)
-            fig.suptitle(f"{scene}: ISO/TS 15066 figures, sweep of {', '.join(keys)}", fontsize=8)
-            caption = (
-                f"Scene {scene}: the time in SSM violation (closer than S_p while the robot "
-                "moved) and in PFL violation (rho > 1 at unavoidable contact) (left), and the "
-                f"smallest SSM margin while the robot moved (right), against {x_key}"
-                + (f", one line style per value of {group_key}" if group_key else "")
-                + "."
-            )
-            figures.append(
-                render_png(fig, f"sweep-iso15066-{slug(scene)}", f"{scene}: SSM and PFL", caption)
-            )
-    return figures

@@ -313,43 +313,6 @@ def plot_line(ax: Axes, t: FloatArray, y: FloatArray, **kwargs: Any) -> list[Lin
     return ax.plot(tx, yx, **kwargs)
 
 
-@contextmanager
-def sweep_panels(height_cm: float) -> Iterator[tuple[MplFigure, Axes, Axes]]:
-    """A sweep figure of two panels side by side: ``(figure, left axes, right axes)``."""
-    with new_figure(height_cm) as fig:
-        set_margins(fig, left=1.5, right=0.5, top=0.9, bottom=1.2, wspace=0.3)
-        left, right = fig.subplots(1, 2)
-        yield fig, left, right
-
-
-def sweep_groups(rows: Any, group_key: str | None) -> list[tuple[Any, str, Any]]:
-    """The line groups of a sweep figure: one per value of the second swept key.
-
-    Args:
-        rows: the sweep table rows of one scene.
-        group_key: the second swept key; None when one key is swept (one group).
-
-    Returns:
-        ``(line style, label suffix, rows)`` per group, by ascending value: the first group
-        solid and without suffix, the others one of :data:`DASHES` and
-        ``", <last part of the key> = <value>"``.
-    """
-    groups = [(None, rows)] if group_key is None else list(rows.groupby(group_key, sort=True))
-    return [
-        (
-            DASHES[gi % len(DASHES)] if gi else "-",
-            "" if value is None else f", {str(group_key).split('.')[-1]} = {given(value)}",
-            group,
-        )
-        for gi, (value, group) in enumerate(groups)
-    ]
-
-
-def sweep_line(ax: Axes, x: Any, y: Any, *, marker: str = "o", **kwargs: Any) -> None:
-    """One line of a sweep figure, a marker at every swept value (``ls``, ``color`` in kwargs)."""
-    ax.plot(x, y, marker=marker, ms=3, **kwargs)
-
-
 def time_limits(ax: Axes, t: FloatArray) -> None:
     """The time axis from the first frame to the end of the last one."""
     if t.size:
