@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -235,19 +236,20 @@ def cmd_import(args: argparse.Namespace) -> int:
         joint_names = tuple(cell.robot.joint_names)
         urdf_name = cell.urdf_path.name
         base_frame = args.base_frame or cell.robot.base_frame
-    transform = load_transform(args.transform) if args.transform is not None else None
-    origin = _time_origin(args.time_origin)
+    every_source = ImportRequest(
+        base_frame=base_frame,
+        joint_names=joint_names,
+        urdf_name=urdf_name,
+        transform=load_transform(args.transform) if args.transform is not None else None,
+        time_origin=_time_origin(args.time_origin),
+        head_orientation=args.head_orientation,
+    )
     results = {}
     for importer, paths, streams in plan:
-        request = ImportRequest(
+        request = replace(
+            every_source,
             robot="robot" in streams,
             people="people" in streams,
-            base_frame=base_frame,
-            joint_names=joint_names,
-            urdf_name=urdf_name,
-            transform=transform,
-            time_origin=origin,
-            head_orientation=args.head_orientation,
             options={a.dest: getattr(args, a.dest) for a in importer.arguments},
         )
         result = importer.read(paths, request)
