@@ -85,6 +85,28 @@ def _crossing(x: FloatArray, y: FloatArray, level: float) -> float:
     return float(x[hit[0]]) if hit.size else math.nan
 
 
+def _levels_reached(
+    x: FloatArray, r: FloatArray, levels: tuple[float, float], where: str, decimals: int = 2
+) -> str:
+    """Where a sampled hazard curve first reaches the cell's two levels, for a caption.
+
+    Args:
+        x: the sample points, in the order the curve is followed.
+        r: the hazard value at each.
+        levels: the cell's (warning, critical) levels.
+        where: how a crossing reads, ``{}`` standing for its value (``"from v = {} m/s"``).
+        decimals: decimals of the crossing values.
+
+    Returns:
+        ``"warning (<w>) <where> and critical (<c>) <where>"``.
+    """
+    warning, critical = (
+        f"{name} ({given(level)}) " + where.format(in_text(_crossing(x, r, level), decimals))
+        for name, level in zip(("warning", "critical"), levels, strict=True)
+    )
+    return f"{warning} and {critical}"
+
+
 def _mark_x(ax: Axes, x: float, label: str) -> None:
     """A vertical reference line named above the axes."""
     ax.axvline(x, color=GREY, lw=0.8, ls=":", zorder=1)
@@ -163,13 +185,8 @@ def _method_distance(params: Parameters, thresholds: Any) -> Figure:
                 d, d_min=params.d_min_m, d_reach=params.d_reach_m, alpha=params.alpha_per_m
             )
             far_first = slice(None, None, -1)
-            x_w = _crossing(d[far_first], r[far_first], levels[0])
-            x_c = _crossing(d[far_first], r[far_first], levels[1])
-            caption += (
-                f" With this cell's thresholds r_D is at or above warning ({given(levels[0])}) for "
-                f"d_H <= {in_text(x_w)} m and at or above critical ({given(levels[1])}) for d_H <= "
-                f"{in_text(x_c)} m."
-            )
+            reached = _levels_reached(d[far_first], r[far_first], levels, "for d_H <= {} m")
+            caption += f" With this cell's thresholds r_D is at or above {reached}."
         return render_png(
             fig, "method-distance", "Distance hazard r_D (paper Eq. 3, Fig. 1)", caption
         )
@@ -247,12 +264,10 @@ def _method_velocity(params: Parameters, thresholds: Any) -> Figure:
         )
         if levels is not None:
             head_on = ind.velocity_hazard(speed, 1.0, v_min=v_min, v_max=v_max, beta=beta)
+            reached = _levels_reached(speed, head_on, levels, "from v = {} m/s")
             caption += (
                 " Contours: this cell's thresholds; moving straight at the person r_V reaches "
-                f"warning ({given(levels[0])}) from v = "
-                f"{in_text(_crossing(speed, head_on, levels[0]))} "
-                f"m/s and critical ({given(levels[1])}) from v = "
-                f"{in_text(_crossing(speed, head_on, levels[1]))} m/s."
+                f"{reached}."
             )
         return render_png(
             fig, "method-velocity", "Velocity hazard r_V (paper Eq. 8, Fig. 2)", caption
@@ -288,13 +303,8 @@ def _method_phh(params: Parameters, thresholds: Any) -> Figure:
         )
         if levels is not None:
             r = ind.phh_hazard(angle, c_deg=params.c_deg, saturation_deg=sat)
-            caption += (
-                f" With this cell's thresholds r_PHH reaches warning ({given(levels[0])}) from "
-                "PHH = "
-                f"{in_text(_crossing(angle, r, levels[0]), 1)} deg and critical "
-                f"({given(levels[1])}) "
-                f"from PHH = {in_text(_crossing(angle, r, levels[1]), 1)} deg."
-            )
+            reached = _levels_reached(angle, r, levels, "from PHH = {} deg", decimals=1)
+            caption += f" With this cell's thresholds r_PHH reaches {reached}."
         return render_png(
             fig, "method-phh", "Head-orientation hazard r_PHH (paper Eq. 9, Fig. 3)", caption
         )
