@@ -22,17 +22,9 @@ from dra_report.register import (
     SafetyFunction,
     Task,
 )
+from dra_report.risk import estimation
 from dra_report.risk._text import listed, secs, val
-from dra_report.risk.estimation import (
-    Parameter,
-    ParameterEstimate,
-    avoidance_from_recordings,
-    frequency_from_recordings,
-    hazard_regions,
-    pl_at_least,
-    required_pl,
-    severity_from_recordings,
-)
+from dra_report.risk.estimation import Parameter, ParameterEstimate
 from dra_report.risk.evidence import SceneEvidence
 
 __all__ = [
@@ -119,6 +111,10 @@ class Situation:
     def measures_by_kind(self) -> dict[str, tuple[Measure, ...]]:
         """The measures per step of the three-step method, in the method's order."""
         return {k: tuple(m for m in self.measures if m.kind == k) for k in MEASURE_KINDS}
+
+
+#: The risk-graph parameters in the order of a situation's estimates.
+_PARAMETERS: tuple[Parameter, Parameter, Parameter] = ("S", "F", "P")
 
 
 def _hand_or(
@@ -209,7 +205,7 @@ def _verdict(
     reasons = []
     if not functions:
         reasons.append(f"no safety function is listed for this situation (PLr {plr})")
-    elif not any(pl_at_least(f.pl_achieved, plr) for f in functions):
+    elif not any(estimation.pl_at_least(f.pl_achieved, plr) for f in functions):
         achieved = listed(f"{f.id} PL {f.pl_achieved}" for f in functions)
         reasons.append(f"no listed safety function achieves PLr {plr} ({achieved})")
     open_measures = [m.id for m in measures if not m.verified]
@@ -222,7 +218,9 @@ def _verdict(
     if reasons:
         return MEASURES_REQUIRED, "; ".join([*reasons, *informative])
     meeting = listed(
-        f"{f.id} PL {f.pl_achieved}" for f in functions if pl_at_least(f.pl_achieved, plr)
+        f"{f.id} PL {f.pl_achieved}"
+        for f in functions
+        if estimation.pl_at_least(f.pl_achieved, plr)
     )
     text = (
         f"PLr {plr} met by {meeting}; {len(measures)} measure(s) and {len(functions)} safety "
@@ -260,29 +258,27 @@ def assess_situation(
             (:func:`dra_report.iso15066.deciding_analysis` of the cell's declared
             collaborative operation; ``pfl`` for the default, PFL and SSM both declared).
     """
-    regions = hazard_regions(hazard)
+    regions = estimation.hazard_regions(hazard)
     has_scenes = bool(evidence)
-    severity = _hand_or(
-        "S",
-        register,
-        task,
-        hazard.id,
-        severity_from_recordings(regions, evidence, catalog) if has_scenes else None,
+    recorded = (
+        (
+            estimation.severity_from_recordings(regions, evidence, catalog),
+            estimation.frequency_from_recordings(task.frequency_per_hour, evidence),
+            estimation.avoidance_from_recordings(evidence),
+        )
+        if has_scenes
+        else (None, None, None)
     )
-    frequency = _hand_or(
-        "F",
-        register,
-        task,
-        hazard.id,
-        frequency_from_recordings(task.frequency_per_hour, evidence) if has_scenes else None,
+    estimates = tuple(
+        _hand_or(parameter, register, task, hazard.id, from_recordings)
+        for parameter, from_recordings in zip(_PARAMETERS, recorded, strict=True)
     )
-    avoidance = _hand_or(
-        "P", register, task, hazard.id, avoidance_from_recordings(evidence) if has_scenes else None
-    )
-    estimates = (severity, frequency, avoidance)
+    severity, frequency, avoidance = estimates
     plr = None
     if all(e.value is not None for e in estimates):
-        plr = required_pl(str(severity.value), str(frequency.value), str(avoidance.value), catalog)
+        plr = estimation.required_pl(
+            str(severity.value), str(frequency.value), str(avoidance.value), catalog
+        )
     measures = register.measures_for(task.id, hazard.id)
     function_ids = dict.fromkeys(m.safety_function for m in measures if m.safety_function)
     functions = tuple(register.safety_function(f) for f in function_ids if f is not None)
