@@ -59,6 +59,11 @@ def _outlines(caps: Capsules, grow_m: float = 0.0) -> list[FloatArray]:
     return out
 
 
+def _legend_line(label: str, **style: Any) -> Line2D:
+    """A legend entry drawn as a line (``color``, ``lw``, ``ls``, ``marker`` in ``style``)."""
+    return Line2D([], [], label=label, **style)
+
+
 def fig_top_view(a: Assessment, snap: Snapshot) -> Figure:
     """``<scene>-top-view``: the workspace from above, the robot posed at frame ``snap``."""
     from dra_report.report.snapshot import trajectory
@@ -175,32 +180,20 @@ def fig_top_view(a: Assessment, snap: Snapshot) -> Figure:
         bar = fig.colorbar(dots, cax=cax)
         bar.set_label(r"$R_\mathrm{total}$ (–) at the closest human point")
         handles = [
-            Line2D([], [], color="#4D4D4D", lw=0.8, label="TCP path"),
-            Line2D(
-                [],
-                [],
-                color=OKABE_ITO["blue"],
-                lw=0.8,
-                ls=(0, (1, 1.5)),
-                label="body-centre path of each person",
+            _legend_line("TCP path", color="#4D4D4D", lw=0.8),
+            _legend_line(
+                "body-centre path of each person", color=OKABE_ITO["blue"], lw=0.8, ls=(0, (1, 1.5))
             ),
-            Line2D(
-                [],
-                [],
-                color=DARK,
-                lw=0.9,
-                ls=(0, (5, 3)),
-                label=f"TCP reach R = {fixed(p.reach_m, 2)} m",
+            _legend_line(
+                f"TCP reach R = {fixed(p.reach_m, 2)} m", color=DARK, lw=0.9, ls=(0, (5, 3))
             ),
-            Line2D(
-                [],
-                [],
+            _legend_line(
+                "closest human point, coloured by R_total",
                 ls="none",
                 marker="o",
                 ms=4,
                 mfc=HAZARD_CMAP(0.8),
                 mec="none",
-                label="closest human point, coloured by R_total",
             ),
             Patch(fc=ROBOT_FILL, label=f"robot at the peak, t = {fixed(snap.t_s, 2)} s"),
             Patch(
@@ -209,23 +202,15 @@ def fig_top_view(a: Assessment, snap: Snapshot) -> Figure:
                 r"peak",
             ),
             Patch(fc=PERSON_FILL, label="person at the peak"),
-            Line2D(
-                [],
-                [],
-                color=OKABE_ITO["vermillion"],
-                lw=1.4,
-                marker="o",
-                ms=3,
-                label="closest pair at the peak",
+            _legend_line(
+                "closest pair at the peak", color=OKABE_ITO["vermillion"], lw=1.4, marker="o", ms=3
             ),
-            Line2D(
-                [],
-                [],
+            _legend_line(
+                "head forward direction at the peak",
                 color=OKABE_ITO["purple"],
                 lw=0.9,
                 marker=">",
                 ms=3,
-                label="head forward direction at the peak",
             ),
         ]
         fig.legend(
@@ -376,13 +361,11 @@ def fig_peak_3d(a: Assessment, snap: Snapshot) -> Figure:
             ax.view_init(elev=elev, azim=azim)
             _draw_3d(ax, snap, lo, hi, _eye(elev, azim), pt_per_m)
         handles = [
-            Line2D([], [], color="#8C8C8C", lw=4, label="robot capsules"),
-            Line2D([], [], color=OKABE_ITO["sky_blue"], lw=4, label="human capsules"),
-            Line2D(
-                [], [], color=OKABE_ITO["vermillion"], lw=2, marker="o", ms=3, label="closest pair"
-            ),
-            Line2D([], [], color=OKABE_ITO["purple"], lw=1.3, label="head forward"),
-            Line2D([], [], color="black", marker="*", ms=6, ls="none", label="TCP"),
+            _legend_line("robot capsules", color="#8C8C8C", lw=4),
+            _legend_line("human capsules", color=OKABE_ITO["sky_blue"], lw=4),
+            _legend_line("closest pair", color=OKABE_ITO["vermillion"], lw=2, marker="o", ms=3),
+            _legend_line("head forward", color=OKABE_ITO["purple"], lw=1.3),
+            _legend_line("TCP", color="black", marker="*", ms=6, ls="none"),
         ]
         fig.legend(
             handles=handles, loc="lower center", ncols=5, fontsize=6.5, bbox_to_anchor=(0.5, 0.0)
