@@ -31,21 +31,18 @@ import numpy as np
 
 __all__ = ["Block", "CdrError", "Layout", "blocks", "walk"]
 
-#: Primitive type -> (numpy kind without byte order, size in bytes).
+#: Primitive type -> (numpy kind without byte order, size in bytes): ``int<bits>`` is
+#: ``i<bytes>``, ``uint<bits>`` is ``u<bytes>``, ``float<bits>`` is ``f<bytes>``.
 _PRIMITIVES: dict[str, tuple[str, int]] = {
     "bool": ("u1", 1),
     "byte": ("u1", 1),
     "char": ("u1", 1),
-    "int8": ("i1", 1),
-    "uint8": ("u1", 1),
-    "int16": ("i2", 2),
-    "uint16": ("u2", 2),
-    "int32": ("i4", 4),
-    "uint32": ("u4", 4),
-    "int64": ("i8", 8),
-    "uint64": ("u8", 8),
-    "float32": ("f4", 4),
-    "float64": ("f8", 8),
+    **{
+        f"{name}{8 * size}": (f"{kind}{size}", size)
+        for size in (1, 2, 4, 8)
+        for name, kind in (("int", "i"), ("uint", "u"))
+    },
+    **{f"float{8 * size}": (f"f{size}", size) for size in (4, 8)},
 }
 
 # rosbags' Nodetype values (rosbags.typesys.base.Nodetype), kept as ints so that this module
