@@ -38,6 +38,15 @@ def _compose(rotation: FloatArray, constant: FloatArray) -> FloatArray:
     return np.matmul(constant.T, rotation)
 
 
+def _place(rotation: FloatArray, constant: FloatArray) -> FloatArray:
+    """:func:`_compose`, or ``rotation`` itself when ``constant`` is the identity.
+
+    Most joints and frames of a URDF are not rotated against their parent: this saves the
+    product.
+    """
+    return rotation if np.array_equal(constant, np.eye(3)) else _compose(rotation, constant)
+
+
 def _apply(rotation: FloatArray, vector: FloatArray) -> FloatArray:
     """``rotation @ vector`` for a stack ``(3, 3, N)`` and one ``(3,)`` vector: ``(3, N)``."""
     out = np.zeros(rotation.shape[::2])
@@ -112,10 +121,7 @@ class Kinematics:
         """Pose of one model frame, recording frame last: ``(3, 3, N)`` and ``(3, N)`` in m."""
         rotation_joint = self.rotation_joint_to_base[frame.slot]
         origin = self.origin_joint_in_base_m[frame.slot]
-        if frame.identity_rotation:
-            rotation = rotation_joint
-        else:
-            rotation = _compose(rotation_joint, frame.rotation_frame_to_joint)
+        rotation = _place(rotation_joint, frame.rotation_frame_to_joint)
         position = origin + _apply(rotation_joint, frame.translation_frame_in_joint_m)
         return (
             np.broadcast_to(rotation, (3, 3, self.n_frames)),

@@ -20,7 +20,7 @@ import pinocchio as pin
 from dra_report._arrays import readonly
 from dra_report.errors import DerivationError, FrameNotFound, InputError, Problem
 from dra_report.resources import package_dirs as default_package_dirs
-from dra_report.robot.kinematics import Kinematics, _apply, _compose, _cross, _turn
+from dra_report.robot.kinematics import Kinematics, _apply, _cross, _place, _turn
 from dra_report.robot.urdf import (
     FloatArray,
     IntArray,
@@ -310,11 +310,7 @@ class RobotModel:
             parent = joint.parent + 1
             # a parent fixed to the world keeps a last axis of 1: the products stay small
             rotation_parent = rotation[parent]
-            placed = (
-                rotation_parent
-                if joint.identity_rotation
-                else _compose(rotation_parent, joint.rotation_joint_to_parent)
-            )
+            placed = _place(rotation_parent, joint.rotation_joint_to_parent)
             joint_origin = origin[parent] + _apply(
                 rotation_parent, joint.translation_joint_in_parent_m
             )

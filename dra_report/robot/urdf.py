@@ -56,11 +56,6 @@ class _Joint:
     aligned_axis: int
     aligned_sign: float
 
-    @property
-    def identity_rotation(self) -> bool:
-        """Whether the joint frame is not rotated against its parent (saves a product)."""
-        return bool(np.array_equal(self.rotation_joint_to_parent, np.eye(3)))
-
 
 @dataclass(frozen=True, eq=False)
 class _Frame:
@@ -77,11 +72,6 @@ class _Frame:
     slot: int
     rotation_frame_to_joint: FloatArray
     translation_frame_in_joint_m: FloatArray
-
-    @property
-    def identity_rotation(self) -> bool:
-        """Whether the frame is not rotated against its joint (saves a product)."""
-        return bool(np.array_equal(self.rotation_frame_to_joint, np.eye(3)))
 
 
 def _unique_frame_names(model: Any) -> list[str]:
