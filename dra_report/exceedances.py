@@ -28,6 +28,8 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
+from dra_report._tables import frame_of, label_array
+
 #: Column names of the exceedance table, in order.
 COLUMNS = (
     "indicator",
@@ -297,8 +299,8 @@ def find_exceedances(
     ).tolist()
     table: dict[str, Any] = {}
     for name, col in columns.items():
-        if name in _LABEL_COLUMNS:  # names, or NaN where unknown: pandas infers the type
-            table[name] = [col[i] for i in rank]
+        if name in _LABEL_COLUMNS:  # names, or NaN where unknown: typed as pandas infers
+            table[name] = label_array([col[i] for i in rank])
         else:
             table[name] = np.asarray(col, dtype=np.float64)[rank]
-    return pd.DataFrame(table)
+    return frame_of(table)

@@ -17,8 +17,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
+from dra_report._tables import frame_of
 from dra_report.assessment.columns import (
     INDICATORS,
     ISO_FLAGS,
@@ -378,7 +378,7 @@ def _assessment(
     iso_columns, iso_attribution = _iso_frame_values(
         per["distance_m"], iso_q, iso_f, human_idx, link_idx, persons, labels
     )
-    timeline = pd.DataFrame({**columns, **iso_columns})
+    timeline = frame_of({**columns, **iso_columns})
     attribution.update(iso_attribution)
     per_person = (
         _per_person_table(t, per, gated, iso_q, iso_f, human_idx, link_idx, persons, labels)

@@ -1,0 +1,73 @@
+"""The fast DataFrame construction gives pandas' own frames, dtypes included."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from dra_report._tables import frame_of, label_array
+
+
+def columns() -> dict:
+    return {
+        "t": np.linspace(0.0, 1.0, 5),
+        "flag": np.array([True, False, True, True, False]),
+        "index": np.arange(5, dtype=np.int64),
+        "small": np.arange(5, dtype=np.int16),
+        "part": pd.Categorical.from_codes([0, 1, -1, 1, 0], categories=["hand", "head"]),
+        "name": pd.array(["a", "b", None, "d", "e"], dtype=pd.Series(["x"]).dtype),
+        "r": np.array([0.1, np.nan, 0.3, 0.4, 0.5]),
+    }
+
+
+def test_frame_of_equals_the_dict_constructor():
+    got, want = frame_of(columns()), pd.DataFrame(columns())
+    pd.testing.assert_frame_equal(got, want, check_exact=True)
+    assert list(got.columns) == list(columns())
+    assert isinstance(got.index, pd.RangeIndex)
+
+
+def test_frame_of_copies_numpy_columns():
+    cols = columns()
+    frame = frame_of(cols)
+    cols["t"][0] = 99.0
+    assert frame["t"].iloc[0] == 0.0
+
+
+@pytest.mark.parametrize(
+    "odd",
+    [
+        {"a": [1.0, 2.0], "b": np.zeros(2)},  # a list
+        {"a": np.zeros(3), "b": np.zeros(2)},  # lengths differ: pandas raises
+        {"a": np.zeros((2, 2))},  # 2-D
+        {"a": np.array(["x", "y"], dtype=object)},  # objects: pandas infers
+    ],
+)
+def test_frame_of_leaves_other_input_to_pandas(odd):
+    try:
+        want = pd.DataFrame(odd)
+    except ValueError as exc:
+        with pytest.raises(type(exc)):
+            frame_of(odd)
+        return
+    pd.testing.assert_frame_equal(frame_of(odd), want, check_exact=True)
+
+
+def test_frame_of_empty_mapping():
+    pd.testing.assert_frame_equal(frame_of({}), pd.DataFrame({}))
+
+
+@pytest.mark.parametrize(
+    "values",
+    [
+        ["1", "1", "2"],
+        ["hand", np.nan, "head"],
+        [np.nan, np.nan],
+        ["a", 3],
+        [1, 2],
+    ],
+)
+def test_label_array_is_typed_as_pandas_infers(values):
+    got = pd.Series(label_array(values))
+    pd.testing.assert_series_equal(got, pd.Series(values), check_exact=True)
