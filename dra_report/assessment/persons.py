@@ -9,11 +9,12 @@ from __future__ import annotations
 import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import pandas as pd
 
+from dra_report._tables import frame_of
 from dra_report.assessment.columns import (
     INDICATOR_TIMELINE_COLUMNS,
     INDICATORS,
@@ -233,6 +234,22 @@ def _pick(values: np.ndarray, person: np.ndarray) -> np.ndarray:
     return values[person, np.arange(values.shape[1])]
 
 
+class _ClosestPairs(NamedTuple):
+    """Every person's closest pair per frame, and the names to label it with (unpacks in order).
+
+    Attributes:
+        human_idx: ``(P, N)`` human capsule of each person's closest pair (-1: none).
+        link_idx: ``(P, N)`` robot link of it (-1: none).
+        persons: the persons' names, in the order of the rows.
+        labels: the names of the capsules, body regions and links.
+    """
+
+    human_idx: np.ndarray
+    link_idx: np.ndarray
+    persons: tuple[str, ...]
+    labels: _PairLabels
+
+
 def _person_codes(values: np.ndarray, person: np.ndarray) -> np.ndarray:
     """The person behind each frame's value, -1 where the value is unknown (NaN)."""
     if len(values) and not person.any():  # everyone is person 0 (one person)
@@ -244,11 +261,8 @@ def _frame_values(
     t: np.ndarray,
     per: dict[str, np.ndarray],
     gated: np.ndarray,
-    human_idx: np.ndarray,
-    link_idx: np.ndarray,
     quality: np.ndarray,
-    persons: tuple[str, ...],
-    labels: _PairLabels,
+    closest: _ClosestPairs,
 ) -> tuple[dict[str, Any], dict[str, dict[str, CodedLabels]]]:
     """Frame values = maximum over persons, each raw quantity from its indicator's person.
 
@@ -258,6 +272,7 @@ def _frame_values(
         exceedances).
     """
     n = len(t)
+    human_idx, link_idx, persons, labels = closest
     cols: dict[str, Any] = {"t": t}
     if not persons:
         for name in (*INDICATORS, "total_ungated"):
@@ -303,12 +318,10 @@ def _per_person_table(
     gated: np.ndarray,
     iso_q: dict[str, np.ndarray],
     iso_f: dict[str, np.ndarray],
-    human_idx: np.ndarray,
-    link_idx: np.ndarray,
-    persons: tuple[str, ...],
-    labels: _PairLabels,
+    closest: _ClosestPairs,
 ) -> pd.DataFrame:
     """One row per (person, frame): that person's values and closest pair."""
+    human_idx, link_idx, persons, labels = closest
     n_p, n = per["r_total"].shape
     data: dict[str, Any] = {
         "t": np.tile(t, n_p),
@@ -320,7 +333,7 @@ def _per_person_table(
     data.update(labels.columns(human_idx.reshape(-1), link_idx.reshape(-1)))
     for key, values in (*iso_q.items(), *iso_f.items()):
         data[key] = values.reshape(-1)
-    return pd.DataFrame(data)
+    return frame_of(data)
 
 
 def _iso_persons(
@@ -351,10 +364,7 @@ def _iso_frame_values(
     distance_m: np.ndarray,
     iso_q: dict[str, np.ndarray],
     iso_f: dict[str, np.ndarray],
-    human_idx: np.ndarray,
-    link_idx: np.ndarray,
-    persons: tuple[str, ...],
-    labels: _PairLabels,
+    closest: _ClosestPairs,
 ) -> tuple[dict[str, Any], dict[str, dict[str, CodedLabels]]]:
     """The ISO/TS 15066 columns, each group from its own analysis' person (docs/method.md 6, 7).
 
@@ -368,6 +378,7 @@ def _iso_frame_values(
         ``ssm`` and ``pfl`` in every frame (for the exceedances).
     """
     n = distance_m.shape[1]
+    human_idx, link_idx, persons, labels = closest
     cols: dict[str, Any] = {}
     if not persons:
         for name in ISO_TIMELINE_COLUMNS:

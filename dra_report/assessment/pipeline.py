@@ -26,6 +26,7 @@ from dra_report.assessment.columns import (
     PER_PERSON_QUANTITIES,
 )
 from dra_report.assessment.persons import (
+    _ClosestPairs,
     _frame_values,
     _iso_frame_values,
     _PairLabels,
@@ -371,20 +372,14 @@ def _assessment(
     iso_q, iso_f = frames.iso_q, frames.iso_f
     human_idx, link_idx, complete_all = frames.human_idx, frames.link_idx, frames.complete
     n, n_p = len(t), len(persons)
-    labels = _PairLabels.of(body, cell.robot.link_names)
-    columns, attribution = _frame_values(
-        t, per, gated, human_idx, link_idx, frames.quality, persons, labels
+    closest = _ClosestPairs(
+        human_idx, link_idx, persons, _PairLabels.of(body, cell.robot.link_names)
     )
-    iso_columns, iso_attribution = _iso_frame_values(
-        per["distance_m"], iso_q, iso_f, human_idx, link_idx, persons, labels
-    )
+    columns, attribution = _frame_values(t, per, gated, frames.quality, closest)
+    iso_columns, iso_attribution = _iso_frame_values(per["distance_m"], iso_q, iso_f, closest)
     timeline = frame_of({**columns, **iso_columns})
     attribution.update(iso_attribution)
-    per_person = (
-        _per_person_table(t, per, gated, iso_q, iso_f, human_idx, link_idx, persons, labels)
-        if n_p > 1
-        else None
-    )
+    per_person = _per_person_table(t, per, gated, iso_q, iso_f, closest) if n_p > 1 else None
     thresholds = {name: getattr(cell.spec.thresholds, name).model_dump() for name in INDICATORS}
     violations = {
         "ssm": Violation(
