@@ -16,8 +16,8 @@ array, one per thread, that also holds each person's previous closest pair as th
 next search) and costs a few microseconds per frame and person. The monitor
 (:class:`dra_report.monitor.Monitor`) calls it once per update with a scratch kept between
 frames; the batch path of ``assess`` (:mod:`dra_report.assessment.compiled`) calls it frame
-after frame inside a ``prange`` block, one scratch per block; :func:`_packed_frame_kernel`
-(:meth:`FrameKernel.__call__`) is the one-off call with a scratch of its own.
+after frame inside a ``prange`` block, one scratch per block; :meth:`FrameKernel.__call__` is
+the one-off call with a scratch of its own (no seeds).
 """
 
 from __future__ import annotations
@@ -521,29 +521,6 @@ def _all_finite(values: Any) -> bool:
     return bool(np.isfinite(values).all())
 
 
-@njit(cache=True, error_model="numpy")
-def _packed_frame_kernel(
-    q: Any,
-    qd: Any,
-    keypoints: Any,
-    heads: Any,
-    has_heads: bool,
-    packed_f: Any,
-    packed_i: Any,
-    out: Any,
-    out_int: Any,
-) -> float:
-    """:func:`_frame_core` with a scratch array of its own (one allocation, no seeds).
-
-    The monitor's call: each argument of a call from Python is typed and unboxed, so the
-    constants come packed in two arrays (:meth:`FrameKernel._pack`'s layout).
-    """
-    scratch = _new_scratch(packed_i, 0)
-    return _frame_core(
-        q, qd, keypoints, heads, has_heads, packed_f, packed_i, scratch, out, out_int
-    )
-
-
 def _frame_kernel(
     q: Any,
     qd: Any,
@@ -621,8 +598,9 @@ def _frame_kernel(
         pfl_limits,
     )
     packed_f, packed_i = _pack(header, ints, floats)
+    scratch = _new_scratch(packed_i, 0)
     return float(
-        _packed_frame_kernel(q, qd, keypoints, heads, has_heads, packed_f, packed_i, out, out_int)
+        _frame_core(q, qd, keypoints, heads, has_heads, packed_f, packed_i, scratch, out, out_int)
     )
 
 
@@ -713,7 +691,7 @@ class FrameKernel:
         self.packed_f, self.packed_i = self._pack()
 
     def _pack(self) -> tuple[np.ndarray, np.ndarray]:
-        """The constants as :func:`_packed_frame_kernel` reads them: floats, integers."""
+        """The constants as :func:`_frame_core` reads them: floats, integers."""
         slot, tcp_rotation, tcp_translation = self.tcp
         ints = (
             self.joint_parent,
@@ -768,7 +746,7 @@ class FrameKernel:
     ) -> float:
         """One frame: ``keypoints (P, K, 3)``, ``heads (P, 4)`` or None; returns TCP speed."""
         return float(
-            _packed_frame_kernel(
+            _frame_core(
                 q,
                 qd,
                 keypoints,
@@ -776,6 +754,7 @@ class FrameKernel:
                 heads is not None,
                 self.packed_f,
                 self.packed_i,
+                _new_scratch(self.packed_i, 0),
                 out,
                 out_int,
             )

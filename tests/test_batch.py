@@ -282,7 +282,7 @@ def _compiled_kernels() -> list:
     from dra_report import kernels
     from dra_report.assessment import compiled
 
-    return [compiled._frames_kernel, kernels._packed_frame_kernel]
+    return [compiled._frames_kernel, kernels._frame_core, kernels._new_scratch]
 
 
 def test_local_cluster_polls_less_and_workers_are_warmed_up():

@@ -13,7 +13,6 @@ from dra_report.kernels import (
     _frame_core,
     _frame_kernel,
     _new_scratch,
-    _packed_frame_kernel,
 )
 
 
@@ -94,8 +93,9 @@ def test_packed_constants_give_the_same_frame(kernel, with_heads):
         np.testing.assert_array_equal(got[1], expected[1])
         has_heads = heads is not None
         packed = (kernel.packed_f, kernel.packed_i)
-        direct = _packed_frame_kernel(
-            q, qd, kp, heads if has_heads else np.zeros((n_p, 4)), has_heads, *packed, *got
+        scratch = _new_scratch(kernel.packed_i, 0)
+        direct = _frame_core(
+            q, qd, kp, heads if has_heads else np.zeros((n_p, 4)), has_heads, *packed, scratch, *got
         )
         assert direct == speed
         assert speed > 0 and np.isfinite(got[0][0]).sum() > 5
@@ -143,7 +143,8 @@ def test_seeds_change_no_number(kernel):
         heads = np.zeros((n_p, 4))
         expected = np.empty((n_p, len(OUT_COLUMNS))), np.empty((n_p, len(INT_COLUMNS)), np.int64)
         got = np.empty_like(expected[0]), np.empty_like(expected[1])
-        speed = _packed_frame_kernel(q, qd, kp, heads, False, *packed(kernel), *expected)
+        alone = _new_scratch(kernel.packed_i, 0)  # no seeds
+        speed = _frame_core(q, qd, kp, heads, False, *packed(kernel), alone, *expected)
         assert _frame_core(q, qd, kp, heads, False, *packed(kernel), seeded, *got) == speed
         np.testing.assert_array_equal(got[0], expected[0])
         np.testing.assert_array_equal(got[1], expected[1])

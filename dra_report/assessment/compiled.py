@@ -42,7 +42,6 @@ from dra_report.kernels import (
     _frame_core,
     _new_scratch,
     _pack,
-    _packed_frame_kernel,
 )
 
 if TYPE_CHECKING:
@@ -503,10 +502,8 @@ def warm_up() -> None:
     )
     keypoints = values.reshape(1, 2, 3)
     heads = np.array([[1.0, 0.0, 0.0, 0.0]])
-    _packed_frame_kernel(
-        q[0], qd[0], keypoints, heads, True, packed_f, packed_i, out[0], out_int[0]
-    )
-    scratch = _new_scratch(packed_i, 1)  # the monitor's own call: a scratch kept between frames
+    # The monitor keeps a scratch between frames; FrameKernel's one-off call makes its own.
+    scratch = _new_scratch(packed_i, 1)
     _frame_core(
         q[0], qd[0], keypoints, heads, True, packed_f, packed_i, scratch, out[0], out_int[0]
     )
