@@ -288,7 +288,9 @@ def _periodic_tracks(
 def _codes(series: Any) -> tuple[np.ndarray, list[str]]:
     """:func:`category_codes`, a categorical's codes in its own small integer type."""
     if len(series) and isinstance(series.dtype, pd.CategoricalDtype):
-        return series.cat.codes.to_numpy(), [str(c) for c in series.cat.categories]
+        # The Categorical itself: no Series of codes, no walk over an arrow-backed index.
+        values = series.array
+        return values.codes, [str(c) for c in values.categories.to_numpy(dtype=object)]
     if not len(series):
         return np.zeros(0, np.int64), []
     return category_codes(series)
