@@ -28,7 +28,7 @@ from pydantic import ConfigDict, ValidationError
 
 from dra_report.batch.plan import item_folder
 from dra_report.errors import DraError
-from dra_report.provenance import FileRecord, file_record, path_ref, resolve_ref, sha256_file
+from dra_report.provenance import FileRecord, file_record, resolve_ref, sha256_file
 from dra_report.provenance.manifest import InputEntry, OutputEntry
 from dra_report.schema import StrictModel
 
@@ -292,26 +292,8 @@ def _item_inputs(loaded: _LoadedCell, a: Assessment, out: Path) -> list[InputEnt
     records += [(p, file_record(role, p)) for role, p in found]
     seen: dict[Path, InputEntry] = {}
     for path, record in records:
-        seen.setdefault(
-            path.resolve(),
-            InputEntry(
-                role=record.role,
-                name=record.name,
-                path=path_ref(path, out),
-                size_bytes=record.size_bytes,
-                sha256=record.sha256,
-            ),
-        )
+        seen.setdefault(path.resolve(), InputEntry.of(record, path, out))
     return list(seen.values())
-
-
-def _output_entries(paths: list[Path], out: Path) -> list[OutputEntry]:
-    return [
-        OutputEntry(
-            path=p.relative_to(out).as_posix(), size_bytes=p.stat().st_size, sha256=sha256_file(p)
-        )
-        for p in paths
-    ]
 
 
 def _write_manifest(path: Path, manifest: ItemManifest) -> str:
@@ -376,7 +358,7 @@ def _run(task: ItemTask, out: Path) -> ItemResult:
         },
         figures=figures,
         inputs=_item_inputs(loaded, result, out),
-        outputs=_output_entries(written, out),
+        outputs=[OutputEntry.of(p, out) for p in written],
     )
     sha = _write_manifest(item_dir / ITEM_MANIFEST, manifest)
     return ItemResult(

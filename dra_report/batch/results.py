@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import json
 import os
-import shlex
 import shutil
 import tempfile
 from collections.abc import Sequence
@@ -36,12 +35,17 @@ from dra_report.provenance import (
     MANIFEST_NAME,
     append_log_entry,
     default_log_path,
-    file_record,
     path_ref,
     sha256_file,
     software_versions,
 )
-from dra_report.provenance.manifest import InputEntry, OutputEntry
+from dra_report.provenance.manifest import (
+    CommandRecord,
+    InputEntry,
+    OutputEntry,
+    input_entries,
+    output_entries,
+)
 from dra_report.schema import StrictModel
 
 if TYPE_CHECKING:
@@ -213,14 +217,10 @@ class _Strict(StrictModel):
     model_config = ConfigDict(strict=True)
 
 
-class BatchCommand(_Strict):
+class BatchCommand(CommandRecord):
     """The command that produced the batch folder (as in a run's manifest)."""
 
     kind: Literal["batch"]
-    argv: list[str]
-    command_line: str
-    cwd: str
-    options: dict[str, Any]
 
 
 class BatchItemEntry(_Strict):
@@ -278,51 +278,19 @@ def _input_entries(plan: Plan, folder: Path) -> list[InputEntry]:
         found.append(("register", plan.register))
     for scene in plan.scenes:
         found += [("scene", p) for p in sorted(scene.iterdir()) if p.is_file()]
-    entries: dict[Path, InputEntry] = {}
-    for role, path in found:
-        if path.is_file() and path.resolve() not in entries:
-            record = file_record(role, path)
-            entries[path.resolve()] = InputEntry(
-                role=role,
-                name=record.name,
-                path=path_ref(path, folder),
-                size_bytes=record.size_bytes,
-                sha256=record.sha256,
-            )
-    return list(entries.values())
-
-
-def _output_entries(folder: Path, exclude: Sequence[Path]) -> list[OutputEntry]:
-    skip = {(folder / MANIFEST_NAME).resolve(), *(p.resolve() for p in exclude)}
-    return [
-        OutputEntry(
-            path=p.relative_to(folder).as_posix(),
-            size_bytes=p.stat().st_size,
-            sha256=sha256_file(p),
-        )
-        for p in sorted(folder.rglob("*"))
-        if p.is_file() and p.resolve() not in skip
-    ]
+    return input_entries(found, folder)
 
 
 def _write_manifest(
     folder: Path, plan: Plan, items: Sequence[ItemResult], output: Output, log: Path
 ) -> Path:
     from dra_report.provenance._json import json_safe, utc_now
-    from dra_report.provenance.files import posix_relpath
 
-    argv = [str(a) for a in output.argv]
     manifest = BatchManifest(
         format=BATCH_FORMAT,
         schema_version=1,
         created_utc=utc_now(),
-        command=BatchCommand(
-            kind="batch",
-            argv=argv,
-            command_line=shlex.join(["dra-report", *argv]),
-            cwd=posix_relpath(Path.cwd().resolve(), folder.resolve()) or Path.cwd().as_posix(),
-            options=json_safe(output.recorded_options()),
-        ),
+        command=BatchCommand.of("batch", output.argv, folder, json_safe(output.recorded_options())),
         plan={"path": path_ref(plan.path, folder), "sha256": plan.sha256},
         items=[
             BatchItemEntry(
@@ -339,7 +307,7 @@ def _write_manifest(
         ],
         inputs=_input_entries(plan, folder),
         software=software_versions(),
-        outputs=_output_entries(folder, [log]),
+        outputs=output_entries(folder, [log]),
         log=path_ref(log, folder),
     )
     data = manifest.model_dump(mode="json")

@@ -50,7 +50,7 @@ import shlex
 import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path, PurePosixPath
-from typing import TYPE_CHECKING, Annotated, Any, Final, Literal, cast
+from typing import TYPE_CHECKING, Annotated, Any, Final, Literal, Self
 
 from pydantic import AfterValidator, ConfigDict, Field, ValidationError
 
@@ -70,6 +70,7 @@ from dra_report.schema import StrictModel
 if TYPE_CHECKING:
     from dra_report.assessment import Assessment
     from dra_report.parameters import Parameters
+    from dra_report.provenance.files import FileRecord
 
 __all__ = [
     "FORMAT",
@@ -78,6 +79,7 @@ __all__ = [
     "SCHEMA_VERSION",
     "CellEntry",
     "Command",
+    "CommandRecord",
     "InputEntry",
     "Manifest",
     "ManifestError",
@@ -85,7 +87,9 @@ __all__ = [
     "SceneRun",
     "build_manifest",
     "default_scene_outputs",
+    "input_entries",
     "load_manifest",
+    "output_entries",
     "read_manifest",
     "write_manifest",
 ]
@@ -126,22 +130,51 @@ class _Strict(StrictModel):
     model_config = ConfigDict(strict=True)
 
 
-class Command(_Strict):
-    """The command that produced the folder.
+class CommandRecord(_Strict):
+    """The command that produced a folder, as every manifest records it.
 
     Attributes:
-        kind: ``assess``, ``demo``, ``compare`` or ``sweep``.
+        kind: the ``dra-report`` command (each manifest narrows the kinds it allows).
         argv: its arguments after ``dra-report``, as typed.
         command_line: the command line, shell-quoted.
         cwd: the working folder ``argv`` is relative to, relative to the manifest's folder.
         options: the parsed options.
     """
 
-    kind: Kind
+    kind: str
     argv: list[str]
     command_line: str
     cwd: str
     options: dict[str, Any]
+
+    @classmethod
+    def of(
+        cls,
+        kind: str,
+        argv: Sequence[Any],
+        folder: Path,
+        options: dict[str, Any],
+        cwd: Path | None = None,
+    ) -> Self:
+        """The record of ``dra-report <argv>``, run in ``cwd`` (default: now), writing ``folder``.
+
+        ``options`` are recorded as given (JSON-safe already, :func:`json_safe`).
+        """
+        args = [str(a) for a in argv]
+        work = Path.cwd() if cwd is None else Path(cwd)
+        return cls(
+            kind=kind,
+            argv=args,
+            command_line=shlex.join(["dra-report", *args]),
+            cwd=posix_relpath(work.resolve(), folder.resolve()) or work.as_posix(),
+            options=options,
+        )
+
+
+class Command(CommandRecord):
+    """The command that produced a run's folder: ``assess``, ``demo``, ``compare`` or ``sweep``."""
+
+    kind: Kind
 
 
 class SceneRun(_Strict):
@@ -199,6 +232,17 @@ class InputEntry(_Strict):
     size_bytes: int = Field(ge=0)
     sha256: Sha256
 
+    @classmethod
+    def of(cls, record: FileRecord, path: Path, folder: Path) -> InputEntry:
+        """The entry of the input ``path``, hashed as ``record``, for a manifest in ``folder``."""
+        return cls(
+            role=record.role,
+            name=record.name,
+            path=path_ref(path, folder),
+            size_bytes=record.size_bytes,
+            sha256=record.sha256,
+        )
+
 
 class OutputEntry(_Strict):
     """One output file.
@@ -212,6 +256,15 @@ class OutputEntry(_Strict):
     path: InsideFolder
     size_bytes: int = Field(ge=0)
     sha256: Sha256
+
+    @classmethod
+    def of(cls, path: Path, folder: Path) -> OutputEntry:
+        """The entry of the output file ``path`` inside ``folder``: its size and SHA-256 now."""
+        return cls(
+            path=path.relative_to(folder).as_posix(),
+            size_bytes=path.stat().st_size,
+            sha256=sha256_file(path),
+        )
 
 
 class Manifest(_Strict):
@@ -231,22 +284,29 @@ class Manifest(_Strict):
 # --------------------------------------------------------------------------- build and write
 
 
-def _input_entries(found: Sequence[tuple[str, Path]], manifest_dir: Path) -> list[InputEntry]:
-    """Each existing file once (under its first role), in :data:`ROLES` order, then by name."""
+def input_entries(found: Sequence[tuple[str, Path]], manifest_dir: Path) -> list[InputEntry]:
+    """The entries of ``(role, file)`` pairs: each existing file once, under its first role.
+
+    Args:
+        found: the candidate inputs, in the order to keep.
+        manifest_dir: the folder of the manifest the entries are for.
+
+    Returns:
+        One entry per existing file, in the order found.
+    """
     seen: dict[Path, InputEntry] = {}
     for role, p in found:
         path = Path(p)
         if path.is_file() and path.resolve() not in seen:
-            record = file_record(role, path)
-            seen[path.resolve()] = InputEntry(
-                role=record.role,
-                name=record.name,
-                path=path_ref(path, manifest_dir),
-                size_bytes=record.size_bytes,
-                sha256=record.sha256,
-            )
+            seen[path.resolve()] = InputEntry.of(file_record(role, path), path, manifest_dir)
+    return list(seen.values())
+
+
+def _input_entries(found: Sequence[tuple[str, Path]], manifest_dir: Path) -> list[InputEntry]:
+    """:func:`input_entries` in :data:`ROLES` order, then by name."""
     order = {role: i for i, role in enumerate(ROLES)}
-    return sorted(seen.values(), key=lambda r: (order.get(r.role, len(ROLES)), r.name))
+    entries = input_entries(found, manifest_dir)
+    return sorted(entries, key=lambda r: (order.get(r.role, len(ROLES)), r.name))
 
 
 def default_scene_outputs(
@@ -370,13 +430,7 @@ def build_manifest(
         format=FORMAT,
         schema_version=SCHEMA_VERSION,
         created_utc=created_utc or utc_now(),
-        command=Command(
-            kind=cast(Kind, kind),
-            argv=[str(a) for a in argv],
-            command_line=shlex.join(["dra-report", *map(str, argv)]),
-            cwd=posix_relpath(work.resolve(), output_dir.resolve()) or work.as_posix(),
-            options=opts,
-        ),
+        command=Command.of(kind, argv, output_dir, opts, cwd=work),
         cells=cells,
         inputs=_input_entries(found, output_dir),
         software=software_versions(),
@@ -384,14 +438,11 @@ def build_manifest(
     )
 
 
-def _output_entries(output_dir: Path, exclude: Sequence[Path] = ()) -> list[OutputEntry]:
+def output_entries(output_dir: Path, exclude: Sequence[Path] = ()) -> list[OutputEntry]:
+    """Every file now in ``output_dir`` (sorted by path) but ``manifest.json`` and ``exclude``."""
     skip = {(output_dir / MANIFEST_NAME).resolve(), *(Path(p).resolve() for p in exclude)}
     return [
-        OutputEntry(
-            path=path.relative_to(output_dir).as_posix(),
-            size_bytes=path.stat().st_size,
-            sha256=sha256_file(path),
-        )
+        OutputEntry.of(path, output_dir)
         for path in sorted(output_dir.rglob("*"))
         if path.is_file() and path.resolve() not in skip
     ]
@@ -424,7 +475,7 @@ def write_manifest(output_dir: Path, manifest: Manifest, *, log_path: Path | Non
     if log_path is not None:
         update["log"] = path_ref(Path(log_path), output_dir)
         exclude.append(Path(log_path))
-    update["outputs"] = _output_entries(output_dir, exclude)
+    update["outputs"] = output_entries(output_dir, exclude)
     text = _dumps_manifest(manifest.model_copy(update=update))
     path = output_dir / MANIFEST_NAME
     fd, tmp = tempfile.mkstemp(dir=output_dir, prefix=".manifest-", suffix=".tmp")
