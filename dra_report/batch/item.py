@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any, Final, Literal
 
 from pydantic import ConfigDict, ValidationError
 
-from dra_report.batch.plan import item_folder
+from dra_report.batch.plan import Item
 from dra_report.errors import DraError
 from dra_report.provenance import FileRecord, file_record, resolve_ref, sha256_file
 from dra_report.provenance.manifest import InputEntry, OutputEntry
@@ -66,14 +66,12 @@ def part_path(out: Path, table: str, folder: str) -> Path:
 
 
 @dataclass(frozen=True)
-class ItemTask:
-    """What a worker needs to run one item (plain data: it travels to the worker).
+class ItemTask(Item):
+    """An item and what its worker writes (plain data: it travels to the worker).
+
+    The item's ``cell_path`` and ``scene_path`` are absolute.
 
     Attributes:
-        cell: the cell's label (partition value).
-        scene: the scene's label (partition value).
-        cell_path: the cell file, absolute.
-        scene_path: the scene folder, absolute.
         out: the batch's output folder, absolute.
         timeline: write the timeline part.
         exceedances: write the exceedances part.
@@ -82,21 +80,12 @@ class ItemTask:
         meta: cover fields of the item's report (:class:`dra_report.report.ReportMeta` fields).
     """
 
-    cell: str
-    scene: str
-    cell_path: str
-    scene_path: str
     out: str
     timeline: bool = True
     exceedances: bool = True
     report: bool = False
     pdf: bool = True
     meta: dict[str, str] = field(default_factory=dict)
-
-    @property
-    def folder(self) -> str:
-        """``cell=<cell>/scene=<scene>`` (:func:`~dra_report.batch.plan.item_folder`)."""
-        return item_folder(self.cell, self.scene)
 
 
 @dataclass(frozen=True)
@@ -331,9 +320,9 @@ def _run(task: ItemTask, out: Path) -> ItemResult:
     from dra_report.risk import evidence_of
     from dra_report.scene import load_scene
 
-    loaded = _cell(Path(task.cell_path))
+    loaded = _cell(task.cell_path)
     cell, params = loaded.cell, loaded.parameters
-    scene = load_scene(Path(task.scene_path))
+    scene = load_scene(task.scene_path)
     result = assessment.assess(cell, scene, parameters=params)
     written = _write_parts(task, result, out)
     item_dir = out / ITEMS_DIR / task.folder

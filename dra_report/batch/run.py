@@ -216,8 +216,8 @@ def _tasks(plan: Plan, folder: Path, output: Output) -> list[ItemTask]:
         ItemTask(
             cell=item.cell,
             scene=item.scene,
-            cell_path=str(item.cell_path.resolve()),
-            scene_path=str(item.scene_path.resolve()),
+            cell_path=item.cell_path.resolve(),
+            scene_path=item.scene_path.resolve(),
             out=out,
             timeline=plan.spec.outputs.timeline,
             exceedances=plan.spec.outputs.exceedances,
