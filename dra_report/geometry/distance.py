@@ -27,6 +27,8 @@ __all__ = ["ClosestPair", "capsule_distance", "min_capsule_distance", "segment_d
 _FAR_M = 1.0e9
 _EPS32 = float(np.finfo(np.float32).eps)
 _TINY = float(np.finfo(np.float64).tiny)
+#: A field of 3-vectors as its x, y and z component arrays (1-D, one entry per pair).
+Components = Sequence[NDArray[Any]]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -34,11 +36,7 @@ _TINY = float(np.finfo(np.float64).tiny)
 
 
 def _segment_core(
-    r: Sequence[NDArray[Any]],
-    d1: Sequence[NDArray[Any]],
-    d2: Sequence[NDArray[Any]],
-    a: NDArray[Any],
-    e: NDArray[Any],
+    r: Components, d1: Components, d2: Components, a: NDArray[Any], e: NDArray[Any]
 ) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any]]:
     """Clamped closest points of segments ``P(s) = p0 + s d1`` and ``Q(t) = q0 + t d2``.
 
@@ -52,9 +50,9 @@ def _segment_core(
     Exactly point-like segments need no such care.
 
     Args:
-        r: ``p0 - q0`` as x, y, z component arrays (1-D).
-        d1: ``p1 - p0`` as components.
-        d2: ``q1 - q0`` as components.
+        r: ``p0 - q0``.
+        d1: ``p1 - p0``.
+        d2: ``q1 - q0``.
         a: ``|d1|^2``.
         e: ``|d2|^2``.
 
@@ -113,11 +111,7 @@ def _segment_core(
 
 
 def _dist2(
-    r: Sequence[NDArray[Any]],
-    d1: Sequence[NDArray[Any]],
-    d2: Sequence[NDArray[Any]],
-    s: NDArray[Any],
-    t: NDArray[Any],
+    r: Components, d1: Components, d2: Components, s: NDArray[Any], t: NDArray[Any]
 ) -> NDArray[Any]:
     """Squared distance between ``P(s)`` and ``Q(t)``."""
     terms = []
