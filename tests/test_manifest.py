@@ -401,3 +401,41 @@ def test_log_user_when_no_login_name(tmp_path, monkeypatch):
     )
     assert entry["user"] == "unknown"
     assert verify_log(tmp_path / "a.jsonl") == []
+
+
+def test_run_and_batch_manifests_record_their_command_alike(tmp_path):
+    from pydantic import ValidationError
+
+    from dra_report.batch.results import BatchCommand
+    from dra_report.provenance.manifest import Command
+
+    folder = tmp_path / "out" / "run"
+    folder.mkdir(parents=True)
+    argv = ["x", "plan file.yaml", Path("--out")]
+    options = {"pdf": False}
+    run = Command.of("sweep", argv, folder, options, cwd=tmp_path)
+    batch = BatchCommand.of("batch", argv, folder, options, cwd=tmp_path)
+    expected = {
+        "argv": ["x", "plan file.yaml", "--out"],
+        "command_line": "dra-report x 'plan file.yaml' --out",
+        "cwd": "../..",
+        "options": {"pdf": False},
+    }
+    assert run.model_dump() == {"kind": "sweep", **expected}
+    assert batch.model_dump() == {"kind": "batch", **expected}
+    with pytest.raises(ValidationError):
+        Command.of("batch", argv, folder, options)
+    with pytest.raises(ValidationError):
+        BatchCommand.of("sweep", argv, folder, options)
+
+
+def test_output_entries_list_every_file_but_the_manifest_and_the_excluded(tmp_path):
+    from dra_report.provenance.manifest import OutputEntry, output_entries
+
+    (tmp_path / "b").mkdir()
+    for name, text in (("b/z.csv", "1\n"), ("a.txt", "ab"), (MANIFEST_NAME, "{}"), ("log", "")):
+        (tmp_path / name).write_text(text)
+    entries = output_entries(tmp_path, [tmp_path / "log"])
+    assert [(e.path, e.size_bytes) for e in entries] == [("a.txt", 2), ("b/z.csv", 2)]
+    assert entries[1] == OutputEntry.of(tmp_path / "b" / "z.csv", tmp_path)
+    assert entries[0].sha256 == hashlib.sha256(b"ab").hexdigest()

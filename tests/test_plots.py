@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import io
+import re
 from types import SimpleNamespace
 
 import matplotlib
@@ -245,3 +246,61 @@ def test_two_persons_long_recording(example_cell):
     assert figs[0].name == "two-persons-indicators"
     for f in figs:
         check_png(f)
+
+
+def _sweep_table(keys: list[str]) -> pd.DataFrame:
+    """A sweep table of two scenes over the product of two values per swept key."""
+    rows = []
+    grid = [(x, y) for x in (0.3, 0.6) for y in (0.1, 0.5)] if len(keys) == 2 else [(0.3,), (0.6,)]
+    for scene in ("handover", "coexistence"):
+        for values in grid:
+            for indicator in ("distance", "velocity", "phh", "total"):
+                rows.append(
+                    {
+                        "scene": scene,
+                        "indicator": indicator,
+                        **dict(zip(keys, values, strict=True)),
+                        "max": 0.5 + values[0] / 2,
+                        "time_warning_s": 2.0 * values[0],
+                        "time_critical_s": values[0],
+                    }
+                )
+    return pd.DataFrame(rows)
+
+
+@pytest.mark.parametrize(
+    ("keys", "ending"),
+    [
+        (["robot.stopping_time_s"], "against robot.stopping_time_s."),
+        (
+            ["robot.stopping_time_s", "separation.human_speed_mps"],
+            "against robot.stopping_time_s, one line style per value of "
+            "separation.human_speed_mps.",
+        ),
+    ],
+)
+def test_sweep_figures_one_per_scene_captions_name_the_axes(keys, ending):
+    figures = plots.sweep_figures(_sweep_table(keys), keys)
+    assert [f.name for f in figures] == ["sweep-handover", "sweep-coexistence"]
+    for f in figures:
+        check_png(f)
+        assert f.caption.endswith(ending), f.caption
+
+
+def test_method_captions_name_where_each_level_is_reached(method_figs):
+    distance, velocity, phh = (f.caption for f in method_figs)
+    assert re.search(
+        r"r_D is at or above warning \(0\.5\) for d_H <= \d\.\d\d m and "
+        r"critical \(0\.8\) for d_H <= \d\.\d\d m\.$",
+        distance,
+    ), distance
+    assert re.search(
+        r"r_V reaches warning \(0\.5\) from v = \d\.\d\d m/s and "
+        r"critical \(0\.8\) from v = \d\.\d\d m/s\.$",
+        velocity,
+    ), velocity
+    assert re.search(
+        r"r_PHH reaches warning \(0\.5\) from PHH = \d+\.\d deg and "
+        r"critical \(0\.8\) from PHH = \d+\.\d deg\.$",
+        phh,
+    ), phh
