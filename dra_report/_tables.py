@@ -78,4 +78,30 @@ def label_array(values: Sequence[Any]) -> Any:
         return np.full(len(values), np.nan)
     if np.dtype(object) == _INFERRED_STRING:
         return np.asarray(values, dtype=object)
+    if _ARROW_DIRECT:
+        return _arrow_strings(values)
     return pd.array(list(values), dtype=_INFERRED_STRING)
+
+
+def _arrow_strings(values: Sequence[Any]) -> Any:
+    """The pyarrow-backed string array of ``values`` built directly (a third of pd.array's cost)."""
+    import pyarrow as pa
+
+    chunk = pa.array(list(values), type=pa.large_string(), from_pandas=True)
+    return pd.arrays.ArrowStringArray(chunk, dtype=_INFERRED_STRING)
+
+
+def _arrow_direct_works() -> bool:
+    """Whether :func:`_arrow_strings` gives exactly what ``pd.array`` gives (this pandas)."""
+    if not (isinstance(_INFERRED_STRING, pd.StringDtype) and _INFERRED_STRING.storage == "pyarrow"):
+        return False
+    sample = ["a", math.nan, "b"]
+    try:
+        fast = _arrow_strings(sample)
+        pd.testing.assert_extension_array_equal(fast, pd.array(sample, dtype=_INFERRED_STRING))
+    except Exception:  # another pandas: its own constructor, checked, is used instead
+        return False
+    return True
+
+
+_ARROW_DIRECT = _arrow_direct_works()

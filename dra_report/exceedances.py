@@ -26,6 +26,7 @@ from typing import Any, Literal
 
 import numpy as np
 import pandas as pd
+from numba import njit
 from numpy.typing import NDArray
 
 from dra_report._tables import frame_of, label_array
@@ -131,22 +132,42 @@ def _runs(
     ends_s: NDArray[np.float64] | None,
 ) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
     """First and last frames of the merged runs of ``above`` (:func:`runs_at_or_above`)."""
+    above = np.ascontiguousarray(above, dtype=np.bool_)
     if not above.any():
         empty = np.zeros(0, dtype=np.intp)
         return empty, empty
-    padded = np.zeros(len(above) + 2, dtype=np.int8)
-    padded[1:-1] = above
-    edges = padded[1:] - padded[:-1]
-    starts = np.flatnonzero(edges == 1)
-    lasts = np.flatnonzero(edges == -1) - 1
     ends = frame_end_times(t_s) if ends_s is None else ends_s
-    # A run joins the previous one (which ends at the previous run's last frame) when the gap
-    # between them is below merge_gap_s (NaN compares False: a new run).
-    new = np.ones(len(starts), dtype=bool)
-    new[1:] = ~(t_s[starts[1:]] - ends[lasts[:-1]] < merge_gap_s)
-    first = np.flatnonzero(new)
-    last = np.append(first[1:], len(starts)) - 1
-    return starts[first], lasts[last]
+    t = np.ascontiguousarray(t_s, dtype=np.float64)
+    firsts, lasts = _merged_runs(t, above, float(merge_gap_s), np.ascontiguousarray(ends))
+    return firsts.astype(np.intp, copy=False), lasts.astype(np.intp, copy=False)
+
+
+@njit(cache=True)
+def _merged_runs(t: Any, above: Any, merge_gap_s: float, ends: Any) -> tuple[Any, Any]:
+    """First and last frames of the maximal runs of ``above``, merged, in one pass.
+
+    A run joins the previous one when the gap between them (its first frame's time minus the
+    end of the previous run's last frame) is below ``merge_gap_s``; a NaN gap starts a run.
+    """
+    n = above.shape[0]
+    firsts = np.empty(n, dtype=np.int64)
+    lasts = np.empty(n, dtype=np.int64)
+    count = 0
+    i = 0
+    while i < n:
+        if not above[i]:
+            i += 1
+            continue
+        start = i
+        while i + 1 < n and above[i + 1]:
+            i += 1
+        if count > 0 and t[start] - ends[lasts[count - 1]] < merge_gap_s:
+            lasts[count - 1] = i
+        else:
+            firsts[count], lasts[count] = start, i
+            count += 1
+        i += 1
+    return firsts[:count], lasts[:count]
 
 
 def _run_peaks(
@@ -162,18 +183,38 @@ def _run_peaks(
     As ``first + np.nanargmax(values[first : last + 1])`` for each run: NaN (and, with
     ``mask``, every frame outside it) counts as -inf, the first of equal values wins.
     """
-    lengths = lasts - firsts + 1
-    offsets = np.concatenate(([0], np.cumsum(lengths)[:-1]))
-    frames = np.arange(int(lengths.sum())) + np.repeat(firsts - offsets, lengths)
-    run = values[frames]
-    if mask is not None:
-        run = np.where(mask[frames], run, np.nan)
-    if smallest:
-        run = -run
-    filled = np.where(np.isnan(run), -np.inf, run)
-    best = np.repeat(np.maximum.reduceat(filled, offsets), lengths)
-    candidates = np.where(filled == best, np.arange(len(frames)), len(frames))
-    return frames[np.minimum.reduceat(candidates, offsets)]
+    values = np.ascontiguousarray(values, dtype=np.float64)
+    has_mask = mask is not None
+    inside = np.ascontiguousarray(mask, dtype=np.bool_) if has_mask else np.ones(1, np.bool_)
+    peaks = _peaks(
+        values,
+        np.ascontiguousarray(firsts, dtype=np.int64),
+        np.ascontiguousarray(lasts, dtype=np.int64),
+        bool(smallest),
+        inside,
+        has_mask,
+    )
+    return peaks.astype(np.intp, copy=False)
+
+
+@njit(cache=True)
+def _peaks(
+    values: Any, firsts: Any, lasts: Any, smallest: bool, inside: Any, has_mask: bool
+) -> Any:
+    """:func:`_run_peaks`' frames: a strict comparison keeps the first of equal values."""
+    out = np.empty(firsts.shape[0], dtype=np.int64)
+    for r in range(firsts.shape[0]):
+        best, at = -np.inf, firsts[r]
+        for f in range(firsts[r], lasts[r] + 1):
+            v = values[f]
+            if has_mask and not inside[f]:
+                continue
+            if smallest:
+                v = -v
+            if v > best:  # NaN compares False: it never wins, as -inf
+                best, at = v, f
+        out[r] = at
+    return out
 
 
 def find_exceedances(

@@ -188,12 +188,15 @@ def test_cell_cache_stays_bounded_with_new_parameters_each_call(example_cell):
 def test_warm_up_loads_the_signatures_of_the_real_calls(example_cell, monkeypatch):
     """After warm_up, neither assess nor the monitor needs another signature of a kernel."""
     from dra_report.assessment import assess, compiled
+    from dra_report.exceedances import _merged_runs, _peaks
     from dra_report.kernels import _all_finite, _frame_core, _new_scratch
     from dra_report.monitor import Monitor
     from dra_report.scene import load_scene
 
     compiled.warm_up()
     kernels = (
+        _merged_runs,
+        _peaks,
         compiled._frames_kernel,
         _frame_core,
         _new_scratch,

@@ -103,7 +103,7 @@ def test_exceedance_takes_person_part_and_link_of_its_own_indicator():
     assert (row.person, row.body_part, row.link) == ("p2", "forearm_left", "wrist_3_link")
 
 
-# ----------------------------------------------------------------- vectorised runs and peaks
+# ----------------------------------------------------------------- compiled runs and peaks
 
 
 def reference_runs(t, values, threshold, merge_gap_s):

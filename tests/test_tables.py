@@ -68,6 +68,10 @@ def test_frame_of_empty_mapping():
         [1, 2],
     ],
 )
-def test_label_array_is_typed_as_pandas_infers(values):
+@pytest.mark.parametrize("direct", [True, False], ids=["arrow-direct", "pd.array"])
+def test_label_array_is_typed_as_pandas_infers(values, direct, monkeypatch):
+    from dra_report import _tables
+
+    monkeypatch.setattr(_tables, "_ARROW_DIRECT", direct and _tables._ARROW_DIRECT)
     got = pd.Series(label_array(values))
     pd.testing.assert_series_equal(got, pd.Series(values), check_exact=True)

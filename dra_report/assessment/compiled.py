@@ -34,6 +34,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from dra_report.exceedances import _run_peaks, _runs
 from dra_report.kernels import (
     INT_COLUMNS,
     OUT_COLUMNS,
@@ -508,3 +509,6 @@ def warm_up() -> None:
         q[0], qd[0], keypoints, heads, True, packed_f, packed_i, scratch, out[0], out_int[0]
     )
     _all_finite(q[0])
+    # The exceedances' runs and peaks (dra_report.exceedances), as assess calls them.
+    runs = _runs(np.zeros(2), np.ones(2, dtype=bool), 0.2, np.ones(2))
+    _run_peaks(np.zeros(2), *runs, smallest=True, mask=np.ones(2, dtype=bool))
