@@ -55,6 +55,14 @@ SWEEP_REPLAY_COLUMNS = (
 )
 
 
+def _with_replays(
+    row: Sequence[Assessment], runs: Sequence[ReplayRun] | None
+) -> list[tuple[Assessment, ReplayRun | None]]:
+    """Each recording of a configuration with its replay (None when it replays nothing)."""
+    paired: Sequence[ReplayRun | None] = runs or [None] * len(row)
+    return list(zip(row, paired, strict=True))
+
+
 def _figures(cell: Cell, recording: Assessment, run: ReplayRun | None) -> ReplayFigures:
     if run is not None:
         return run.figures
@@ -105,8 +113,7 @@ def tradeoff_table(
     """
     rows = []
     for label, cell, row in zip(labels, cells, recordings, strict=True):
-        runs: Sequence[ReplayRun | None] = replays.get(label) or [None] * len(row)
-        for recording, run in zip(row, runs, strict=True):
+        for recording, run in _with_replays(row, replays.get(label)):
             rows.append(
                 {"scene": recording.scene.meta.name, "cell": label, **_row(cell, recording, run)}
             )
@@ -188,8 +195,7 @@ def add_replay_columns(
     """
     extra = []
     for name, cell, row in zip(names, cells, recordings, strict=True):
-        runs: Sequence[ReplayRun | None] = replays.get(name) or [None] * len(row)
-        for recording, run in zip(row, runs, strict=True):
+        for recording, run in _with_replays(row, replays.get(name)):
             base = _row(cell, recording, run)
             assessed = recording if run is None else run.assessment
             for rec in assessed.summary().to_dict("records"):
