@@ -52,8 +52,11 @@ if TYPE_CHECKING:
 
 __all__ = ["FlatTracks", "evaluate", "warm_up"]
 
-#: Frames evaluated by one thread between two looks at the work queue.
+#: Frames evaluated by one thread between two looks at the work queue (at most).
 _BLOCK_FRAMES = 512
+#: The fewest frames of a block: a scene shorter than two of them runs on one thread (waking
+#: a second one costs some tens of microseconds, about as much as a few dozen frames).
+_MIN_BLOCK_FRAMES = 64
 #: Frames per kernel call: bounds the output buffers (about 180 bytes per frame and person).
 _CHUNK_FRAMES = 1 << 16
 
@@ -109,6 +112,7 @@ def _bracket_at(
 def _frames_kernel(
     start: int,
     stop: int,
+    block_frames: int,
     t: Any,
     q: Any,
     qd: Any,
@@ -145,7 +149,7 @@ def _frames_kernel(
     """
     n = stop - start
     n_tracks = track_person.shape[0]
-    n_blocks = (n + _BLOCK_FRAMES - 1) // _BLOCK_FRAMES
+    n_blocks = (n + block_frames - 1) // block_frames
     for block in prange(n_blocks):
         kp = np.full((n_persons, n_keypoints, 3), np.nan)
         heads = np.full((max(n_persons, 1), 4), np.nan)
@@ -163,7 +167,7 @@ def _frames_kernel(
             for m in range(track_channel_bounds[j], track_channel_bounds[j + 1]):
                 owners[track_person[j], track_channels[m]] += 1
         shared = (owners > 1).any()
-        for row in range(block * _BLOCK_FRAMES, min(n, (block + 1) * _BLOCK_FRAMES)):
+        for row in range(block * block_frames, min(n, (block + 1) * block_frames)):
             i = start + row
             ti = t[i]
             if shared:
@@ -339,9 +343,11 @@ def evaluate(
     t_s = np.ascontiguousarray(t_s, dtype=np.float64)
     previous = numba.get_num_threads()
     limit = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
-    # A short scene is one block of frames: waking a second thread would cost more than it saves.
-    blocks = -(-n // _BLOCK_FRAMES)
-    numba.set_num_threads(max(1, min(threads, limit, blocks)))
+    # Blocks of at most _BLOCK_FRAMES frames, at least one per thread for a short scene (240
+    # frames: two blocks of 120 on two cores), none shorter than _MIN_BLOCK_FRAMES.
+    workers = max(1, min(threads, limit))
+    block = min(_BLOCK_FRAMES, max(_MIN_BLOCK_FRAMES, -(-min(n, step) // workers)))
+    numba.set_num_threads(max(1, min(workers, -(-n // block))))
     try:
         for start in range(0, n, step):
             stop = min(n, start + step)
@@ -349,6 +355,7 @@ def evaluate(
             _frames_kernel(
                 start,
                 stop,
+                block,
                 t_s,
                 q,
                 qd,
@@ -475,6 +482,7 @@ def warm_up() -> None:
     _frames_kernel(
         0,
         1,
+        _BLOCK_FRAMES,
         np.zeros(1),
         q,
         qd,
