@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 from pandas.api.extensions import ExtensionArray
 
-__all__ = ["frame_of", "label_array"]
+__all__ = ["float_column", "frame_of", "label_array"]
 
 #: The dtype pandas infers for a column of strings (``str`` in pandas 3, ``object`` before).
 _INFERRED_STRING = pd.Series(["name"]).dtype
@@ -53,6 +53,22 @@ def _column_index(names: tuple[str, ...]) -> pd.Index:
     pandas' indexes are immutable, so frames can share one, as their copies do.
     """
     return pd.Index(list(names))
+
+
+def float_column(frame: pd.DataFrame, name: str) -> np.ndarray:
+    """``frame[name].to_numpy(dtype=np.float64)`` without building the Series (some 25 us).
+
+    A read-only view of the frame's own float64 values where pandas keeps them so; any other
+    column, or a pandas without the accessor, goes the public way.
+    """
+    getter = getattr(frame, "_get_column_array", None)
+    if getter is not None and isinstance(frame.columns, pd.Index) and frame.columns.is_unique:
+        values = getter(frame.columns.get_loc(name))
+        if isinstance(values, np.ndarray) and values.dtype == np.float64:
+            view = values.view()
+            view.flags.writeable = False  # as pandas' own read-only views: the frame stays as is
+            return view
+    return frame[name].to_numpy(dtype=np.float64)
 
 
 def _is_column(value: Any) -> bool:

@@ -75,3 +75,18 @@ def test_label_array_is_typed_as_pandas_infers(values, direct, monkeypatch):
     monkeypatch.setattr(_tables, "_ARROW_DIRECT", direct and _tables._ARROW_DIRECT)
     got = pd.Series(label_array(values))
     pd.testing.assert_series_equal(got, pd.Series(values), check_exact=True)
+
+
+def test_float_column_is_a_read_only_view_of_the_same_values():
+    from dra_report._tables import float_column
+
+    frame = pd.DataFrame({"t": [0.0, 0.5], "n": [1, 2], "name": ["a", "b"], "x": [1.0, np.nan]})
+    for name in ("t", "x", "n"):
+        got = float_column(frame, name)
+        np.testing.assert_array_equal(got, frame[name].to_numpy(dtype=np.float64))
+        assert got.dtype == np.float64
+    with pytest.raises(ValueError):  # a view of the frame's values cannot change them
+        float_column(frame, "t")[0] = 1.0
+    converted = float_column(frame, "n")  # an integer column: converted, a copy
+    converted[0] = 9.0
+    assert frame["n"].iloc[0] == 1

@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from dra_report._arrays import ReadOnlyArrays
+from dra_report._tables import float_column
 from dra_report.errors import Problem, SceneError
 from dra_report.scene.model import Scene, TimeOffsets
 from dra_report.scene.table import category_codes
@@ -345,10 +346,10 @@ def human_tracks(scene: Scene, skeleton: Skeleton) -> HumanTracks:
         minlength=len(persons) * n_keypoints,
     ).astype(np.int64)
 
-    t = human["t"].to_numpy(dtype=np.float64) if len(human) else np.zeros(0)
+    t = float_column(human, "t") if len(human) else np.zeros(0)
     if offsets.human != 0.0:
         t = t + offsets.human
-    xyz = [human[c].to_numpy(dtype=np.float64) for c in ("x", "y", "z")]  # views, no copy
+    xyz = [float_column(human, c) for c in ("x", "y", "z")]  # views, no copy
     tracks = _split_tracks(t, group, xyz, len(persons), n_keypoints, group_rows=group_rows)
     del group
 
