@@ -226,6 +226,7 @@ def find_exceedances(
     attribution: Mapping[str, Mapping[str, Sequence[Any] | NDArray[Any] | CodedLabels]]
     | None = None,
     violations: Mapping[str, Violation] | None = None,
+    ends_s: NDArray[np.float64] | None = None,
 ) -> pd.DataFrame:
     """All threshold exceedances of a timeline, and the runs of its ISO/TS 15066 violations.
 
@@ -245,13 +246,14 @@ def find_exceedances(
             like the indicators' runs) becomes one row of that name and the violation's
             level. Its person, body part and link come from ``attribution[name]`` (required
             for every violation).
+        ends_s: :func:`frame_end_times` of the timeline's ``t`` when already known.
 
     Returns:
         One row per exceedance with the columns of :data:`COLUMNS`, sorted by start time,
         indicator and level.
     """
     t = np.asarray(timeline["t"], dtype=np.float64)
-    ends = frame_end_times(t)
+    ends = frame_end_times(t) if ends_s is None else np.asarray(ends_s, dtype=np.float64)
     # Plain arrays: a long recording can have thousands of runs, and row access is slow.
     at_peak = {
         name: np.asarray(timeline[f"r_{name}"], dtype=np.float64)

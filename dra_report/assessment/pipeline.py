@@ -34,7 +34,7 @@ from dra_report.assessment.persons import (
 )
 from dra_report.assessment.quantities import _HumanBody, _person_frames, _RobotSurface
 from dra_report.assessment.result import Assessment, check_tcp_speed
-from dra_report.exceedances import Violation, find_exceedances
+from dra_report.exceedances import Violation, find_exceedances, frame_end_times
 from dra_report.parameters import Parameters, derive_parameters
 
 if TYPE_CHECKING:
@@ -380,7 +380,12 @@ def _assessment(
     timeline = frame_of({**columns, **iso_columns})
     attribution.update(iso_attribution)
     per_person = _per_person_table(t, per, gated, iso_q, iso_f, closest) if n_p > 1 else None
-    thresholds = {name: getattr(cell.spec.thresholds, name).model_dump() for name in INDICATORS}
+    levels = cell.spec.thresholds
+    thresholds = {
+        name: {"warning": getattr(levels, name).warning, "critical": getattr(levels, name).critical}
+        for name in INDICATORS
+    }
+    ends = frame_end_times(t)  # each frame lasts until the next (docs/method.md section 4)
     violations = {
         "ssm": Violation(
             np.asarray(iso_columns["ssm_violation"], dtype=bool),
@@ -401,6 +406,7 @@ def _assessment(
         merge_gap_s=cell.spec.assessment.merge_gap_s,
         attribution=attribution,
         violations=violations if persons else None,
+        ends_s=ends,
     )
     region_index = np.where(human_idx >= 0, body.region_index[np.maximum(human_idx, 0)], -1)
     coverage = {p: float(complete_all[k].mean()) if n else 0.0 for k, p in enumerate(persons)}
@@ -416,7 +422,7 @@ def _assessment(
         coverage=coverage,
         gaps=gaps,
         geometry=surface.info,
-        speed_check=check_tcp_speed(t, frames.tcp_speed, params.v_max_mps),
+        speed_check=check_tcp_speed(t, frames.tcp_speed, params.v_max_mps, ends_s=ends),
         iso15066_frames={
             "persons": persons,
             "distance_m": per["distance_m"],

@@ -72,8 +72,17 @@ class SpeedCheck:
         )
 
 
-def check_tcp_speed(t_s: np.ndarray, tcp_speed_mps: np.ndarray, v_max_mps: float) -> SpeedCheck:
-    """Compare a recording's TCP speed per frame with V_max (docs/method.md section 9)."""
+def check_tcp_speed(
+    t_s: np.ndarray,
+    tcp_speed_mps: np.ndarray,
+    v_max_mps: float,
+    *,
+    ends_s: np.ndarray | None = None,
+) -> SpeedCheck:
+    """Compare a recording's TCP speed per frame with V_max (docs/method.md section 9).
+
+    ``ends_s`` is :func:`dra_report.exceedances.frame_end_times` of ``t_s`` when known.
+    """
     from dra_report.exceedances import frame_end_times
 
     t_s = np.asarray(t_s, dtype=np.float64)
@@ -83,7 +92,7 @@ def check_tcp_speed(t_s: np.ndarray, tcp_speed_mps: np.ndarray, v_max_mps: float
         return SpeedCheck(v_max_mps, SPEED_TOLERANCE, np.nan, np.nan, 0.0)
     i = int(np.nanargmax(speed))
     above = known & (speed > v_max_mps * (1.0 + SPEED_TOLERANCE))
-    dt = frame_end_times(t_s) - t_s
+    dt = (frame_end_times(t_s) if ends_s is None else ends_s) - t_s
     return SpeedCheck(
         v_max_mps=float(v_max_mps),
         tolerance=SPEED_TOLERANCE,
