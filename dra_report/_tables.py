@@ -48,7 +48,7 @@ def frame_of(columns: Mapping[str, Any]) -> pd.DataFrame:
 
 @functools.lru_cache(maxsize=64)
 def _column_index(names: tuple[str, ...]) -> pd.Index:
-    """The columns' index, built once per set of names (an Index of strings costs ~0.5 ms).
+    """The columns' index, built once per set of names (an Index of 32 strings: ~80 us).
 
     pandas' indexes are immutable, so frames can share one, as their copies do.
     """
