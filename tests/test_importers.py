@@ -494,6 +494,40 @@ def test_corrupted_message_names_topic_and_message(tmp_path):
     assert "topic /joint_states, message 1" in str(info.value)
 
 
+@pytest.mark.parametrize(
+    ("joint_messages", "marker_messages", "people", "want"),
+    [
+        (0, 1, False, "topic /joint_states: has no messages"),
+        (1, 0, True, "topic /body_tracking_data: has no messages"),
+        (1, 1, True, "topic /body_tracking_data: has no markers in any message"),
+    ],
+)
+def test_empty_topics_are_named(tmp_path, joint_messages, marker_messages, people, want):
+    ts = typestore(False)
+    path = tmp_path / "rec"
+    joint_type, marker_type = "sensor_msgs/msg/JointState", "visualization_msgs/msg/MarkerArray"
+    joint_state = build(
+        ts,
+        joint_type,
+        header=header(ts, T0_NS),
+        name=list(UR),
+        position=np.zeros(6),
+        velocity=np.zeros(6),
+        effort=np.zeros(6),
+    )
+    with Writer2(path, version=9) as writer:
+        joints = writer.add_connection("/joint_states", joint_type, typestore=ts)
+        bodies = writer.add_connection("/body_tracking_data", marker_type, typestore=ts)
+        for i in range(joint_messages):
+            writer.write(joints, T0_NS + i, bytes(ts.serialize_cdr(joint_state, joint_type)))
+        for i in range(marker_messages):  # no body in view: a MarkerArray without markers
+            empty = build(ts, marker_type, markers=[])
+            writer.write(bodies, T0_NS + i, bytes(ts.serialize_cdr(empty, marker_type)))
+    with pytest.raises(InputError) as info:
+        read_rosbag(path, people=people, robot=not people)
+    assert str(info.value) == f"{path}: {want}"
+
+
 def test_cdr_blocks_match_typestore_deserialization():
     rng = np.random.default_rng(3)
     for ros1 in (False, True):

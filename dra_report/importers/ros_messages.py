@@ -6,9 +6,10 @@
 - ``visualization_msgs/msg/MarkerArray`` in the Azure Kinect ROS driver's convention -> joint
   positions per body in the robot base frame (:func:`markers`).
 
-Each reads the messages of one topic (:class:`Raw`) through :mod:`dra_report.importers._cdr`
-(every field of all messages that share a layout as numpy columns), checks them and records
-what it drops. :mod:`dra_report.importers.rosbag` reads the bag and builds the result.
+Each reads the messages of one topic (:class:`TopicRead`) through
+:mod:`dra_report.importers._cdr` (every field of all messages that share a layout as numpy
+columns), checks them and records what it drops. :mod:`dra_report.importers.rosbag` reads the
+bag and builds the result.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ __all__ = [
     "Joints",
     "Markers",
     "Raw",
+    "TopicRead",
     "joint_states",
     "markers",
     "tf_edges",
@@ -91,6 +93,47 @@ class Decoder:
             ) from None
 
 
+@dataclass(frozen=True)
+class TopicRead:
+    """What every topic reader gets: one topic's messages and the lists it reports to.
+
+    Attributes:
+        source: the bag, named in errors.
+        raw: the topic's messages.
+        decoder: how to decode them.
+        dropped: what is left out is added here.
+        notes: facts worth saying (the time source) are added here.
+    """
+
+    source: str
+    raw: Raw
+    decoder: Decoder
+    dropped: list[Dropped]
+    notes: list[str]
+
+    @property
+    def topic(self) -> str:
+        """The topic's name."""
+        return self.raw.topic
+
+    def blocks(self) -> list[_cdr.Block]:
+        """The topic's messages as blocks of a common layout (:meth:`Decoder.blocks`)."""
+        return self.decoder.blocks(self.source, self.raw)
+
+    def error(self, message: str) -> InputError:
+        """An error about the topic: ``message`` at ``topic <name>``."""
+        return InputError(self.source, [Problem(f"topic {self.topic}", message)])
+
+    def require_messages(self) -> None:
+        """Check: the topic has messages.
+
+        Raises:
+            InputError: it has none.
+        """
+        if not self.raw.data:
+            raise self.error("has no messages")
+
+
 def _stamps_ns(block: _cdr.Block, prefix: str) -> np.ndarray:
     sec = block.scalar(f"{prefix}stamp.sec").astype(np.int64)
     nsec = block.scalar(f"{prefix}stamp.nanosec").astype(np.int64)
@@ -98,7 +141,7 @@ def _stamps_ns(block: _cdr.Block, prefix: str) -> np.ndarray:
 
 
 def _time_source(
-    stamp_ns: np.ndarray, bag_ns: np.ndarray, topic: str, kind: str, notes: list[str]
+    read: TopicRead, stamp_ns: np.ndarray, bag_ns: np.ndarray, kind: str
 ) -> tuple[np.ndarray, str]:
     """The stamps, or the bag receive times for the whole stream when any stamp is zero.
 
@@ -108,8 +151,8 @@ def _time_source(
     if not zero:
         return stamp_ns, "header stamps" if kind == "header" else "marker header stamps"
     items = "messages" if kind == "header" else "markers"
-    notes.append(
-        f"{topic}: {kind} stamp is zero in {zero} of {len(stamp_ns)} {items}; the bag receive "
+    read.notes.append(
+        f"{read.topic}: {kind} stamp is zero in {zero} of {len(stamp_ns)} {items}; the bag receive "
         "time is used for the whole stream"
     )
     return bag_ns, "bag receive time"
@@ -140,10 +183,10 @@ class _Part:
     stamp_ns: np.ndarray
 
 
-def _joint_parts(source: str, raw: Raw, decoder: Decoder) -> list[_Part]:
+def _joint_parts(read: TopicRead) -> list[_Part]:
     """Parse: the messages, split where their joint names differ."""
     parts = []
-    for block in decoder.blocks(source, raw):
+    for block in read.blocks():
         n_names = block.layout.lengths["name"]
         for sub in block.split_by_strings([f"name[{i}]" for i in range(n_names)]):
             names = tuple(sub.string(f"name[{i}]") for i in range(n_names))
@@ -186,12 +229,12 @@ def _usable(part: _Part, target: tuple[str, ...]) -> str:
 
 
 def _no_joints_error(
-    source: str, topic: str, parts: list[_Part], target: tuple[str, ...], model: str
+    read: TopicRead, parts: list[_Part], target: tuple[str, ...], model: str
 ) -> InputError:
     names_found = sorted({name for part in parts for name in part.names})
     problems = [
         Problem(
-            f"topic {topic}",
+            f"topic {read.topic}",
             f"joint '{j}' of {model} is in no message: "
             + unknown_name_message("joint", j, names_found).replace("unknown joint", "joint", 1),
         )
@@ -200,50 +243,37 @@ def _no_joints_error(
     ]
     problems.append(
         Problem(
-            f"topic {topic}",
+            f"topic {read.topic}",
             f"joint names in the bag: {', '.join(names_found) or 'none'}; joints of {model}: "
             f"{', '.join(target)} (joints are matched by name; is this the right robot or "
             "cell?)",
         )
     )
-    return InputError(source, problems)
+    return InputError(read.source, problems)
 
 
-def joint_states(
-    source: str,
-    raw: Raw,
-    decoder: Decoder,
-    joint_names: Sequence[str] | None,
-    urdf_name: str,
-    dropped: list[Dropped],
-    notes: list[str],
-) -> Joints:
+def joint_states(read: TopicRead, joint_names: Sequence[str] | None, urdf_name: str) -> Joints:
     """The joint-state stream of a topic, joints matched by name.
 
     Args:
-        source: the bag, named in errors.
-        raw: the topic's messages.
-        decoder: how to decode them.
+        read: the topic, and the lists of what is dropped and of notes (the time source).
         joint_names: the URDF's joints in model order, or None (the bag's).
         urdf_name: the URDF file name, named in errors.
-        dropped: what is left out is added here.
-        notes: facts worth saying (the time source) are added here.
 
     Raises:
         InputError: no messages, no message with every joint, nothing usable left, or
             positions that are not radians.
     """
-    topic = raw.topic
-    if not raw.data:
-        raise InputError(source, [Problem(f"topic {topic}", "has no messages")])
-    parts = _joint_parts(source, raw, decoder)
+    read.require_messages()
+    topic = read.topic
+    parts = _joint_parts(read)
     target = _joint_target(parts, joint_names)
     kept: list[_Part] = []
     extra: dict[str, int] = {}
     for part in parts:
         reason = _usable(part, target)
         if reason:
-            dropped.append(Dropped(topic, len(part.index), "messages", reason))
+            read.dropped.append(Dropped(topic, len(part.index), "messages", reason))
             continue
         for name in part.names:
             if name not in target:
@@ -253,23 +283,16 @@ def joint_states(
         kept.append(_Part(part.index, target, part.q[:, columns], qd, part.stamp_ns))
     if not kept:
         model = f"the URDF {urdf_name}" if urdf_name else ("the URDF" if joint_names else "the bag")
-        raise _no_joints_error(source, topic, parts, target, model)
+        raise _no_joints_error(read, parts, target, model)
     for name, k in extra.items():
         arm = "the URDF" if joint_names else "the arm"
-        dropped.append(Dropped(topic, k, "values", f"joint '{name}' is not a joint of {arm}"))
-    return _joint_stream(source, raw, kept, target, dropped, notes)
+        read.dropped.append(Dropped(topic, k, "values", f"joint '{name}' is not a joint of {arm}"))
+    return _joint_stream(read, kept, target)
 
 
-def _joint_stream(
-    source: str,
-    raw: Raw,
-    kept: list[_Part],
-    target: tuple[str, ...],
-    dropped: list[Dropped],
-    notes: list[str],
-) -> Joints:
+def _joint_stream(read: TopicRead, kept: list[_Part], target: tuple[str, ...]) -> Joints:
     """Build: the kept messages in bag order, in time order, finite, checked as radians."""
-    topic = raw.topic
+    topic, dropped = read.topic, read.dropped
     index = np.concatenate([p.index for p in kept])
     order = np.argsort(index, kind="stable")
     index = index[order]
@@ -290,8 +313,8 @@ def _joint_stream(
             )
     else:
         qd_all = np.concatenate([p.qd for p in kept if p.qd is not None])[order]
-    bag = np.asarray(raw.bag_time_ns, dtype=np.int64)[index]
-    t_ns, time_source = _time_source(stamp, bag, topic, "header", notes)
+    bag = np.asarray(read.raw.bag_time_ns, dtype=np.int64)[index]
+    t_ns, time_source = _time_source(read, stamp, bag, "header")
     t_ns, keep = sorted_by_time(t_ns, topic, dropped, "messages")
     q_all = q_all[keep]
     if qd_all is not None:
@@ -307,22 +330,22 @@ def _joint_stream(
         )
         qd_all = None
     if len(t_ns) == 0:
-        raise InputError(source, [Problem(f"topic {topic}", "no usable joint state left")])
-    check_joint_units(source, f"topic {topic}", q_all, target)
+        raise read.error("no usable joint state left")
+    check_joint_units(read.source, f"topic {topic}", q_all, target)
     return Joints(t_ns, target, q_all, qd_all, time_source)
 
 
 # --------------------------------------------------------------------------- transforms
 
 
-def tf_edges(source: str, raw: Raw, decoder: Decoder) -> list[RigidTransform]:
+def tf_edges(read: TopicRead) -> list[RigidTransform]:
     """The transforms of a TFMessage topic, child -> parent; the last of each pair kept.
 
     Raises:
         InputError: a message cannot be decoded.
     """
     edges: dict[tuple[str, str], RigidTransform] = {}
-    for block in decoder.blocks(source, raw):
+    for block in read.blocks():
         n = block.layout.lengths["transforms"]
         paths = [f"transforms[{i}]." for i in range(n)]
         frames = [p + "header.frame_id" for p in paths] + [p + "child_frame_id" for p in paths]
@@ -335,7 +358,7 @@ def tf_edges(source: str, raw: Raw, decoder: Decoder) -> list[RigidTransform]:
                 if not np.isfinite(q).all() or np.linalg.norm(q) < 1e-9:
                     continue
                 edges[(child, parent)] = RigidTransform.from_quaternion(
-                    t, q, child, parent, raw.topic
+                    t, q, child, parent, read.topic
                 )
     return list(edges.values())
 
@@ -389,14 +412,12 @@ class Markers:
         return human, head_frame
 
 
-def _marker_columns(
-    source: str, raw: Raw, decoder: Decoder, notes: list[str]
-) -> tuple[dict[str, np.ndarray], list[str]]:
+def _marker_columns(read: TopicRead) -> tuple[dict[str, np.ndarray], list[str]]:
     """Parse: one row per marker, in message order, and the frame names the codes stand for."""
     frame_names: list[str] = []
     pieces: list[dict[str, np.ndarray]] = []
     empty = 0
-    for block in decoder.blocks(source, raw):
+    for block in read.blocks():
         m = block.layout.lengths["markers"]
         if m == 0:
             empty += len(block.index)
@@ -426,18 +447,17 @@ def _marker_columns(
                 }
             )
     if empty:
-        notes.append(f"{raw.topic}: {empty} messages without markers (no body in view)")
+        read.notes.append(f"{read.topic}: {empty} messages without markers (no body in view)")
     if not pieces:
-        raise InputError(source, [Problem(f"topic {raw.topic}", "has no markers in any message")])
+        raise read.error("has no markers in any message")
     data = {k: np.concatenate([p[k] for p in pieces]) for k in pieces[0]}
     order = np.argsort(data["message"], kind="stable")
     return {k: v[order] for k, v in data.items()}, frame_names
 
 
-def _joint_markers(
-    source: str, topic: str, data: dict[str, np.ndarray], dropped: list[Dropped]
-) -> dict[str, np.ndarray]:
+def _joint_markers(read: TopicRead, data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """Check: the markers that are joints of a body with a finite position, in metres."""
+    topic, dropped = read.topic, read.dropped
     action = data["action"]
     keep = action == 0
     for value in np.unique(action[~keep]):
@@ -469,10 +489,10 @@ def _joint_markers(
         )
     keep &= finite
     if not keep.any():
-        raise InputError(source, [Problem(f"topic {topic}", "no usable joint marker")])
+        raise read.error("no usable joint marker")
     data = {k: v[keep] for k, v in data.items()}
     check_metres(
-        source,
+        read.source,
         f"topic {topic}",
         data["xyz"],
         hint="the Azure Kinect ROS driver publishes metres; divide by 1000",
@@ -481,39 +501,29 @@ def _joint_markers(
 
 
 def markers(
-    source: str,
-    raw: Raw,
-    decoder: Decoder,
+    read: TopicRead,
     base_frame: str,
     transform: RigidTransform | None,
     edges: list[RigidTransform],
-    dropped: list[Dropped],
-    notes: list[str],
 ) -> Markers:
     """The joint markers of a MarkerArray topic, in the robot base frame.
 
     Args:
-        source: the bag, named in errors.
-        raw: the topic's messages.
-        decoder: how to decode them.
+        read: the topic, and the lists of what is dropped and of notes (the time source).
         base_frame: the robot base frame.
         transform: marker frame to ``base_frame``; overrides ``edges``.
         edges: the static transforms of the bag.
-        dropped: what is left out is added here.
-        notes: facts worth saying are added here.
 
     Raises:
         InputError: no messages or markers, positions in millimetres, or no transform from a
             marker frame to ``base_frame``.
     """
-    topic = raw.topic
-    if not raw.data:
-        raise InputError(source, [Problem(f"topic {topic}", "has no messages")])
-    columns, frame_names = _marker_columns(source, raw, decoder, notes)
-    data = _joint_markers(source, topic, columns, dropped)
+    read.require_messages()
+    columns, frame_names = _marker_columns(read)
+    data = _joint_markers(read, columns)
     joint, person = data["id"] % 100, data["id"] // 100
-    bag = np.asarray(raw.bag_time_ns, dtype=np.int64)
-    t_ns, time_source = _time_source(data["stamp"], bag[data["message"]], topic, "marker", notes)
+    bag = np.asarray(read.raw.bag_time_ns, dtype=np.int64)
+    t_ns, time_source = _time_source(read, data["stamp"], bag[data["message"]], "marker")
 
     xyz = np.empty_like(data["xyz"])
     q = np.empty_like(data["q"])
@@ -521,7 +531,7 @@ def markers(
     for code in np.unique(data["frame"]):
         frame = frame_names[int(code)]
         rows = data["frame"] == code
-        chosen = _camera_transform(source, topic, frame, base_frame, transform, edges)
+        chosen = _camera_transform(read, frame, base_frame, transform, edges)
         texts.append(chosen.describe())
         xyz[rows] = chosen.apply(data["xyz"][rows])
         q[rows] = chosen.rotate_quaternions(data["q"][rows])
@@ -532,9 +542,9 @@ def markers(
     same = np.zeros(len(t_ns), dtype=bool)
     same[1:] = (t_ns[1:] == t_ns[:-1]) & (person[1:] == person[:-1]) & (joint[1:] == joint[:-1])
     if same.any():
-        dropped.append(
+        read.dropped.append(
             Dropped(
-                topic,
+                read.topic,
                 int(same.sum()),
                 "markers",
                 "same time, body and joint as another marker (the first one is kept)",
@@ -545,8 +555,7 @@ def markers(
 
 
 def _camera_transform(
-    source: str,
-    topic: str,
+    read: TopicRead,
     frame: str,
     base_frame: str,
     transform: RigidTransform | None,
@@ -559,7 +568,7 @@ def _camera_transform(
             problems.append(
                 Problem(
                     "from_frame",
-                    f"is '{transform.from_frame}' but the markers on {topic} are in '{frame}'",
+                    f"is '{transform.from_frame}' but the markers on {read.topic} are in '{frame}'",
                 )
             )
         if transform.to_frame and transform.to_frame.lstrip("/") != base_frame:
@@ -577,17 +586,11 @@ def _camera_transform(
     chain = compose_chain(edges, frame, base_frame)
     if chain is None:
         frames = sorted({e.from_frame for e in edges} | {e.to_frame for e in edges})
-        raise InputError(
-            source,
-            [
-                Problem(
-                    f"topic {topic}",
-                    f"no transform from the marker frame '{frame}' to the robot base frame "
-                    f"'{base_frame}' in the static transforms (frames there: "
-                    f"{', '.join(frames) or 'none'}); give one with --transform FILE, or the "
-                    "right base frame with --base-frame or --cell",
-                )
-            ],
+        raise read.error(
+            f"no transform from the marker frame '{frame}' to the robot base frame "
+            f"'{base_frame}' in the static transforms (frames there: "
+            f"{', '.join(frames) or 'none'}); give one with --transform FILE, or the right base "
+            "frame with --base-frame or --cell"
         )
     return RigidTransform(
         chain.rotation,

@@ -55,6 +55,7 @@ from dra_report.importers.ros_messages import (
     Joints,
     Markers,
     Raw,
+    TopicRead,
     joint_states,
     markers,
     tf_edges,
@@ -351,26 +352,17 @@ def read_rosbag(
     bag = _read_bag(path_list, source, wanted, _typestore(ros_distro))
     dropped: list[result.Dropped] = []
     notes: list[str] = []
-    joints = None
-    if robot:
-        joints = joint_states(
-            source, bag.raws[joint_topic], bag.decoder, joint_names, urdf_name, dropped, notes
-        )
+
+    def read(topic: str) -> TopicRead:
+        return TopicRead(source, bag.raws[topic], bag.decoder, dropped, notes)
+
+    joints = joint_states(read(joint_topic), joint_names, urdf_name) if robot else None
     found = None
     if people:
-        edges = tf_edges(source, bag.raws[tf_topic], bag.decoder) if tf_topic in bag.raws else []
+        edges = tf_edges(read(tf_topic)) if tf_topic in bag.raws else []
         for edge in edges:
             object.__setattr__(edge, "description", tf_topic)
-        found = markers(
-            source,
-            bag.raws[skeleton_topic],
-            bag.decoder,
-            base_frame,
-            transform,
-            edges,
-            dropped,
-            notes,
-        )
+        found = markers(read(skeleton_topic), base_frame, transform, edges)
     firsts = [int(s.t_ns[0]) for s in (joints, found) if s is not None and len(s.t_ns)]
     first_ns = min(firsts) if firsts else bag.start_ns
     origin_s, origin_note = result.resolve_time_origin(source, time_origin, first_ns / 1e9)
