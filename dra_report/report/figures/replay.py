@@ -25,19 +25,7 @@ import numpy as np
 
 from dra_report.exceedances import frame_end_times
 from dra_report.numbers import fixed
-from dra_report.report.figures.style import (
-    DASHES,
-    GREY,
-    OKABE_ITO,
-    Figure,
-    indicator_panels,
-    new_figure,
-    render_png,
-    run_lengths,
-    set_margins,
-    slug,
-    time_limits,
-)
+from dra_report.report.figures import style
 from dra_report.retiming.results import REASONS
 
 if TYPE_CHECKING:
@@ -61,7 +49,7 @@ REASON_STYLE = {
 def _reason_bands(ax: Axes, t: np.ndarray, reason: np.ndarray) -> list[str]:
     """Shade the runs of each reason but full speed; the reasons shown, in order."""
     ends = frame_end_times(t)
-    starts, lengths = run_lengths(reason.astype(np.int64))
+    starts, lengths = style.run_lengths(reason.astype(np.int64))
     shown: dict[str, None] = {}
     for start, n in zip(starts, lengths, strict=True):
         name = REASONS[int(reason[start])]
@@ -84,23 +72,23 @@ def _reason_bands(ax: Axes, t: np.ndarray, reason: np.ndarray) -> list[str]:
 @contextmanager
 def _replay_panel(replay: Replay) -> Iterator[tuple[MplFigure, Axes]]:
     """A one-panel figure over the replay's time, the reason bands drawn: ``(figure, axes)``."""
-    with new_figure(6.5) as fig:
-        set_margins(fig, left=1.8, right=0.6, top=0.6, bottom=1.0)
+    with style.new_figure(6.5) as fig:
+        style.set_margins(fig, left=1.8, right=0.6, top=0.6, bottom=1.0)
         ax = fig.subplots()
         _reason_bands(ax, replay.t_s, replay.reason)
         yield fig, ax
 
 
-def _progress(run: ReplayRun, name: str) -> Figure:
+def _progress(run: ReplayRun, name: str) -> style.Figure:
     replay = run.replay
     f = replay.figures
     t = replay.t_s
     with _replay_panel(replay) as (fig, ax):
         recorded = np.minimum(t, f.path_end_s)
-        ax.plot(t, recorded, color=GREY, lw=1.0, ls="--", label="recording")
-        ax.plot(t, replay.s_s, color=OKABE_ITO["blue"], lw=1.2, label="replay")
-        ax.axhline(f.path_end_s, color=GREY, lw=0.6, ls=":")
-        time_limits(ax, t)
+        ax.plot(t, recorded, color=style.GREY, lw=1.0, ls="--", label="recording")
+        ax.plot(t, replay.s_s, color=style.OKABE_ITO["blue"], lw=1.2, label="replay")
+        ax.axhline(f.path_end_s, color=style.GREY, lw=0.6, ls=":")
+        style.time_limits(ax, t)
         ax.set_xlabel("time t (s)")
         ax.set_ylabel("path position s (s of recording)")
         ax.set_title("path progress s(t) of the replay against the recording")
@@ -119,26 +107,28 @@ def _progress(run: ReplayRun, name: str) -> Figure:
             f"path position t at time t; {cycle}. Bands: why the replay ran slower than "
             "recorded."
         )
-        return render_png(fig, f"{slug(name)}-replay-progress", f"{name}: path progress", caption)
+        return style.render_png(
+            fig, f"{style.slug(name)}-replay-progress", f"{name}: path progress", caption
+        )
 
 
-def _scale(run: ReplayRun, name: str) -> Figure:
+def _scale(run: ReplayRun, name: str) -> style.Figure:
     replay = run.replay
     f = replay.figures
     t = replay.t_s
     with _replay_panel(replay) as (fig, ax):
-        ax.plot(t, replay.scale, color=OKABE_ITO["blue"], lw=1.2, label="scale ds/dt")
+        ax.plot(t, replay.scale, color=style.OKABE_ITO["blue"], lw=1.2, label="scale ds/dt")
         if replay.spec is not None and replay.spec.ssm.enabled:
             ax.plot(
                 t,
                 replay.commanded_scale,
-                color=OKABE_ITO["vermillion"],
+                color=style.OKABE_ITO["vermillion"],
                 lw=0.8,
-                ls=DASHES[1],
+                ls=style.DASHES[1],
                 label="commanded by SSM",
             )
         ax.set_ylim(-0.02, 1.1)
-        time_limits(ax, t)
+        style.time_limits(ax, t)
         ax.set_xlabel("time t (s)")
         ax.set_ylabel("speed scale ds/dt (-)")
         ax.set_title("speed scale of the replay and its reason")
@@ -154,18 +144,20 @@ def _scale(run: ReplayRun, name: str) -> Figure:
             f"{'s' if f.ssm_stops != 1 else ''}, {fixed(f.ssm_stop_time_s, 2)} s standing in "
             "all (restart delay included)."
         )
-        return render_png(fig, f"{slug(name)}-replay-scale", f"{name}: speed scale", caption)
+        return style.render_png(
+            fig, f"{style.slug(name)}-replay-scale", f"{name}: speed scale", caption
+        )
 
 
-def _indicators(run: ReplayRun, name: str) -> Figure:
+def _indicators(run: ReplayRun, name: str) -> style.Figure:
     runs: list[tuple[Any, str, dict[str, Any]]] = [
-        (run.recording, "recording", {"color": GREY, "ls": (0, (4, 2)), "lw": 1.0}),
+        (run.recording, "recording", {"color": style.GREY, "ls": (0, (4, 2)), "lw": 1.0}),
         (run.assessment, "replay", {"lw": 1.1}),
     ]
     order = ("total", "velocity", "distance", "phh")
-    with new_figure(13.5) as fig:
-        set_margins(fig, left=1.6, right=1.6, top=0.8, bottom=1.0, hspace=0.22)
-        axes = indicator_panels(fig, runs, order, exceedances=False)
+    with style.new_figure(13.5) as fig:
+        style.set_margins(fig, left=1.6, right=1.6, top=0.8, bottom=1.0, hspace=0.22)
+        axes = style.indicator_panels(fig, runs, order, exceedances=False)
         t = np.concatenate([a.timeline["t"].to_numpy(dtype=np.float64) for a, _, _ in runs])
         if t.size:
             axes[-1].set_xlim(float(np.nanmin(t)), float(np.nanmax(t)))
@@ -182,12 +174,15 @@ def _indicators(run: ReplayRun, name: str) -> Figure:
             f"Scene {name}: the indicators of the recording (dashed grey) and of the replay "
             f"(solid) on the threshold bands; {'; '.join(parts)}."
         )
-        return render_png(
-            fig, f"{slug(name)}-replay-indicators", f"{name}: recording against replay", caption
+        return style.render_png(
+            fig,
+            f"{style.slug(name)}-replay-indicators",
+            f"{name}: recording against replay",
+            caption,
         )
 
 
-def replay_figures(run: ReplayRun) -> list[Figure]:
+def replay_figures(run: ReplayRun) -> list[style.Figure]:
     """The three figures of one scene's replay: progress, speed scale, indicators overlaid."""
     name = run.recording.scene.meta.name
     if not len(run.replay.t_s):
@@ -200,7 +195,7 @@ def replay_figures(run: ReplayRun) -> list[Figure]:
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X")
 
 
-def tradeoff_scatter(table: Any) -> Figure | None:
+def tradeoff_scatter(table: Any) -> style.Figure | None:
     """``replay-tradeoff``: critical time of the total hazard against the cycle time.
 
     Args:
@@ -214,10 +209,10 @@ def tradeoff_scatter(table: Any) -> Figure | None:
         return None
     cells = list(dict.fromkeys(table["cell"]))
     scenes = list(dict.fromkeys(table["scene"]))
-    colours = list(OKABE_ITO.values())
+    colours = list(style.OKABE_ITO.values())
     open_points = False
-    with new_figure(8.0) as fig:
-        set_margins(fig, left=1.8, right=0.6, top=0.6, bottom=1.2)
+    with style.new_figure(8.0) as fig:
+        style.set_margins(fig, left=1.8, right=0.6, top=0.6, bottom=1.2)
         ax = fig.subplots()
         for row in table.itertuples(index=False):
             ci, si = cells.index(row.cell), scenes.index(row.scene)
@@ -268,4 +263,4 @@ def tradeoff_scatter(table: Any) -> Figure | None:
                 else ""
             )
         )
-        return render_png(fig, "replay-tradeoff", "Safety against cycle time", caption)
+        return style.render_png(fig, "replay-tradeoff", "Safety against cycle time", caption)

@@ -15,25 +15,7 @@ from matplotlib.patches import Patch
 
 from dra_report.exceedances import frame_end_times
 from dra_report.numbers import fixed, given, in_text
-from dra_report.report.figures.style import (
-    BAND,
-    GREY,
-    INDICATOR_STYLE,
-    LEVEL,
-    OKABE_ITO,
-    Figure,
-    FloatArray,
-    indicator_panels,
-    nan_max,
-    nan_min,
-    new_figure,
-    plot_line,
-    render_png,
-    run_lengths,
-    set_margins,
-    slug,
-    time_limits,
-)
+from dra_report.report.figures import style
 from dra_report.report.figures.views import fig_peak_3d, fig_top_view
 
 if TYPE_CHECKING:
@@ -42,14 +24,14 @@ if TYPE_CHECKING:
     from dra_report.assessment import Assessment
 
 
-def _fig_indicators(a: Assessment, peak: int) -> Figure:
+def _fig_indicators(a: Assessment, peak: int) -> style.Figure:
     tl = a.timeline
     t = tl["t"].to_numpy(dtype=np.float64)
     name = a.scene.meta.name
-    with new_figure(13.5) as fig:
-        set_margins(fig, left=1.6, right=1.6, top=0.9, bottom=1.0, hspace=0.22)
+    with style.new_figure(13.5) as fig:
+        style.set_margins(fig, left=1.6, right=1.6, top=0.9, bottom=1.0, hspace=0.22)
         order = ("distance", "velocity", "phh", "total")
-        axes = indicator_panels(fig, [(a, "", {})], order, exceedances=True)
+        axes = style.indicator_panels(fig, [(a, "", {})], order, exceedances=True)
         total = tl["r_total"].to_numpy(dtype=np.float64)
         ax = axes[-1]
         if t.size and not np.isnan(total[peak]):
@@ -61,20 +43,20 @@ def _fig_indicators(a: Assessment, peak: int) -> Figure:
                 textcoords="offset points",
                 fontsize=6.5,
             )
-        time_limits(ax, t)
+        style.time_limits(ax, t)
         ax.set_xlabel("time t (s)")
         handles = [
-            Patch(fc=BAND["warning"], label="warning band"),
-            Patch(fc=BAND["critical"], label="critical band"),
-            Patch(fc=LEVEL["warning"], label="exceedance interval: warning"),
-            Patch(fc=LEVEL["critical"], label="exceedance interval: critical"),
+            Patch(fc=style.BAND["warning"], label="warning band"),
+            Patch(fc=style.BAND["critical"], label="critical band"),
+            Patch(fc=style.LEVEL["warning"], label="exceedance interval: warning"),
+            Patch(fc=style.LEVEL["critical"], label="exceedance interval: critical"),
         ]
         fig.legend(
             handles=handles, loc="upper center", ncols=4, fontsize=6.5, bbox_to_anchor=(0.5, 1.0)
         )
         summary = a.summary().set_index("indicator")
         parts = [
-            f"{INDICATOR_STYLE[n][1]} max {in_text(float(summary.loc[n, 'max']))}, "
+            f"{style.INDICATOR_STYLE[n][1]} max {in_text(float(summary.loc[n, 'max']))}, "
             f"{fixed(summary.loc[n, 'time_warning_s'], 2)} s at or above warning, "
             f"{fixed(summary.loc[n, 'time_critical_s'], 2)} s at or above critical"
             for n in order
@@ -86,18 +68,20 @@ def _fig_indicators(a: Assessment, peak: int) -> Figure:
             f"are its exceedance intervals ({len(a.exceedances)} in all, runs closer than "
             f"{given(a.cell.spec.assessment.merge_gap_s)} s merged). " + "; ".join(parts) + "."
         )
-        return render_png(
-            fig, f"{slug(name)}-indicators", f"{name}: hazard indicators over time", caption
+        return style.render_png(
+            fig, f"{style.slug(name)}-indicators", f"{name}: hazard indicators over time", caption
         )
 
 
-def _strip(ax: Axes, t: FloatArray, ends: FloatArray, values: Any, colour: str) -> list[str]:
+def _strip(
+    ax: Axes, t: style.FloatArray, ends: style.FloatArray, values: Any, colour: str
+) -> list[str]:
     """Categorical strip: one row per category that occurs, bars where it is the value."""
     cat = values.astype("category")
     codes = cat.cat.codes.to_numpy().astype(np.int64)
     names = [str(c) for c in cat.cat.categories]
     present = [k for k in range(len(names)) if (codes == k).any()]
-    starts, lengths = run_lengths(codes)
+    starts, lengths = style.run_lengths(codes)
     for row, k in enumerate(present):
         sel = codes[starts] == k
         s, last = starts[sel], starts[sel] + lengths[sel] - 1
@@ -114,7 +98,7 @@ def _n_present(values: Any) -> int:
     return max(1, int((values.astype("category").value_counts() > 0).sum()))
 
 
-def _fig_closest(a: Assessment) -> Figure:
+def _fig_closest(a: Assessment) -> style.Figure:
     tl = a.timeline
     t = tl["t"].to_numpy(dtype=np.float64)
     ends = frame_end_times(t)
@@ -123,17 +107,24 @@ def _fig_closest(a: Assessment) -> Figure:
     quality = tl["data_quality"].astype(str)
     flagged = bool((quality != "ok").any())
     strips = [
-        ("closest_body_part", "body part", "closest body part (limb or head)", OKABE_ITO["purple"]),
-        ("closest_link", "robot link", "closest robot link", OKABE_ITO["green"]),
+        (
+            "closest_body_part",
+            "body part",
+            "closest body part (limb or head)",
+            style.OKABE_ITO["purple"],
+        ),
+        ("closest_link", "robot link", "closest robot link", style.OKABE_ITO["green"]),
     ]
     if flagged:
-        strips.append(("data_quality", "data quality", "data-quality flag of the frame", GREY))
+        strips.append(
+            ("data_quality", "data quality", "data-quality flag of the frame", style.GREY)
+        )
     rows_cm = [0.42 * _n_present(tl[col]) + 0.4 for col, *_ in strips]
     dist_cm, gap_cm = 3.6, 0.85
     height = 0.6 + dist_cm + sum(rows_cm) + gap_cm * len(strips) + 1.0
-    with new_figure(height) as fig:
+    with style.new_figure(height) as fig:
         ratios = [dist_cm, *rows_cm]
-        set_margins(
+        style.set_margins(
             fig,
             left=2.8,
             right=1.6,
@@ -144,13 +135,13 @@ def _fig_closest(a: Assessment) -> Figure:
         axes = fig.subplots(len(ratios), 1, sharex=True, height_ratios=ratios)
         ax = axes[0]
         distance = tl["distance_m"].to_numpy(dtype=np.float64)
-        ax.axhspan(0.0, p.d_min_m, color=BAND["critical"], lw=0, zorder=0)
-        plot_line(ax, t, distance, color=OKABE_ITO["blue"], lw=1.0)
+        ax.axhspan(0.0, p.d_min_m, color=style.BAND["critical"], lw=0, zorder=0)
+        style.plot_line(ax, t, distance, color=style.OKABE_ITO["blue"], lw=1.0)
         trans = ax.get_yaxis_transform()
         for y, text in ((p.d_min_m, r"$d_\mathrm{min}$"), (p.d_reach_m, r"$d_\mathrm{reach}$")):
-            ax.axhline(y, color=GREY, lw=0.8, ls=":")
+            ax.axhline(y, color=style.GREY, lw=0.8, ls=":")
             ax.text(1.006, y, f"{text} {fixed(y, 2)} m", transform=trans, fontsize=6, va="center")
-        top = nan_max(distance)
+        top = style.nan_max(distance)
         ax.set_ylim(0.0, max(top if math.isfinite(top) else 0.0, p.d_reach_m) * 1.08)
         ax.set_ylabel(r"$d_\mathrm{H}$ (m)")
         ax.set_title(
@@ -162,7 +153,7 @@ def _fig_closest(a: Assessment) -> Figure:
             _strip(axk, t, ends, values, colour)
             axk.set_ylabel(ylabel)
             axk.set_title(title)
-        time_limits(axes[-1], t)
+        style.time_limits(axes[-1], t)
         axes[-1].set_xlabel("time t (s)")
         n = max(len(tl), 1)
         shares = {}
@@ -178,21 +169,21 @@ def _fig_closest(a: Assessment) -> Figure:
             "human body part (of the person behind r_D), and which body part and robot link "
             f"form that pair. d_H <= d_min = {fixed(p.d_min_m, 2)} m (shaded, r_D = 1) in "
             f"{fixed(100 * below, 0)} % of the frames; smallest d_H "
-            f"{in_text(nan_min(distance), 3)} m. "
+            f"{in_text(style.nan_min(distance), 3)} m. "
             f"Most often closest: {shares['closest_body_part'] or 'none'}; robot links "
             f"{shares['closest_link'] or 'none'}."
         )
         if flagged:
             caption += " The bottom strip marks the frames with a data-quality flag."
-        return render_png(
+        return style.render_png(
             fig,
-            f"{slug(name)}-closest",
+            f"{style.slug(name)}-closest",
             f"{name}: separation distance, closest body part and robot link",
             caption,
         )
 
 
-def scene_figures(assessment: Assessment) -> list[Figure]:
+def scene_figures(assessment: Assessment) -> list[style.Figure]:
     """The figures of one assessed scene.
 
     Args:

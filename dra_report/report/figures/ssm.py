@@ -18,20 +18,7 @@ import numpy as np
 
 from dra_report.exceedances import frame_end_times
 from dra_report.numbers import fixed, in_text
-from dra_report.report.figures.style import (
-    BAND,
-    GREY,
-    OKABE_ITO,
-    Figure,
-    nan_max,
-    new_figure,
-    plot_line,
-    render_png,
-    run_lengths,
-    set_margins,
-    slug,
-    time_limits,
-)
+from dra_report.report.figures import style
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -41,7 +28,7 @@ if TYPE_CHECKING:
 
 def _spans(t: np.ndarray, ends: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
     """(start, duration) of the runs of True frames."""
-    starts, lengths = run_lengths(mask.astype(np.int64))
+    starts, lengths = style.run_lengths(mask.astype(np.int64))
     return [
         (float(t[s]), float(ends[s + n - 1] - t[s]))
         for s, n in zip(starts, lengths, strict=True)
@@ -49,7 +36,7 @@ def _spans(t: np.ndarray, ends: np.ndarray, mask: np.ndarray) -> list[tuple[floa
     ]
 
 
-def ssm_figure(a: Assessment) -> Figure | None:
+def ssm_figure(a: Assessment) -> style.Figure | None:
     """``<scene>-ssm``: d_H(t) and S_p(t) of the SSM person, violations shaded, robot moving.
 
     Returns:
@@ -66,17 +53,19 @@ def ssm_figure(a: Assessment) -> Figure | None:
     d_h = margin + s_p  # the SSM person's own d_H
     violation = tl["ssm_violation"].to_numpy(dtype=bool)
     moving = tl["robot_moving"].to_numpy(dtype=bool)
-    with new_figure(7.2) as fig:
-        set_margins(fig, left=2.2, right=0.6, top=0.6, bottom=1.0, hspace=0.35)
+    with style.new_figure(7.2) as fig:
+        style.set_margins(fig, left=2.2, right=0.6, top=0.6, bottom=1.0, hspace=0.35)
         axes = fig.subplots(2, 1, sharex=True, height_ratios=[5.0, 0.5])
         ax: Axes = axes[0]
         strip: Axes = axes[1]
-        top = max(nan_max(d_h), nan_max(s_p))
+        top = max(style.nan_max(d_h), style.nan_max(s_p))
         top = top * 1.08 if math.isfinite(top) and top > 0 else 1.0
         for start, width in _spans(t, ends, violation):
-            ax.axvspan(start, start + width, color=BAND["critical"], lw=0, zorder=0)
-        plot_line(ax, t, d_h, color=OKABE_ITO["blue"], lw=1.0, label=r"$d_\mathrm{H}$")
-        plot_line(ax, t, s_p, color=OKABE_ITO["vermillion"], lw=1.0, ls="--", label=r"$S_p$")
+            ax.axvspan(start, start + width, color=style.BAND["critical"], lw=0, zorder=0)
+        style.plot_line(ax, t, d_h, color=style.OKABE_ITO["blue"], lw=1.0, label=r"$d_\mathrm{H}$")
+        style.plot_line(
+            ax, t, s_p, color=style.OKABE_ITO["vermillion"], lw=1.0, ls="--", label=r"$S_p$"
+        )
         ax.set_ylim(0.0, top)
         ax.set_ylabel("distance (m)")
         ax.set_title(
@@ -84,11 +73,11 @@ def ssm_figure(a: Assessment) -> Figure | None:
             r"$S_p$ (shaded: SSM violation)"
         )
         ax.legend(loc="upper right", fontsize=7)
-        strip.broken_barh(_spans(t, ends, moving), (0.1, 0.8), facecolors=GREY, lw=0)
+        strip.broken_barh(_spans(t, ends, moving), (0.1, 0.8), facecolors=style.GREY, lw=0)
         strip.set_ylim(0, 1)
         strip.set_yticks([])
         strip.set_ylabel("moving", rotation=0, ha="right", va="center")
-        time_limits(strip, t)
+        style.time_limits(strip, t)
         strip.set_xlabel("time t (s)")
         dt = ends - t
         moving_margin = np.where(moving, margin, np.nan)
@@ -104,9 +93,9 @@ def ssm_figure(a: Assessment) -> Figure | None:
             f"frames in which the closest robot point moved ({fixed(float(dt[moving].sum()), 2)}"
             f" s). Smallest margin d_H - S_p while the robot moved: {in_text(smallest, 3)} m."
         )
-        return render_png(
+        return style.render_png(
             fig,
-            f"{slug(name)}-ssm",
+            f"{style.slug(name)}-ssm",
             f"{name}: separation distance against the protective separation distance",
             caption,
         )
