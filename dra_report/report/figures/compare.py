@@ -13,19 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from dra_report.numbers import fixed, in_text
-from dra_report.report.figures.style import (
-    DARK,
-    DASHES,
-    INDICATOR_STYLE,
-    OKABE_ITO,
-    Figure,
-    indicator_panels,
-    nan_max,
-    new_figure,
-    render_png,
-    set_margins,
-    slug,
-)
+from dra_report.report.figures import style
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -50,7 +38,7 @@ def _legend_above(fig: MplFigure, ax: Axes, ncols: int) -> None:
     )
 
 
-def comparison_figures(dangerous: Assessment, safe: Assessment) -> list[Figure]:
+def comparison_figures(dangerous: Assessment, safe: Assessment) -> list[style.Figure]:
     """The paper's case-study comparison of one scenario in both conditions.
 
     One figure with four panels sharing t, in the paper's order (total, velocity, distance
@@ -72,19 +60,19 @@ def comparison_figures(dangerous: Assessment, safe: Assessment) -> list[Figure]:
         (
             dangerous,
             f"dangerous ({dangerous.scene.meta.name})",
-            {"color": OKABE_ITO["vermillion"], "ls": (0, (4, 2)), "lw": 1.1},
+            {"color": style.OKABE_ITO["vermillion"], "ls": (0, (4, 2)), "lw": 1.1},
         ),
         (
             safe,
             f"non-dangerous ({safe.scene.meta.name})",
-            {"color": OKABE_ITO["blue"], "ls": "-", "lw": 1.1},
+            {"color": style.OKABE_ITO["blue"], "ls": "-", "lw": 1.1},
         ),
     ]
     order = ("total", "velocity", "distance", "phh")
     title = scenario.replace("-", " ").capitalize()
-    with new_figure(13.5) as fig:
-        set_margins(fig, left=1.6, right=1.6, top=0.8, bottom=1.0, hspace=0.22)
-        axes = indicator_panels(fig, runs, order, exceedances=False)
+    with style.new_figure(13.5) as fig:
+        style.set_margins(fig, left=1.6, right=1.6, top=0.8, bottom=1.0, hspace=0.22)
+        axes = style.indicator_panels(fig, runs, order, exceedances=False)
         t_all = np.concatenate([r[0].timeline["t"].to_numpy(dtype=np.float64) for r in runs])
         if t_all.size:
             axes[-1].set_xlim(float(np.nanmin(t_all)), float(np.nanmax(t_all)))
@@ -93,7 +81,7 @@ def comparison_figures(dangerous: Assessment, safe: Assessment) -> list[Figure]:
         sd = dangerous.summary().set_index("indicator")
         ss = safe.summary().set_index("indicator")
         parts = [
-            f"{INDICATOR_STYLE[n][1]} max {in_text(float(sd.loc[n, 'max']))} vs "
+            f"{style.INDICATOR_STYLE[n][1]} max {in_text(float(sd.loc[n, 'max']))} vs "
             f"{in_text(float(ss.loc[n, 'max']))}, at or above warning "
             f"{fixed(sd.loc[n, 'time_warning_s'], 1)} s vs "
             f"{fixed(ss.loc[n, 'time_warning_s'], 1)} s"
@@ -105,9 +93,9 @@ def comparison_figures(dangerous: Assessment, safe: Assessment) -> list[Figure]:
             "the cell's warning and critical levels."
         )
         return [
-            render_png(
+            style.render_png(
                 fig,
-                f"comparison-{slug(scenario)}",
+                f"comparison-{style.slug(scenario)}",
                 f"{title}: dangerous vs non-dangerous condition",
                 caption,
             )
@@ -119,7 +107,7 @@ def comparison_figures(dangerous: Assessment, safe: Assessment) -> list[Figure]:
 _CONFIG_COLOURS = ("blue", "vermillion", "green", "orange", "purple", "sky_blue", "black")
 
 
-def configuration_overlay(runs: Sequence[tuple[str, Assessment]]) -> Figure:
+def configuration_overlay(runs: Sequence[tuple[str, Assessment]]) -> style.Figure:
     """One scene assessed in several cells: every indicator over time, one line per cell.
 
     Args:
@@ -129,28 +117,28 @@ def configuration_overlay(runs: Sequence[tuple[str, Assessment]]) -> Figure:
         ``configurations-<scene>`` (one figure with four panels sharing t).
     """
     scene = runs[0][1].scene.meta.name
-    palette = [OKABE_ITO[c] for c in _CONFIG_COLOURS if c in OKABE_ITO] or [DARK]
+    palette = [style.OKABE_ITO[c] for c in _CONFIG_COLOURS if c in style.OKABE_ITO] or [style.DARK]
     styled = [
         (
             a,
             label,
             {
                 "color": palette[i % len(palette)],
-                "ls": DASHES[i % len(DASHES)] if i else "-",
+                "ls": style.DASHES[i % len(style.DASHES)] if i else "-",
                 "lw": 1.1,
             },
         )
         for i, (label, a) in enumerate(runs)
     ]
     order = ("total", "distance", "velocity", "phh")
-    with new_figure(13.5) as fig:
-        set_margins(fig, left=1.6, right=1.6, top=0.9, bottom=1.0, hspace=0.22)
-        axes = indicator_panels(fig, styled, order, exceedances=False)
+    with style.new_figure(13.5) as fig:
+        style.set_margins(fig, left=1.6, right=1.6, top=0.9, bottom=1.0, hspace=0.22)
+        axes = style.indicator_panels(fig, styled, order, exceedances=False)
         axes[-1].set_xlabel("time t (s)")
         _legend_above(fig, axes[0], min(4, len(runs)))
         parts = [
             f"{label}: total max "
-            f"{in_text(nan_max(a.timeline['r_total'].to_numpy(dtype=np.float64)))}"
+            f"{in_text(style.nan_max(a.timeline['r_total'].to_numpy(dtype=np.float64)))}"
             for label, a in runs
         ]
         caption = (
@@ -158,6 +146,6 @@ def configuration_overlay(runs: Sequence[tuple[str, Assessment]]) -> Figure:
             f"head-orientation hazard over time, one line per cell (bands: the first cell's "
             f"warning and critical levels); " + "; ".join(parts) + "."
         )
-        return render_png(
-            fig, f"configurations-{slug(scene)}", f"{scene}: cell configurations", caption
+        return style.render_png(
+            fig, f"configurations-{style.slug(scene)}", f"{scene}: cell configurations", caption
         )

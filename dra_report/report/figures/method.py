@@ -15,20 +15,7 @@ import numpy as np
 
 from dra_report import indicators as ind
 from dra_report.numbers import fixed, given, in_text, significant
-from dra_report.report.figures.style import (
-    DARK,
-    DASHES,
-    GREY,
-    HAZARD_CMAP,
-    OKABE_ITO,
-    Figure,
-    FloatArray,
-    level_lines,
-    levels_of,
-    new_figure,
-    render_png,
-    set_margins,
-)
+from dra_report.report.figures import style
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -44,13 +31,13 @@ def _family(base: Sequence[float], value: float) -> list[tuple[float, Any]]:
     The dash follows the family member, so the same alpha looks the same in every panel; a
     member within 8 % of the cell's value is left out.
     """
-    kept = [(f, DASHES[k % len(DASHES)]) for k, f in enumerate(base)]
+    kept = [(f, style.DASHES[k % len(style.DASHES)]) for k, f in enumerate(base)]
     kept = [(f, d) for f, d in kept if abs(f - value) > 0.08 * abs(value)]
     return sorted([*kept, (value, None)], key=lambda fd: fd[0])
 
 
 def _family_curve(
-    ax: Axes, xs: FloatArray, ys: FloatArray, dash: Any, colour: str, label: str
+    ax: Axes, xs: style.FloatArray, ys: style.FloatArray, dash: Any, colour: str, label: str
 ) -> None:
     """One curve of a :func:`_family`: the cell's value bold black, the others thin dashed.
 
@@ -63,30 +50,38 @@ def _family_curve(
         label: the legend text (``"c = 30 deg"``); the cell's value gets `` (this cell)``.
     """
     if dash is None:
-        ax.plot(xs, ys, color=OKABE_ITO["black"], lw=2.0, zorder=4, label=f"{label} (this cell)")
+        ax.plot(
+            xs, ys, color=style.OKABE_ITO["black"], lw=2.0, zorder=4, label=f"{label} (this cell)"
+        )
     else:
-        ax.plot(xs, ys, color=OKABE_ITO[colour], lw=1.0, ls=dash, label=label)
+        ax.plot(xs, ys, color=style.OKABE_ITO[colour], lw=1.0, ls=dash, label=label)
 
 
-def _with_break(x: FloatArray, at: float) -> FloatArray:
+def _with_break(x: style.FloatArray, at: float) -> style.FloatArray:
     """Sample points ``x`` plus the points just below and at ``at`` (a discontinuity)."""
     return np.unique(np.concatenate([x, [np.nextafter(at, -np.inf), at]]))
 
 
-def _nan_at(x: FloatArray, y: FloatArray, at: float) -> tuple[FloatArray, FloatArray]:
+def _nan_at(
+    x: style.FloatArray, y: style.FloatArray, at: float
+) -> tuple[style.FloatArray, style.FloatArray]:
     """Insert a NaN between the two sides of the jump at ``at``, so it is drawn as a break."""
     k = int(np.searchsorted(x, at))
     return np.insert(x, k, np.nan), np.insert(y, k, np.nan)
 
 
-def _crossing(x: FloatArray, y: FloatArray, level: float) -> float:
+def _crossing(x: style.FloatArray, y: style.FloatArray, level: float) -> float:
     """First ``x`` (in the given order) at which the sampled curve ``y`` reaches ``level``."""
     hit = np.flatnonzero(y >= level)
     return float(x[hit[0]]) if hit.size else math.nan
 
 
 def _levels_reached(
-    x: FloatArray, r: FloatArray, levels: tuple[float, float], where: str, decimals: int = 2
+    x: style.FloatArray,
+    r: style.FloatArray,
+    levels: tuple[float, float],
+    where: str,
+    decimals: int = 2,
 ) -> str:
     """Where a sampled hazard curve first reaches the cell's two levels, for a caption.
 
@@ -109,7 +104,7 @@ def _levels_reached(
 
 def _mark_x(ax: Axes, x: float, label: str) -> None:
     """A vertical reference line named above the axes."""
-    ax.axvline(x, color=GREY, lw=0.8, ls=":", zorder=1)
+    ax.axvline(x, color=style.GREY, lw=0.8, ls=":", zorder=1)
     ax.text(
         x,
         1.01,
@@ -118,13 +113,13 @@ def _mark_x(ax: Axes, x: float, label: str) -> None:
         ha="center",
         va="bottom",
         fontsize=6.5,
-        color=DARK,
+        color=style.DARK,
     )
 
 
 def _distance_panel(
     ax: Axes, params: Parameters, d_min_m: float, family: Sequence[tuple[float, Any]]
-) -> FloatArray:
+) -> style.FloatArray:
     d_reach = params.d_reach_m
     d = _with_break(np.linspace(0.0, 1.15 * d_reach, 600), d_reach)
     d = np.unique(np.concatenate([d, [d_min_m]]))
@@ -142,19 +137,19 @@ def _distance_panel(
     return d
 
 
-def _method_distance(params: Parameters, thresholds: Any) -> Figure:
+def _method_distance(params: Parameters, thresholds: Any) -> style.Figure:
     base = [1.0, 2.0, 5.0, 10.0]
-    levels = levels_of(thresholds, "distance")
+    levels = style.levels_of(thresholds, "distance")
     cell_family = _family(base, params.alpha_per_m)
-    with new_figure(7.4) as fig:
-        set_margins(fig, left=1.4, right=0.4, top=1.0, bottom=2.1, wspace=0.12)
+    with style.new_figure(7.4) as fig:
+        style.set_margins(fig, left=1.4, right=0.4, top=1.0, bottom=2.1, wspace=0.12)
         left, right = fig.subplots(1, 2, sharey=True)
-        _distance_panel(left, params, 0.0, [(a, DASHES[k]) for k, a in enumerate(base)])
+        _distance_panel(left, params, 0.0, [(a, style.DASHES[k]) for k, a in enumerate(base)])
         left.set_ylabel(r"distance hazard $r_\mathrm{D}$ (–)")
         left.set_title(r"as in the paper (Fig. 1): $d_\mathrm{min}$ = 0", pad=12)
         d = _distance_panel(right, params, params.d_min_m, cell_family)
         right.set_title("this cell", pad=12)
-        level_lines(right, levels)
+        style.level_lines(right, levels)
         handles, labels = right.get_legend_handles_labels()
         fig.legend(
             handles,
@@ -187,20 +182,20 @@ def _method_distance(params: Parameters, thresholds: Any) -> Figure:
             far_first = slice(None, None, -1)
             reached = _levels_reached(d[far_first], r[far_first], levels, "for d_H <= {} m")
             caption += f" With this cell's thresholds r_D is at or above {reached}."
-        return render_png(
+        return style.render_png(
             fig, "method-distance", "Distance hazard r_D (paper Eq. 3, Fig. 1)", caption
         )
 
 
-def _method_velocity(params: Parameters, thresholds: Any) -> Figure:
+def _method_velocity(params: Parameters, thresholds: Any) -> style.Figure:
     v_max, v_min, beta = params.v_max_mps, params.v_min_mps, params.beta
     speed = np.linspace(0.0, 1.2 * v_max, 481)
     theta_deg = np.linspace(0.0, 180.0, 181)
     vv, tt = np.meshgrid(speed, theta_deg)
     r = ind.velocity_hazard(vv, np.cos(np.radians(tt)), v_min=v_min, v_max=v_max, beta=beta)
-    levels = levels_of(thresholds, "velocity")
-    with new_figure(7.0) as fig:
-        set_margins(fig, left=1.4, right=2.3, top=0.7, bottom=1.0)
+    levels = style.levels_of(thresholds, "velocity")
+    with style.new_figure(7.0) as fig:
+        style.set_margins(fig, left=1.4, right=2.3, top=0.7, bottom=1.0)
         ax = fig.subplots()
         ax.grid(False)
         dv = float(speed[1] - speed[0])
@@ -208,7 +203,7 @@ def _method_velocity(params: Parameters, thresholds: Any) -> Figure:
             r,
             origin="lower",
             aspect="auto",
-            cmap=HAZARD_CMAP,
+            cmap=style.HAZARD_CMAP,
             vmin=0.0,
             vmax=1.0,
             extent=(-dv / 2, float(speed[-1]) + dv / 2, -0.5, 180.5),
@@ -224,7 +219,7 @@ def _method_velocity(params: Parameters, thresholds: Any) -> Figure:
                 theta_deg,
                 moving,
                 levels=sorted(set(levels)),
-                colors=[DARK, "white"][: len(set(levels))],  # white on the dark high end
+                colors=[style.DARK, "white"][: len(set(levels))],  # white on the dark high end
                 linewidths=0.9,
                 linestyles=["--", "-"][: len(set(levels))],
             )
@@ -233,7 +228,7 @@ def _method_velocity(params: Parameters, thresholds: Any) -> Figure:
             for value, level in zip(levels, ("warning", "critical"), strict=True):
                 warn = level == "warning"
                 bar.ax.axhline(
-                    value, color=DARK if warn else "white", lw=0.9, ls="--" if warn else "-"
+                    value, color=style.DARK if warn else "white", lw=0.9, ls="--" if warn else "-"
                 )
         _mark_x(ax, v_min, rf"$V_\mathrm{{min}}$ = {given(v_min)} m/s")
         _mark_x(ax, v_max, rf"$V_\mathrm{{max}}$ = {given(v_max)} m/s")
@@ -269,17 +264,17 @@ def _method_velocity(params: Parameters, thresholds: Any) -> Figure:
                 " Contours: this cell's thresholds; moving straight at the person r_V reaches "
                 f"{reached}."
             )
-        return render_png(
+        return style.render_png(
             fig, "method-velocity", "Velocity hazard r_V (paper Eq. 8, Fig. 2)", caption
         )
 
 
-def _method_phh(params: Parameters, thresholds: Any) -> Figure:
+def _method_phh(params: Parameters, thresholds: Any) -> style.Figure:
     sat = params.saturation_deg
     angle = _with_break(np.linspace(0.0, 180.0, 721), sat)
-    levels = levels_of(thresholds, "phh")
-    with new_figure(6.6) as fig:
-        set_margins(fig, left=1.4, right=0.4, top=0.7, bottom=1.0)
+    levels = style.levels_of(thresholds, "phh")
+    with style.new_figure(6.6) as fig:
+        style.set_margins(fig, left=1.4, right=0.4, top=0.7, bottom=1.0)
         ax = fig.subplots()
         for c, dash in _family([15.0, 30.0, 60.0, 90.0], params.c_deg):
             xs, ys = _nan_at(angle, ind.phh_hazard(angle, c_deg=c, saturation_deg=sat), sat)
@@ -288,7 +283,7 @@ def _method_phh(params: Parameters, thresholds: Any) -> Figure:
         _mark_x(
             ax, sat, rf"$PHH_\mathrm{{sat}}$ = {given(sat)} deg ($r_\mathrm{{PHH}}$ = 1 from here)"
         )
-        level_lines(ax, levels)
+        style.level_lines(ax, levels)
         ax.set_xlim(0.0, 180.0)
         ax.set_xticks(np.arange(0, 181, 30))
         ax.set_ylim(-0.03, 1.05)
@@ -305,12 +300,12 @@ def _method_phh(params: Parameters, thresholds: Any) -> Figure:
             r = ind.phh_hazard(angle, c_deg=params.c_deg, saturation_deg=sat)
             reached = _levels_reached(angle, r, levels, "from PHH = {} deg", decimals=1)
             caption += f" With this cell's thresholds r_PHH reaches {reached}."
-        return render_png(
+        return style.render_png(
             fig, "method-phh", "Head-orientation hazard r_PHH (paper Eq. 9, Fig. 3)", caption
         )
 
 
-def method_figures(params: Parameters, thresholds: Any = None) -> list[Figure]:
+def method_figures(params: Parameters, thresholds: Any = None) -> list[style.Figure]:
     """The paper's three method figures, drawn for one cell's parameters.
 
     Args:

@@ -20,18 +20,7 @@ from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any
 
 from dra_report.numbers import given, in_text
-from dra_report.report.figures.style import (
-    DASHES,
-    GREY,
-    INDICATOR_STYLE,
-    LEVEL,
-    OKABE_ITO,
-    Figure,
-    new_figure,
-    render_png,
-    set_margins,
-    slug,
-)
+from dra_report.report.figures import style
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -43,8 +32,8 @@ if TYPE_CHECKING:
 @contextmanager
 def _panels(height_cm: float) -> Iterator[tuple[MplFigure, Axes, Axes]]:
     """A sweep figure of two panels side by side: ``(figure, left axes, right axes)``."""
-    with new_figure(height_cm) as fig:
-        set_margins(fig, left=1.5, right=0.5, top=0.9, bottom=1.2, wspace=0.3)
+    with style.new_figure(height_cm) as fig:
+        style.set_margins(fig, left=1.5, right=0.5, top=0.9, bottom=1.2, wspace=0.3)
         left, right = fig.subplots(1, 2)
         yield fig, left, right
 
@@ -64,7 +53,7 @@ def _line_groups(rows: Any, group_key: str | None) -> list[tuple[Any, str, Any]]
     groups = [(None, rows)] if group_key is None else list(rows.groupby(group_key, sort=True))
     return [
         (
-            DASHES[gi % len(DASHES)] if gi else "-",
+            style.DASHES[gi % len(style.DASHES)] if gi else "-",
             "" if value is None else f", {str(group_key).split('.')[-1]} = {given(value)}",
             group,
         )
@@ -118,7 +107,7 @@ def _line(ax: Axes, x: Any, y: Any, *, marker: str = "o", **kwargs: Any) -> None
 # --------------------------------------------------------------------------- figures
 
 
-def sweep_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
+def sweep_figures(table: Any, keys: Sequence[str]) -> list[style.Figure]:
     """Key figures of a parameter sweep against the swept value(s).
 
     Args:
@@ -134,9 +123,9 @@ def sweep_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
     for scene, _, groups in _scenes(table, keys):
         with _panels(9.0) as (fig, ax_max, ax_time):
             for ls, suffix, gsub in groups:
-                for name in INDICATOR_STYLE:
+                for name in style.INDICATOR_STYLE:
                     rows = gsub[gsub["indicator"] == name].sort_values(x_key)
-                    symbol, _, colour = INDICATOR_STYLE[name]
+                    symbol, _, colour = style.INDICATOR_STYLE[name]
                     _line(
                         ax_max,
                         rows[x_key],
@@ -153,7 +142,7 @@ def sweep_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
                         rows[f"time_{level}_s"],
                         marker=marker,
                         ls=ls,
-                        color=LEVEL[level],
+                        color=style.LEVEL[level],
                         label=f"{level}{suffix}",
                     )
             ax_max.set_ylim(-0.02, 1.05)
@@ -165,11 +154,13 @@ def sweep_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
                 "hazard spends at or above the warning and critical levels (right), "
                 + _against(keys)
             )
-            figures.append(render_png(fig, f"sweep-{slug(scene)}", f"{scene}: sweep", caption))
+            figures.append(
+                style.render_png(fig, f"sweep-{style.slug(scene)}", f"{scene}: sweep", caption)
+            )
     return figures
 
 
-def sweep_iso15066_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
+def sweep_iso15066_figures(table: Any, keys: Sequence[str]) -> list[style.Figure]:
     """``sweep-iso15066-<scene>``: SSM and PFL violation times against the swept value(s).
 
     Args:
@@ -184,8 +175,8 @@ def sweep_iso15066_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
             for ls, suffix, gsub in groups:
                 rows = gsub.sort_values(x_key)
                 for column, label, colour in (
-                    ("ssm_violation_s", "SSM violation", OKABE_ITO["blue"]),
-                    ("pfl_violation_s", "PFL violation", OKABE_ITO["vermillion"]),
+                    ("ssm_violation_s", "SSM violation", style.OKABE_ITO["blue"]),
+                    ("pfl_violation_s", "PFL violation", style.OKABE_ITO["vermillion"]),
                 ):
                     _line(
                         ax_time,
@@ -200,12 +191,12 @@ def sweep_iso15066_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
                     rows[x_key],
                     rows["ssm_margin_min_m"],
                     ls=ls,
-                    color=OKABE_ITO["blue"],
+                    color=style.OKABE_ITO["blue"],
                     label=f"smallest margin{suffix}",
                 )
             ax_time.set_ylabel("time in violation (s)")
             ax_margin.set_ylabel(r"smallest SSM margin $d_\mathrm{H} - S_p$ (m)")
-            ax_margin.axhline(0.0, color=GREY, lw=0.8, ls=":")
+            ax_margin.axhline(0.0, color=style.GREY, lw=0.8, ls=":")
             _label_axes(fig, (ax_time, ax_margin), keys, scene, "ISO/TS 15066 figures")
             caption = (
                 f"Scene {scene}: the time in SSM violation (closer than S_p while the robot "
@@ -213,12 +204,14 @@ def sweep_iso15066_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
                 "smallest SSM margin while the robot moved (right), " + _against(keys)
             )
             figures.append(
-                render_png(fig, f"sweep-iso15066-{slug(scene)}", f"{scene}: SSM and PFL", caption)
+                style.render_png(
+                    fig, f"sweep-iso15066-{style.slug(scene)}", f"{scene}: SSM and PFL", caption
+                )
             )
     return figures
 
 
-def sweep_tradeoff_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
+def sweep_tradeoff_figures(table: Any, keys: Sequence[str]) -> list[style.Figure]:
     """``sweep-tradeoff-<scene>``: the trade-off curve of a sweep with a replay.
 
     Args:
@@ -232,8 +225,8 @@ def sweep_tradeoff_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
     x_key = keys[0]
     for scene, scene_rows, groups in _scenes(table[table["indicator"] == "total"], keys):
         rows = scene_rows.sort_values(list(keys))
-        with new_figure(7.0) as fig:
-            set_margins(fig, left=1.6, right=0.5, top=0.9, bottom=1.2, wspace=0.35)
+        with style.new_figure(7.0) as fig:
+            style.set_margins(fig, left=1.6, right=0.5, top=0.9, bottom=1.2, wspace=0.35)
             ax_value, ax_curve = fig.subplots(1, 2)
             for ls, suffix, grows in groups:
                 grows = grows.sort_values(x_key)
@@ -247,7 +240,7 @@ def sweep_tradeoff_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
                         grows[column],
                         marker=marker,
                         ls=ls,
-                        color=OKABE_ITO[colour],
+                        color=style.OKABE_ITO[colour],
                         label=f"{label}{suffix}",
                     )
                 _line(
@@ -255,7 +248,7 @@ def sweep_tradeoff_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
                     grows["cycle_time_s"],
                     grows["replay_time_critical_s"],
                     ls=ls,
-                    color=OKABE_ITO["green"],
+                    color=style.OKABE_ITO["green"],
                 )
             ax_value.set_ylabel("time (s)")
             _label_axes(fig, (ax_value,), keys, scene, "trade-off")
@@ -285,8 +278,8 @@ def sweep_tradeoff_figures(table: Any, keys: Sequence[str]) -> list[Figure]:
                 + f"{in_text(float(rows['replay_time_critical_s'].min()), 3)} s."
             )
             figures.append(
-                render_png(
-                    fig, f"sweep-tradeoff-{slug(str(scene))}", f"{scene}: trade-off", caption
+                style.render_png(
+                    fig, f"sweep-tradeoff-{style.slug(str(scene))}", f"{scene}: trade-off", caption
                 )
             )
     return figures

@@ -17,28 +17,16 @@ from matplotlib.patches import Circle, Patch
 from matplotlib.ticker import MaxNLocator
 
 from dra_report.numbers import fixed, in_text
-from dra_report.report.figures.style import (
-    BAND,
-    DARK,
-    HAZARD_CMAP,
-    OKABE_ITO,
-    PERSON_FILL,
-    ROBOT_FILL,
-    TOP_VIEW_FRAMES,
-    Figure,
-    FloatArray,
-    new_figure,
-    render_png,
-    set_margins,
-    slug,
-)
+from dra_report.report.figures import style
 
 if TYPE_CHECKING:
     from dra_report.assessment import Assessment
     from dra_report.report.snapshot import Capsules, Snapshot
 
 
-def _stadium(a: FloatArray, b: FloatArray, radius: float, n: int = 10) -> FloatArray:
+def _stadium(
+    a: style.FloatArray, b: style.FloatArray, radius: float, n: int = 10
+) -> style.FloatArray:
     """Outline, shape (2 n, 2), of the points within ``radius`` of the 2D segment [a, b]."""
     d = b - a
     heading = math.atan2(d[1], d[0]) if float(np.hypot(d[0], d[1])) > 1e-12 else 0.0
@@ -49,7 +37,7 @@ def _stadium(a: FloatArray, b: FloatArray, radius: float, n: int = 10) -> FloatA
     return np.vstack([around_b, around_a])
 
 
-def _outlines(caps: Capsules, grow_m: float = 0.0) -> list[FloatArray]:
+def _outlines(caps: Capsules, grow_m: float = 0.0) -> list[style.FloatArray]:
     """Top-view outlines of capsules (grown by ``grow_m``); unknown ones are left out."""
     out = []
     for k in range(len(caps)):
@@ -59,38 +47,40 @@ def _outlines(caps: Capsules, grow_m: float = 0.0) -> list[FloatArray]:
     return out
 
 
-def _legend_line(label: str, **style: Any) -> Line2D:
-    """A legend entry drawn as a line (``color``, ``lw``, ``ls``, ``marker`` in ``style``)."""
-    return Line2D([], [], label=label, **style)
+def _legend_line(label: str, **line: Any) -> Line2D:
+    """A legend entry drawn as a line (``color``, ``lw``, ``ls``, ``marker`` in ``line``)."""
+    return Line2D([], [], label=label, **line)
 
 
-def fig_top_view(a: Assessment, snap: Snapshot) -> Figure:
+def fig_top_view(a: Assessment, snap: Snapshot) -> style.Figure:
     """``<scene>-top-view``: the workspace from above, the robot posed at frame ``snap``."""
     from dra_report.report.snapshot import trajectory
 
     p = a.parameters
     name = a.scene.meta.name
-    tr = trajectory(a, max_frames=TOP_VIEW_FRAMES, include=[snap.frame_index])
+    tr = trajectory(a, max_frames=style.TOP_VIEW_FRAMES, include=[snap.frame_index])
     centre = snap.reach_centre_m[:2]
-    with new_figure(13.0) as fig:
-        set_margins(fig, left=1.4, right=2.4, top=0.3, bottom=3.0)
+    with style.new_figure(13.0) as fig:
+        style.set_margins(fig, left=1.4, right=2.4, top=0.3, bottom=3.0)
         ax = fig.subplots()
         # The zone within d_min of the robot at the peak: the top view of the Minkowski sum of
         # its capsules and a ball of radius d_min (exact: a ball projects to a disc).
         ax.add_collection(
             PolyCollection(
-                _outlines(snap.robot, p.d_min_m), fc=BAND["critical"], ec="none", zorder=1
+                _outlines(snap.robot, p.d_min_m), fc=style.BAND["critical"], ec="none", zorder=1
             )
         )
-        ax.add_collection(PolyCollection(_outlines(snap.robot), fc=ROBOT_FILL, ec="none", zorder=2))
+        ax.add_collection(
+            PolyCollection(_outlines(snap.robot), fc=style.ROBOT_FILL, ec="none", zorder=2)
+        )
         people = [o for pose in snap.persons for o in _outlines(pose.capsules)]
-        ax.add_collection(PolyCollection(people, fc=PERSON_FILL, ec="none", zorder=2))
+        ax.add_collection(PolyCollection(people, fc=style.PERSON_FILL, ec="none", zorder=2))
         ax.add_patch(
             Circle(
                 (float(centre[0]), float(centre[1])),
                 p.reach_m,
                 fill=False,
-                ec=DARK,
+                ec=style.DARK,
                 lw=0.9,
                 ls=(0, (5, 3)),
                 zorder=1,
@@ -107,18 +97,22 @@ def fig_top_view(a: Assessment, snap: Snapshot) -> Figure:
         ax.plot(tr.tcp_m[:, 0], tr.tcp_m[:, 1], color="#4D4D4D", lw=0.8, zorder=3)
         for k, person in enumerate(tr.persons):
             c = tr.centre_m[k]
-            ax.plot(c[:, 0], c[:, 1], color=OKABE_ITO["blue"], lw=0.8, ls=(0, (1, 1.5)), zorder=3)
+            ax.plot(
+                c[:, 0], c[:, 1], color=style.OKABE_ITO["blue"], lw=0.8, ls=(0, (1, 1.5)), zorder=3
+            )
             known = np.flatnonzero(~np.isnan(c[:, 0]))
             if known.size:
                 start = (float(c[known[0], 0]), float(c[known[0], 1]))
-                ax.plot(*start, marker="o", ms=3.5, mfc="white", mec=OKABE_ITO["blue"], zorder=4)
+                ax.plot(
+                    *start, marker="o", ms=3.5, mfc="white", mec=style.OKABE_ITO["blue"], zorder=4
+                )
                 ax.annotate(
                     f"person {person} start",
                     xy=start,
                     xytext=(4, 4),
                     textcoords="offset points",
                     fontsize=6,
-                    color=OKABE_ITO["blue"],
+                    color=style.OKABE_ITO["blue"],
                 )
         order = np.argsort(np.nan_to_num(tr.r_total, nan=-1.0), kind="stable")  # high on top
         pts = tr.human_point_m[order]
@@ -126,7 +120,7 @@ def fig_top_view(a: Assessment, snap: Snapshot) -> Figure:
             pts[:, 0],
             pts[:, 1],
             c=tr.r_total[order],
-            cmap=HAZARD_CMAP,
+            cmap=style.HAZARD_CMAP,
             vmin=0.0,
             vmax=1.0,
             s=4,
@@ -142,14 +136,14 @@ def fig_top_view(a: Assessment, snap: Snapshot) -> Figure:
                     xy=(float(h[0] + 0.35 * f[0]), float(h[1] + 0.35 * f[1])),
                     xytext=(float(h[0]), float(h[1])),
                     zorder=6,
-                    arrowprops={"arrowstyle": "-|>", "lw": 0.9, "color": OKABE_ITO["purple"]},
+                    arrowprops={"arrowstyle": "-|>", "lw": 0.9, "color": style.OKABE_ITO["purple"]},
                 )
         cp = snap.closest
         if cp is not None:
             ax.plot(
                 [cp.human_point_m[0], cp.robot_point_m[0]],
                 [cp.human_point_m[1], cp.robot_point_m[1]],
-                color=OKABE_ITO["vermillion"],
+                color=style.OKABE_ITO["vermillion"],
                 lw=1.4,
                 marker="o",
                 ms=3,
@@ -182,32 +176,39 @@ def fig_top_view(a: Assessment, snap: Snapshot) -> Figure:
         handles = [
             _legend_line("TCP path", color="#4D4D4D", lw=0.8),
             _legend_line(
-                "body-centre path of each person", color=OKABE_ITO["blue"], lw=0.8, ls=(0, (1, 1.5))
+                "body-centre path of each person",
+                color=style.OKABE_ITO["blue"],
+                lw=0.8,
+                ls=(0, (1, 1.5)),
             ),
             _legend_line(
-                f"TCP reach R = {fixed(p.reach_m, 2)} m", color=DARK, lw=0.9, ls=(0, (5, 3))
+                f"TCP reach R = {fixed(p.reach_m, 2)} m", color=style.DARK, lw=0.9, ls=(0, (5, 3))
             ),
             _legend_line(
                 "closest human point, coloured by R_total",
                 ls="none",
                 marker="o",
                 ms=4,
-                mfc=HAZARD_CMAP(0.8),
+                mfc=style.HAZARD_CMAP(0.8),
                 mec="none",
             ),
-            Patch(fc=ROBOT_FILL, label=f"robot at the peak, t = {fixed(snap.t_s, 2)} s"),
+            Patch(fc=style.ROBOT_FILL, label=f"robot at the peak, t = {fixed(snap.t_s, 2)} s"),
             Patch(
-                fc=BAND["critical"],
+                fc=style.BAND["critical"],
                 label=rf"within $d_\mathrm{{min}}$ = {fixed(p.d_min_m, 2)} m of the robot at the "
                 r"peak",
             ),
-            Patch(fc=PERSON_FILL, label="person at the peak"),
+            Patch(fc=style.PERSON_FILL, label="person at the peak"),
             _legend_line(
-                "closest pair at the peak", color=OKABE_ITO["vermillion"], lw=1.4, marker="o", ms=3
+                "closest pair at the peak",
+                color=style.OKABE_ITO["vermillion"],
+                lw=1.4,
+                marker="o",
+                ms=3,
             ),
             _legend_line(
                 "head forward direction at the peak",
-                color=OKABE_ITO["purple"],
+                color=style.OKABE_ITO["purple"],
                 lw=0.9,
                 marker=">",
                 ms=3,
@@ -230,25 +231,30 @@ def fig_top_view(a: Assessment, snap: Snapshot) -> Figure:
             "point "
             f"closest to the robot in {len(tr.frames)} evenly spaced frames, coloured by R_total."
         )
-        return render_png(
-            fig, f"{slug(name)}-top-view", f"{name}: top view of the workspace", caption
+        return style.render_png(
+            fig, f"{style.slug(name)}-top-view", f"{name}: top view of the workspace", caption
         )
 
 
-def _eye(elev_deg: float, azim_deg: float) -> FloatArray:
+def _eye(elev_deg: float, azim_deg: float) -> style.FloatArray:
     """Unit vector from the scene towards the viewer of a 3D axes."""
     e, a = math.radians(elev_deg), math.radians(azim_deg)
     return np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
 
 
 def _draw_3d(
-    ax: Any, snap: Snapshot, lo: FloatArray, hi: FloatArray, eye: FloatArray, pt_per_m: float
+    ax: Any,
+    snap: Snapshot,
+    lo: style.FloatArray,
+    hi: style.FloatArray,
+    eye: style.FloatArray,
+    pt_per_m: float,
 ) -> None:
     """Capsules as round-capped thick segments, far ones first (one collection)."""
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
     bodies: list[tuple[Capsules, str]] = [(snap.robot, "#8C8C8C")]
-    bodies += [(pose.capsules, OKABE_ITO["sky_blue"]) for pose in snap.persons]
+    bodies += [(pose.capsules, style.OKABE_ITO["sky_blue"]) for pose in snap.persons]
     segments, widths, colours, depth = [], [], [], []
     spheres, sphere_size, sphere_depth = [], [], []
     for caps, colour in bodies:
@@ -283,7 +289,7 @@ def _draw_3d(
             s[:, 1],
             s[:, 2],
             s=sphere_size,
-            c=OKABE_ITO["sky_blue"],
+            c=style.OKABE_ITO["sky_blue"],
             depthshade=False,
             alpha=0.9,
             lw=0,
@@ -292,15 +298,15 @@ def _draw_3d(
         f, h = pose.head_forward, pose.head_m
         if not (np.isnan(f).any() or np.isnan(h).any()):
             tip = h + 0.4 * f
-            ax.plot(*np.column_stack([h, tip]), color=OKABE_ITO["purple"], lw=1.3)
-            ax.plot(*tip[:, None], marker="o", ms=2.5, color=OKABE_ITO["purple"])
+            ax.plot(*np.column_stack([h, tip]), color=style.OKABE_ITO["purple"], lw=1.3)
+            ax.plot(*tip[:, None], marker="o", ms=2.5, color=style.OKABE_ITO["purple"])
         if len(snap.persons) > 1 and not np.isnan(h).any():
             ax.text(h[0], h[1], h[2] + 0.3, f"person {pose.person}", fontsize=6, ha="center")
     ax.plot(*snap.tcp_m[:, None], marker="*", ms=7, color="black", ls="none")
     cp = snap.closest
     if cp is not None:
         seg = np.column_stack([cp.human_point_m, cp.robot_point_m])
-        ax.plot(*seg, color=OKABE_ITO["vermillion"], lw=2.0, marker="o", ms=3.5)
+        ax.plot(*seg, color=style.OKABE_ITO["vermillion"], lw=2.0, marker="o", ms=3.5)
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(lo[2], hi[2])
@@ -314,7 +320,7 @@ def _draw_3d(
     ax.tick_params(labelsize=6, pad=-3)
 
 
-def fig_peak_3d(a: Assessment, snap: Snapshot) -> Figure:
+def fig_peak_3d(a: Assessment, snap: Snapshot) -> style.Figure:
     """``<scene>-peak-3d``: robot and people in 3D at frame ``snap`` (the peak), two views."""
     name = a.scene.meta.name
     pts = [snap.robot.a_m, snap.robot.b_m, snap.tcp_m[None], snap.reach_centre_m[None]]
@@ -341,7 +347,7 @@ def fig_peak_3d(a: Assessment, snap: Snapshot) -> Figure:
         f"R_total = {in_text(float(v['r_total']))}   (r_D = {in_text(float(v['r_distance']))}, "
         f"r_V = {in_text(float(v['r_velocity']))}, r_PHH = {in_text(float(v['r_phh']))})"
     )
-    with new_figure(9.0) as fig:
+    with style.new_figure(9.0) as fig:
         fig.text(
             0.5,
             0.985,
@@ -362,9 +368,11 @@ def fig_peak_3d(a: Assessment, snap: Snapshot) -> Figure:
             _draw_3d(ax, snap, lo, hi, _eye(elev, azim), pt_per_m)
         handles = [
             _legend_line("robot capsules", color="#8C8C8C", lw=4),
-            _legend_line("human capsules", color=OKABE_ITO["sky_blue"], lw=4),
-            _legend_line("closest pair", color=OKABE_ITO["vermillion"], lw=2, marker="o", ms=3),
-            _legend_line("head forward", color=OKABE_ITO["purple"], lw=1.3),
+            _legend_line("human capsules", color=style.OKABE_ITO["sky_blue"], lw=4),
+            _legend_line(
+                "closest pair", color=style.OKABE_ITO["vermillion"], lw=2, marker="o", ms=3
+            ),
+            _legend_line("head forward", color=style.OKABE_ITO["purple"], lw=1.3),
             _legend_line("TCP", color="black", marker="*", ms=6, ls="none"),
         ]
         fig.legend(
@@ -381,9 +389,9 @@ def fig_peak_3d(a: Assessment, snap: Snapshot) -> Figure:
             f"forward direction in purple, the TCP as a star. Left: {views[0][2]}; right: "
             f"{views[1][2]}; equal scale on all axes (robot base frame, m)."
         )
-        return render_png(
+        return style.render_png(
             fig,
-            f"{slug(name)}-peak-3d",
+            f"{style.slug(name)}-peak-3d",
             f"{name}: robot and person at the peak of the total hazard",
             caption,
         )
