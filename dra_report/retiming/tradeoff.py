@@ -3,15 +3,17 @@
 ``dra-report compare`` tabulates, per scene and configuration, what its replay gives
 (:func:`tradeoff_table`: path completed, cycle time, SSM stops, the critical time of the total
 hazard) with the changes against the first configuration; ``dra-report sweep`` adds the same
-figures to its table (:func:`add_replay_columns`). A configuration without an active
-``replay`` section is the recording itself: its cycle time is the recording's. The numbers
-hold under :data:`dra_report.retiming.ASSUMPTION`.
+figures to its table (:func:`add_replay_columns`). Both take the configurations and their
+replays as one :class:`Configurations`. A configuration without an active ``replay`` section
+is the recording itself: its cycle time is the recording's. The numbers hold under
+:data:`dra_report.retiming.ASSUMPTION`.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import pandas as pd
@@ -28,6 +30,7 @@ if TYPE_CHECKING:
 __all__ = [
     "SWEEP_REPLAY_COLUMNS",
     "TRADEOFF_COLUMNS",
+    "Configurations",
     "add_replay_columns",
     "tradeoff_lines",
     "tradeoff_table",
@@ -90,19 +93,31 @@ def _row(cell: Cell, recording: Assessment, run: ReplayRun | None) -> dict[str, 
     }
 
 
-def tradeoff_table(
-    labels: Sequence[str],
-    cells: Sequence[Cell],
-    recordings: Sequence[Sequence[Assessment]],
-    replays: Mapping[str, Sequence[ReplayRun]],
-) -> pd.DataFrame:
-    """The replay of every configuration on every scene, against the first configuration.
+@dataclass(frozen=True)
+class Configurations:
+    """Configurations replayed side by side: their cells, recordings and replays.
 
-    Args:
-        labels: one label per configuration.
-        cells: the configurations.
+    Attributes:
+        names: one name per configuration (a comparison's labels, a sweep's variant names).
+        cells: the configurations' cells, in the order of ``names``.
         recordings: ``recordings[i][j]``: the recording of scene ``j`` assessed in cell ``i``.
-        replays: per label, the replay of each scene (absent for a cell replaying nothing).
+        replays: per name, the replay of each scene (absent for a cell replaying nothing).
+    """
+
+    names: Sequence[str]
+    cells: Sequence[Cell]
+    recordings: Sequence[Sequence[Assessment]]
+    replays: Mapping[str, Sequence[ReplayRun]]
+
+    def rows(self) -> Iterator[tuple[str, Assessment, ReplayRun | None, dict[str, Any]]]:
+        """Per configuration and scene: the name, the recording, its replay and their figures."""
+        for name, cell, row in zip(self.names, self.cells, self.recordings, strict=True):
+            for recording, run in _with_replays(row, self.replays.get(name)):
+                yield name, recording, run, _row(cell, recording, run)
+
+
+def tradeoff_table(configurations: Configurations) -> pd.DataFrame:
+    """The replay of every configuration on every scene, against the first configuration.
 
     Returns:
         One row per scene and configuration, columns :data:`TRADEOFF_COLUMNS`; times at or
@@ -111,15 +126,13 @@ def tradeoff_table(
         critical time minus this one's, ``cycle_time_lost_s`` this one's cycle time minus the
         first's (NaN where a path was not completed).
     """
-    rows = []
-    for label, cell, row in zip(labels, cells, recordings, strict=True):
-        for recording, run in _with_replays(row, replays.get(label)):
-            rows.append(
-                {"scene": recording.scene.meta.name, "cell": label, **_row(cell, recording, run)}
-            )
+    rows = [
+        {"scene": recording.scene.meta.name, "cell": name, **figures}
+        for name, recording, _run, figures in configurations.rows()
+    ]
     table = pd.DataFrame(rows, columns=list(TRADEOFF_COLUMNS[:-2]))
     if len(table):
-        ref = table[table["cell"] == labels[0]].set_index("scene")
+        ref = table[table["cell"] == configurations.names[0]].set_index("scene")
         base_critical = ref["critical_time_s"].reindex(table["scene"]).to_numpy()
         base_cycle = ref["cycle_time_s"].reindex(table["scene"]).to_numpy()
         table["critical_time_gained_s"] = base_critical - table["critical_time_s"].to_numpy()
@@ -172,21 +185,12 @@ def tradeoff_lines(table: pd.DataFrame) -> list[str]:
     ]
 
 
-def add_replay_columns(
-    table: pd.DataFrame,
-    names: Sequence[str],
-    cells: Sequence[Cell],
-    recordings: Sequence[Sequence[Assessment]],
-    replays: Mapping[str, Sequence[ReplayRun]],
-) -> pd.DataFrame:
+def add_replay_columns(table: pd.DataFrame, variants: Configurations) -> pd.DataFrame:
     """A sweep table (one row per variant, scene and indicator) with the replay's figures.
 
     Args:
         table: :func:`dra_report.comparison.sweep_table`.
-        names: the variants' names, in the order of ``cells``.
-        cells: the variants' cells.
-        recordings: per variant, the recording of each scene assessed in it.
-        replays: per variant name, the replay of each scene (absent when it replays nothing).
+        variants: the sweep's variants (named as in ``table``) and their replays.
 
     Returns:
         ``table`` with :data:`SWEEP_REPLAY_COLUMNS` appended; ``replay_time_*`` is the
@@ -194,20 +198,18 @@ def add_replay_columns(
         for a variant replaying nothing).
     """
     extra = []
-    for name, cell, row in zip(names, cells, recordings, strict=True):
-        for recording, run in _with_replays(row, replays.get(name)):
-            base = _row(cell, recording, run)
-            assessed = recording if run is None else run.assessment
-            for rec in assessed.summary().to_dict("records"):
-                extra.append(
-                    {
-                        "variant": name,
-                        "scene": recording.scene.meta.name,
-                        "indicator": rec["indicator"],
-                        **{k: base[k] for k in SWEEP_REPLAY_COLUMNS[:8]},
-                        "replay_time_warning_s": float(rec["time_warning_s"]),
-                        "replay_time_critical_s": float(rec["time_critical_s"]),
-                    }
-                )
+    for name, recording, run, base in variants.rows():
+        assessed = recording if run is None else run.assessment
+        for rec in assessed.summary().to_dict("records"):
+            extra.append(
+                {
+                    "variant": name,
+                    "scene": recording.scene.meta.name,
+                    "indicator": rec["indicator"],
+                    **{k: base[k] for k in SWEEP_REPLAY_COLUMNS[:8]},
+                    "replay_time_warning_s": float(rec["time_warning_s"]),
+                    "replay_time_critical_s": float(rec["time_critical_s"]),
+                }
+            )
     added = pd.DataFrame(extra, columns=["variant", "scene", "indicator", *SWEEP_REPLAY_COLUMNS])
     return table.merge(added, on=["variant", "scene", "indicator"], how="left", validate="1:1")

@@ -133,7 +133,7 @@ def _compare_replays(
     """
     from dra_report.outputs import write_table
     from dra_report.retiming.outputs import replay_runs
-    from dra_report.retiming.tradeoff import tradeoff_table
+    from dra_report.retiming.tradeoff import Configurations, tradeoff_table
 
     replays: dict[str, tuple[ReplayRun, ...]] = {}
     files: list[Path] = []
@@ -147,6 +147,6 @@ def _compare_replays(
             replays[label] = tuple(runs_of)
     if not replays:
         return replays, None, files
-    table = tradeoff_table(result.labels, result.cells, result.assessments, replays)
+    table = tradeoff_table(Configurations(result.labels, result.cells, result.assessments, replays))
     files += write_table(table, folder / TRADEOFF_STEM)
     return replays, table, files

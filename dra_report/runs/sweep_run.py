@@ -77,7 +77,7 @@ def sweep(
     from dra_report.outputs import prepare_output_dir, scene_output_names, write_table
     from dra_report.parameters import derive_parameters
     from dra_report.retiming.outputs import replay_runs
-    from dra_report.retiming.tradeoff import add_replay_columns
+    from dra_report.retiming.tradeoff import Configurations, add_replay_columns
     from dra_report.scene import load_scene
 
     output = as_output(out)
@@ -107,7 +107,9 @@ def sweep(
             replays[name] = tuple(runs_of)
     table = sweep_table(variants, list(rows.values()))
     if replays:
-        table = add_replay_columns(table, list(rows), cells, list(rows.values()), replays)
+        table = add_replay_columns(
+            table, Configurations(list(rows), cells, list(rows.values()), replays)
+        )
     files = variant_paths + files + write_table(table, folder / "sweep")
     rendered = None
     if output.report:
