@@ -174,12 +174,8 @@ def _indicators(run: ReplayRun, name: str) -> style.Figure:
             f"Scene {name}: the indicators of the recording (dashed grey) and of the replay "
             f"(solid) on the threshold bands; {'; '.join(parts)}."
         )
-        return style.render_png(
-            fig,
-            f"{style.slug(name)}-replay-indicators",
-            f"{name}: recording against replay",
-            caption,
-        )
+        title = f"{name}: recording against replay"
+        return style.render_png(fig, f"{style.slug(name)}-replay-indicators", title, caption)
 
 
 def replay_figures(run: ReplayRun) -> list[style.Figure]:

@@ -199,19 +199,12 @@ def fig_top_view(a: Assessment, snap: Snapshot) -> style.Figure:
                 r"peak",
             ),
             Patch(fc=style.PERSON_FILL, label="person at the peak"),
-            _legend_line(
-                "closest pair at the peak",
-                color=style.OKABE_ITO["vermillion"],
-                lw=1.4,
-                marker="o",
-                ms=3,
-            ),
-            _legend_line(
-                "head forward direction at the peak",
-                color=style.OKABE_ITO["purple"],
-                lw=0.9,
-                marker=">",
-                ms=3,
+            *(
+                _legend_line(label, color=style.OKABE_ITO[colour], lw=lw, marker=marker, ms=3)
+                for label, colour, lw, marker in (
+                    ("closest pair at the peak", "vermillion", 1.4, "o"),
+                    ("head forward direction at the peak", "purple", 0.9, ">"),
+                )
             ),
         ]
         fig.legend(
