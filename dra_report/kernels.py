@@ -18,6 +18,10 @@ next search) and costs a few microseconds per frame and person. The monitor
 frames; the batch path of ``assess`` (:mod:`dra_report.assessment.compiled`) calls it frame
 after frame inside a ``prange`` block, one scratch per block; :meth:`FrameKernel.__call__` is
 the one-off call with a scratch of its own (no seeds).
+
+One module on purpose (about 750 lines): :func:`_frame_core` and the inline helpers it calls
+are one numba compilation unit, cached together, and the layout of the packed constants
+(:meth:`FrameKernel._pack`, :func:`_scratch_layout`) sits beside the code that reads it.
 """
 
 from __future__ import annotations

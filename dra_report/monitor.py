@@ -20,6 +20,10 @@ Live data differs from a recording in two ways:
   neighbouring samples, so the numbers differ slightly where the velocity changes.
   :func:`feed` passes the recorded (or centrally differenced) velocities, so that its
   timeline equals ``assess``'s.
+
+One module on purpose (about 650 lines): the monitor is one concept, a class whose per-frame
+path (input checks, the kernel call, the frame value, the running exceedances) is kept in one
+place so that its latency can be read and measured as a whole (``benchmarks/bench_monitor.py``).
 """
 
 from __future__ import annotations
