@@ -228,9 +228,10 @@ def assess(
     n_p = len(persons)
     max_gap = cell.spec.assessment.max_keypoint_gap_s
 
-    frames = _Frames.empty(n_p, n)
+    compiled_path = compiled and surface.mode == "capsules"
+    frames = _Frames.empty(n_p, n, filled=not compiled_path)  # the kernel writes every entry
     gaps: list[GapInterval] = []
-    if compiled and surface.mode == "capsules":
+    if compiled_path:
         from dra_report.assessment.compiled import FlatTracks, evaluate
 
         gaps = evaluate(
@@ -313,19 +314,27 @@ class _Frames:
     complete: np.ndarray
 
     @classmethod
-    def empty(cls, n_p: int, n: int) -> _Frames:
-        """Arrays for ``n_p`` persons and ``n`` frames: NaN, False, -1 or 0 (no person)."""
+    def empty(cls, n_p: int, n: int, *, filled: bool = True) -> _Frames:
+        """Arrays for ``n_p`` persons and ``n`` frames: NaN, False, -1 or 0 (no person).
+
+        ``filled=False`` leaves them uninitialised, for a caller that writes every entry (the
+        compiled path writes every person's row of every frame).
+        """
+
+        def full(shape: tuple[int, ...], value: Any, dtype: Any = np.float64) -> np.ndarray:
+            return np.full(shape, value, dtype=dtype) if filled else np.empty(shape, dtype=dtype)
+
         return cls(
             t=np.empty(n),
-            tcp_speed=np.full(n, np.nan),
-            per={key: np.full((n_p, n), np.nan) for key in PER_PERSON_QUANTITIES},
-            gated=np.zeros((n_p, n), dtype=bool),
-            iso_q={key: np.full((n_p, n), np.nan) for key in ISO_QUANTITIES},
-            iso_f={key: np.zeros((n_p, n), dtype=bool) for key in ISO_FLAGS},
-            human_idx=np.full((n_p, n), -1, dtype=np.int64),
-            link_idx=np.full((n_p, n), -1, dtype=np.int64),
-            quality=np.zeros((n_p, n), dtype=np.int64),
-            complete=np.zeros((n_p, n), dtype=bool),
+            tcp_speed=full((n,), np.nan),
+            per={key: full((n_p, n), np.nan) for key in PER_PERSON_QUANTITIES},
+            gated=full((n_p, n), False, bool),
+            iso_q={key: full((n_p, n), np.nan) for key in ISO_QUANTITIES},
+            iso_f={key: full((n_p, n), False, bool) for key in ISO_FLAGS},
+            human_idx=full((n_p, n), -1, np.int64),
+            link_idx=full((n_p, n), -1, np.int64),
+            quality=full((n_p, n), 0, np.int64),
+            complete=full((n_p, n), False, bool),
         )
 
     def store(
