@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from numba import njit
 
 from dra_report._arrays import ReadOnlyArrays
 from dra_report._tables import float_column
@@ -157,10 +158,9 @@ def _split_tracks(
     rows are ever copied (a long recording has millions of rows): each track's values are
     gathered straight from them.
     """
-    valid: np.ndarray | None = None
-    for mask in (group >= 0, *(np.isfinite(c) for c in (t, *columns))):
-        if not mask.all():
-            valid = mask if valid is None else valid & mask
+    mask, n_valid = _valid_rows(group, t, tuple(columns))
+    valid: np.ndarray | None = None if n_valid == len(group) else mask
+    del mask
     n_groups = n_persons * n_channels
     if valid is None:
         rows: np.ndarray | None = None  # every row
@@ -217,14 +217,47 @@ def _split_tracks(
     return out
 
 
+@njit(cache=True)
+def _valid_rows(group: Any, t: Any, columns: Any) -> tuple[Any, int]:
+    """Rows with a group (``>= 0``) and finite time and values, and how many there are."""
+    valid = np.empty(group.shape[0], dtype=np.bool_)
+    count = 0
+    for r in range(group.shape[0]):
+        ok = group[r] >= 0 and math.isfinite(t[r])
+        for c in range(len(columns)):
+            ok = ok and math.isfinite(columns[c][r])
+        valid[r] = ok
+        count += ok
+    return valid, count
+
+
 def _gather(columns: Sequence[np.ndarray], index: Any) -> np.ndarray:
-    """``(M, G, D)`` values: ``columns[d][index]`` for an ``(M, G)`` row index."""
-    first = columns[0][index]
-    values = np.empty((*first.shape, len(columns)))
-    values[..., 0] = first
-    for d in range(1, len(columns)):
-        values[..., d] = columns[d][index]
+    """``(M, G, D)`` values: ``columns[d][index]`` for an ``(M, G)`` row index.
+
+    The interleaving (every sample's D values side by side) is one compiled pass: numpy's
+    strided copies, three passes over short rows, take about twice as long on a long
+    recording (6.4 M keypoint rows: about 0.15 s).
+    """
+    parts = tuple(np.asarray(c[index], dtype=np.float64) for c in columns)
+    values = np.empty((*parts[0].shape, len(parts)))
+    if parts[0].ndim != 2 or not parts[0].size:
+        for d, part in enumerate(parts):
+            values[..., d] = part
+        return values
+    if len({p.flags.c_contiguous for p in parts}) > 1:  # one array type for the kernel
+        parts = tuple(np.ascontiguousarray(p) for p in parts)
+    _interleave(parts, values)
     return values
+
+
+@njit(cache=True)
+def _interleave(parts: Any, out: Any) -> None:
+    """``out[i, j, d] = parts[d][i, j]`` for a tuple of D ``(M, G)`` arrays."""
+    m, g = parts[0].shape
+    for i in range(m):  # each output row written once, its D values side by side
+        for j in range(g):
+            for d in range(len(parts)):
+                out[i, j, d] = parts[d][i, j]
 
 
 def _take_columns(table: np.ndarray, at: np.ndarray) -> np.ndarray:
@@ -297,6 +330,25 @@ def _codes(series: Any) -> tuple[np.ndarray, list[str]]:
     return category_codes(series)
 
 
+@njit(cache=True)
+def _pair_counts(person_codes: Any, kp_codes: Any, width: int, n_pairs: int) -> Any:
+    """Rows per (person name, keypoint name) pair, ``(person + 1) * width + keypoint + 1``.
+
+    Code -1 (a missing name) has its own pair. One pass over the rows.
+    """
+    counts = np.zeros(n_pairs, dtype=np.int64)
+    for r in range(person_codes.shape[0]):
+        counts[(np.int64(person_codes[r]) + 1) * width + np.int64(kp_codes[r]) + 1] += 1
+    return counts
+
+
+@njit(cache=True)
+def _pair_groups(person_codes: Any, kp_codes: Any, width: int, pair_group: Any, out: Any) -> None:
+    """``out[r] = pair_group[pair of row r]``: each row's group, -1 where a name is missing."""
+    for r in range(person_codes.shape[0]):
+        out[r] = pair_group[(np.int64(person_codes[r]) + 1) * width + np.int64(kp_codes[r]) + 1]
+
+
 def _key_type(n_groups: int) -> type[np.signedinteger[Any]]:
     """The integer type of group keys ``-1 .. n_groups - 1`` (small keys sort by radix)."""
     return np.int16 if n_groups < 2**15 else np.int64
@@ -321,10 +373,7 @@ def human_tracks(scene: Scene, skeleton: Skeleton) -> HumanTracks:
     # One code per (person name, keypoint name) pair of a row, missing names (-1) included.
     width = len(kp_names) + 1
     n_pairs = (len(person_names) + 1) * width
-    pair_type: type[np.signedinteger[Any]] = np.int32 if n_pairs < 2**31 else np.int64
-    pair = (person_codes.astype(pair_type) + 1) * width + (kp_codes.astype(pair_type) + 1)
-    del kp_codes
-    rows_per_pair = np.bincount(pair, minlength=n_pairs).reshape(-1, width)
+    rows_per_pair = _pair_counts(person_codes, kp_codes, width, n_pairs).reshape(-1, width)
     seen = np.flatnonzero(rows_per_pair[1:].sum(axis=1))  # names with a row
     persons = sorted({person_names[c] for c in seen}, key=_person_key)
     person_index = {name: i for i, name in enumerate(persons)}
@@ -337,8 +386,9 @@ def human_tracks(scene: Scene, skeleton: Skeleton) -> HumanTracks:
     table[1:][remap < 0] = -1
     pair_group = table.reshape(-1)
     key_type = _key_type(len(persons) * n_keypoints)
-    group = pair_group.astype(key_type)[pair]
-    del pair
+    group = np.empty(len(person_codes), dtype=key_type)
+    _pair_groups(person_codes, kp_codes, width, pair_group.astype(key_type), group)
+    del kp_codes
     known = pair_group >= 0
     group_rows = np.bincount(
         pair_group[known],
