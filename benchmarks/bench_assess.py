@@ -14,7 +14,8 @@ Targets of issue 14 (batch throughput), same machine, one person, capsule mode:
 - at least 400,000 frames/s on the 500 Hz scene (robot resampled to 500 Hz, the people at
   their own 30 Hz) and on a scene whose people are sampled at the robot's rate (125 Hz);
 - a fixed cost of at most 5 ms per ``assess`` call after the first (median of 50 calls on a
-  240-frame scene; the cell's robot surface, parameters and skeleton are kept between calls).
+  240-frame scene, three rounds printed; the cell's robot surface, parameters and skeleton
+  are kept between calls).
 
 It also times a straightforward per-frame reference (a pinocchio loop plus a Python loop over
 every (limb, capsule) pair) and prints the speed-up against it.
@@ -135,18 +136,25 @@ def short_scene(frames: int = 240):
     return dataclasses.replace(base, robot=robot, human=human)
 
 
-def fixed_cost_s(cell, calls: int = 50, compiled: bool = True) -> float:
-    """Median seconds of one ``assess`` call on a 240-frame scene, after the first call."""
+def fixed_cost_s(cell, calls: int = 50, compiled: bool = True, rounds: int = 1) -> list[float]:
+    """Median seconds of one ``assess`` call on a 240-frame scene after the first, per round.
+
+    Each round is ``calls`` calls in a row; several rounds show how much the machine's own
+    noise (which comes in bursts of seconds on a shared VM) moves the median.
+    """
     from dra_report.assessment import assess
 
     scene = short_scene()
     assess(cell, scene, compiled=compiled)
-    times = []
-    for _ in range(calls):
-        start = time.perf_counter()
-        assess(cell, scene, compiled=compiled)
-        times.append(time.perf_counter() - start)
-    return float(np.median(times))
+    medians = []
+    for _ in range(rounds):
+        times = []
+        for _ in range(calls):
+            start = time.perf_counter()
+            assess(cell, scene, compiled=compiled)
+            times.append(time.perf_counter() - start)
+        medians.append(float(np.median(times)))
+    return medians
 
 
 def time_assess(cell, scene, repeat: int = 2, compiled: bool = True) -> float:
@@ -367,10 +375,12 @@ def main() -> None:
             f"{args.frames / seconds:,.0f} frames/s (target >= {THROUGHPUT_TARGET_FPS:,})"
         )
         del kind
-    fixed = fixed_cost_s(cell, compiled=compiled)
+    fixed = fixed_cost_s(cell, compiled=compiled, rounds=3)
+    shown = ", ".join(f"{x * 1e3:.1f}" for x in fixed)
     print(
-        f"fixed cost of one assess call after the first ({path}, 240 frames, median of 50): "
-        f"{fixed * 1e3:.1f} ms (target <= {FIXED_COST_TARGET_S * 1e3:.0f} ms)"
+        f"fixed cost of one assess call after the first ({path}, 240 frames, median of 50 "
+        f"calls, 3 rounds): {shown} ms; median {np.median(fixed) * 1e3:.1f} ms "
+        f"(target <= {FIXED_COST_TARGET_S * 1e3:.0f} ms)"
     )
     if args.only_throughput:
         return
