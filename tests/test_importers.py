@@ -131,6 +131,19 @@ def header(ts, stamp_ns, frame=""):
     return build(ts, "std_msgs/msg/Header", stamp=stamp, frame_id=frame)
 
 
+def resting_joint_state(ts, stamp_ns=T0_NS):
+    """A ROS 2 JointState of the UR joints at zero, stamped ``stamp_ns``."""
+    return build(
+        ts,
+        "sensor_msgs/msg/JointState",
+        header=header(ts, stamp_ns),
+        name=list(UR),
+        position=np.zeros(6),
+        velocity=np.zeros(6),
+        effort=np.zeros(6),
+    )
+
+
 def typestore(ros1):
     ts = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
     if "tf2_msgs/msg/TFMessage" not in ts.types:  # not in rosbags' noetic store
@@ -477,15 +490,7 @@ def test_corrupted_message_names_topic_and_message(tmp_path):
     path = tmp_path / "rec"
     with Writer2(path, version=9) as writer:
         conn = writer.add_connection("/joint_states", "sensor_msgs/msg/JointState", typestore=ts)
-        good = build(
-            ts,
-            "sensor_msgs/msg/JointState",
-            header=header(ts, T0_NS),
-            name=list(UR),
-            position=np.zeros(6),
-            velocity=np.zeros(6),
-            effort=np.zeros(6),
-        )
+        good = resting_joint_state(ts)
         raw = bytes(ts.serialize_cdr(good, "sensor_msgs/msg/JointState"))
         writer.write(conn, T0_NS, raw)
         writer.write(conn, T0_NS + 1, raw[:40])
@@ -506,15 +511,7 @@ def test_empty_topics_are_named(tmp_path, joint_messages, marker_messages, peopl
     ts = typestore(False)
     path = tmp_path / "rec"
     joint_type, marker_type = "sensor_msgs/msg/JointState", "visualization_msgs/msg/MarkerArray"
-    joint_state = build(
-        ts,
-        joint_type,
-        header=header(ts, T0_NS),
-        name=list(UR),
-        position=np.zeros(6),
-        velocity=np.zeros(6),
-        effort=np.zeros(6),
-    )
+    joint_state = resting_joint_state(ts)
     with Writer2(path, version=9) as writer:
         joints = writer.add_connection("/joint_states", joint_type, typestore=ts)
         bodies = writer.add_connection("/body_tracking_data", marker_type, typestore=ts)
@@ -946,15 +943,7 @@ def test_message_neither_decoder_reads_names_both_reasons(tmp_path):
     js = "sensor_msgs/msg/JointState"
     with Writer2(path, version=9) as writer:
         conn = writer.add_connection("/joint_states", js, typestore=ts)
-        msg = build(
-            ts,
-            js,
-            header=header(ts, T0_NS),
-            name=list(UR),
-            position=np.zeros(6),
-            velocity=np.zeros(6),
-            effort=np.zeros(6),
-        )
+        msg = resting_joint_state(ts)
         raw = bytearray(ts.serialize_cdr(msg, js))
         writer.write(conn, T0_NS, bytes(raw))
         raw[1] = 0x07  # PLAIN_CDR2, little-endian
