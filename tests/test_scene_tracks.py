@@ -74,17 +74,17 @@ def assert_same_tracks(a, b) -> None:
 
 def spy_on_regular_path(monkeypatch) -> list[bool]:
     """Record whether each split took the unsorted path."""
-    from dra_report.scene import align
+    from dra_report.scene import tracks
 
     taken: list[bool] = []
-    original = align._periodic_tracks
+    original = tracks._periodic_tracks
 
     def spy(*args, **kwargs):
         out = original(*args, **kwargs)
         taken.append(out is not None)
         return out
 
-    monkeypatch.setattr(align, "_periodic_tracks", spy)
+    monkeypatch.setattr(tracks, "_periodic_tracks", spy)
     return taken
 
 

@@ -12,15 +12,14 @@ One concept per module:
   columns;
 - :mod:`~dra_report.scene.checks`: the unit and time-order rules the importers share;
 - :mod:`~dra_report.scene.write`: :func:`save_scene`;
+- :mod:`~dra_report.scene.tracks`: the human streams split per person into tracks.
 - :mod:`~dra_report.scene.align`: the human streams on the robot sample times, with gaps.
 """
 
 from dra_report.scene.align import (
     AlignedHumans,
     GapInterval,
-    HumanTracks,
     align_humans,
-    human_tracks,
     iter_aligned,
     merge_gaps,
 )
@@ -35,6 +34,7 @@ from dra_report.scene.model import (
     TimeOffsets,
 )
 from dra_report.scene.read import load_scene, load_scene_skeleton, validate_scene
+from dra_report.scene.tracks import HumanTracks, human_tracks
 from dra_report.scene.validate import check_joint_names, check_overlap
 from dra_report.scene.write import save_scene
 

@@ -3,9 +3,10 @@
 Streams keep their own timestamps. :func:`align_humans` interpolates the human keypoints
 (and head quaternions) onto the robot sample times; a robot time is filled only when the two
 valid human samples around it are at most ``max_gap_s`` apart. Everything else is NaN and
-reported as a :class:`GapInterval`. For long recordings build the :class:`HumanTracks` once
-(:func:`human_tracks`) and align frame ranges one at a time (``start``/``stop``, or
-:func:`iter_aligned`), optionally in float32.
+reported as a :class:`GapInterval`. For long recordings build the
+:class:`~dra_report.scene.tracks.HumanTracks` once
+(:func:`~dra_report.scene.tracks.human_tracks`) and align frame ranges one at a time
+(``start``/``stop``, or :func:`iter_aligned`), optionally in float32.
 """
 
 from __future__ import annotations
@@ -16,60 +17,19 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import pandas as pd
-from numba import njit
 
 from dra_report._arrays import ReadOnlyArrays
-from dra_report._tables import float_column
-from dra_report.errors import Problem, SceneError
-from dra_report.scene.model import Scene, TimeOffsets
-from dra_report.scene.table import category_codes
-from dra_report.scene.validate import stream_path
-from dra_report.skeletons import Skeleton, keypoint_message
+from dra_report.scene.model import Scene
+from dra_report.scene.tracks import HumanTracks, _Track, human_tracks
+from dra_report.skeletons import Skeleton
 
 __all__ = [
     "AlignedHumans",
     "GapInterval",
-    "HumanTracks",
     "align_humans",
-    "human_tracks",
     "iter_aligned",
     "merge_gaps",
 ]
-
-
-@dataclass(frozen=True, eq=False)
-class _Track:
-    """Valid samples of one person's keypoints that share their sample times."""
-
-    channels: np.ndarray  # (G,) indices of the keypoints (channels) in this track
-    t_s: np.ndarray  # (M,) strictly increasing, offsets applied
-    values: np.ndarray  # (M, G, D): positions (D = 3) or quaternions (D = 4)
-
-
-@dataclass(frozen=True, eq=False)
-class HumanTracks:
-    """Human streams on their own clock, split per person (built once, aligned many times).
-
-    Keypoints of a person that were sampled at the same times form one track, so that a
-    robot frame is located in the human stream once for all of them.
-
-    Attributes:
-        persons: person ids, sorted (numeric ids numerically).
-        keypoints: the skeleton's keypoints (K).
-        tracks: ``tracks[p]``: the tracks of person p; a keypoint without any valid sample
-            is in none of them.
-        head: ``head[p]``: the head-quaternion tracks of person p (none or one), or None when
-            the scene has no head stream.
-        time_offset_s: offsets that were applied to the human (and are applied to the robot)
-            timestamps.
-    """
-
-    persons: tuple[str, ...]
-    keypoints: tuple[str, ...]
-    tracks: tuple[tuple[_Track, ...], ...]
-    head: tuple[tuple[_Track, ...], ...] | None
-    time_offset_s: TimeOffsets
 
 
 @dataclass(frozen=True)
@@ -133,296 +93,6 @@ class AlignedHumans(ReadOnlyArrays):
         if self.complete.shape[1] == 0:
             return np.zeros(self.complete.shape[0])
         return self.complete.mean(axis=1)
-
-
-def _person_key(name: str) -> tuple[int, int, str]:
-    if name.lstrip("-").isdigit():
-        return (0, int(name), name)
-    return (1, 0, name)
-
-
-def _split_tracks(
-    t: np.ndarray,
-    group: np.ndarray,
-    columns: Sequence[np.ndarray],
-    n_persons: int,
-    n_channels: int,
-    *,
-    group_rows: np.ndarray | None = None,
-) -> list[tuple[_Track, ...]]:
-    """Split long-format samples into per-person tracks of valid samples.
-
-    ``group`` is each row's ``person * n_channels + channel`` (-1: no person or channel), of
-    :func:`_key_type`; ``group_rows`` its rows per group when known. ``columns`` are the value
-    columns (x, y, z or a quaternion's w, x, y, z), taken one by one so that only the valid
-    rows are ever copied (a long recording has millions of rows): each track's values are
-    gathered straight from them.
-    """
-    mask, n_valid = _valid_rows(group, t, tuple(columns))
-    valid: np.ndarray | None = None if n_valid == len(group) else mask
-    del mask
-    n_groups = n_persons * n_channels
-    if valid is None:
-        rows: np.ndarray | None = None  # every row
-        t_rows = t
-        counts = np.bincount(group, minlength=n_groups) if group_rows is None else group_rows
-    else:
-        rows = np.flatnonzero(valid)
-        del valid
-        group = group[rows]
-        t_rows = t[rows]
-        counts = np.bincount(group, minlength=n_groups)
-    periodic = _periodic_tracks(group, t_rows, counts, rows, columns, n_persons, n_channels)
-    if periodic is not None:
-        return periodic
-    if len(group) < 2 or np.all(np.diff(t_rows) >= 0):
-        # Rows in time order (what load_scene checks): a stable sort by group keeps it.
-        order = np.argsort(group, kind="stable")
-    else:
-        order = np.lexsort((t_rows, group))
-    del group, t_rows
-    ordered = order if rows is None else rows[order]
-    del order, rows
-    bounds = np.concatenate(([0], np.cumsum(counts)))
-    out: list[tuple[_Track, ...]] = []
-    for p in range(n_persons):
-        groups: list[tuple[np.ndarray, list[int], list[np.ndarray]]] = []
-        for c in range(n_channels):
-            lo, hi = bounds[p * n_channels + c], bounds[p * n_channels + c + 1]
-            if hi == lo:
-                continue
-            source = ordered[lo:hi]
-            tc = t[source]
-            if len(tc) > 1 and not np.all(np.diff(tc) > 0):
-                # Samples at the same time (possible in scenes built in memory): keep the last.
-                keep = np.append(tc[1:] != tc[:-1], True)
-                tc, source = tc[keep], source[keep]
-            for times, members, taken in groups:
-                if len(times) == len(tc) and np.array_equal(times, tc):
-                    members.append(c)
-                    taken.append(source)
-                    break
-            else:
-                groups.append((tc, [c], [source]))
-        out.append(
-            tuple(
-                _Track(
-                    channels=np.asarray(members, dtype=np.intp),
-                    t_s=times,
-                    values=_gather(columns, np.stack(taken, axis=1)),
-                )
-                for times, members, taken in groups
-            )
-        )
-    return out
-
-
-@njit(cache=True)
-def _valid_rows(group: Any, t: Any, columns: Any) -> tuple[Any, int]:
-    """Rows with a group (``>= 0``) and finite time and values, and how many there are."""
-    valid = np.empty(group.shape[0], dtype=np.bool_)
-    count = 0
-    for r in range(group.shape[0]):
-        ok = group[r] >= 0 and math.isfinite(t[r])
-        for c in range(len(columns)):
-            ok = ok and math.isfinite(columns[c][r])
-        valid[r] = ok
-        count += ok
-    return valid, count
-
-
-def _gather(columns: Sequence[np.ndarray], index: Any) -> np.ndarray:
-    """``(M, G, D)`` values: ``columns[d][index]`` for an ``(M, G)`` row index.
-
-    The interleaving (every sample's D values side by side) is one compiled pass: numpy's
-    strided copies, three passes over short rows, take about twice as long on a long
-    recording (6.4 M keypoint rows: about 0.15 s).
-    """
-    parts = tuple(np.asarray(c[index], dtype=np.float64) for c in columns)
-    values = np.empty((*parts[0].shape, len(parts)))
-    if parts[0].ndim != 2 or not parts[0].size:
-        for d, part in enumerate(parts):
-            values[..., d] = part
-        return values
-    if len({p.flags.c_contiguous for p in parts}) > 1:  # one array type for the kernel
-        parts = tuple(np.ascontiguousarray(p) for p in parts)
-    _interleave(parts, values)
-    return values
-
-
-@njit(cache=True)
-def _interleave(parts: Any, out: Any) -> None:
-    """``out[i, j, d] = parts[d][i, j]`` for a tuple of D ``(M, G)`` arrays."""
-    m, g = parts[0].shape
-    for i in range(m):  # each output row written once, its D values side by side
-        for j in range(g):
-            for d in range(len(parts)):
-                out[i, j, d] = parts[d][i, j]
-
-
-def _take_columns(table: np.ndarray, at: np.ndarray) -> np.ndarray:
-    """``table[:, at]``: a view when ``at`` are consecutive columns, else :func:`numpy.take`.
-
-    (``np.take`` along an axis is many times faster than fancy indexing of a long table.)
-    """
-    if len(at) and np.array_equal(at, np.arange(at[0], at[0] + len(at))):
-        return table[:, int(at[0]) : int(at[0]) + len(at)]
-    return np.take(table, at, axis=1)
-
-
-def _periodic_tracks(
-    group: np.ndarray,
-    t_rows: np.ndarray,
-    counts: np.ndarray,
-    rows: np.ndarray | None,
-    columns: Sequence[np.ndarray],
-    n_persons: int,
-    n_channels: int,
-) -> list[tuple[_Track, ...]] | None:
-    """:func:`_split_tracks` without sorting, for rows that repeat one pattern; else None.
-
-    The common layout (every sample time lists the same keypoints in the same order): the
-    rows of the group at position j of the pattern are rows j, j + L, j + 2L, ... of a table
-    of L columns. Taken only when every group's times strictly increase down the table and
-    each person's keypoints share their times (one track per person), so that the tracks are
-    exactly those of the general path.
-    """
-    present = np.flatnonzero(counts)
-    width = len(present)
-    if width == 0 or len(group) % width or np.any(counts[present] != len(group) // width):
-        return None
-    height = len(group) // width
-    pattern = group[:width]
-    if not np.array_equal(group.reshape(height, width), np.broadcast_to(pattern, (height, width))):
-        return None
-    times = t_rows.reshape(height, width)
-    if height > 1 and not np.all(times[1:] > times[:-1]):
-        return None
-    position = np.empty(len(counts), dtype=np.intp)
-    position[pattern] = np.arange(width)
-    out: list[tuple[_Track, ...]] = []
-    for p in range(n_persons):
-        channels = np.flatnonzero(counts[p * n_channels : (p + 1) * n_channels])
-        if not len(channels):
-            out.append(())
-            continue
-        at = position[p * n_channels + channels]
-        own = _take_columns(times, at)
-        if not np.all(own == own[:, :1]):
-            return None
-        if rows is None:
-            values = _gather([_take_columns(c.reshape(height, width), at) for c in columns], ...)
-        else:
-            values = _gather(columns, _take_columns(rows.reshape(height, width), at))
-        track = _Track(channels=channels.astype(np.intp), t_s=own[:, 0].copy(), values=values)
-        out.append((track,))
-    return out
-
-
-def _codes(series: Any) -> tuple[np.ndarray, list[str]]:
-    """:func:`category_codes`, a categorical's codes in its own small integer type."""
-    if len(series) and isinstance(series.dtype, pd.CategoricalDtype):
-        # The Categorical itself: no Series of codes, no walk over an arrow-backed index.
-        values = series.array
-        return values.codes, [str(c) for c in values.categories.to_numpy(dtype=object)]
-    if not len(series):
-        return np.zeros(0, np.int64), []
-    return category_codes(series)
-
-
-@njit(cache=True)
-def _pair_counts(person_codes: Any, kp_codes: Any, width: int, n_pairs: int) -> Any:
-    """Rows per (person name, keypoint name) pair, ``(person + 1) * width + keypoint + 1``.
-
-    Code -1 (a missing name) has its own pair. One pass over the rows.
-    """
-    counts = np.zeros(n_pairs, dtype=np.int64)
-    for r in range(person_codes.shape[0]):
-        counts[(np.int64(person_codes[r]) + 1) * width + np.int64(kp_codes[r]) + 1] += 1
-    return counts
-
-
-@njit(cache=True)
-def _pair_groups(person_codes: Any, kp_codes: Any, width: int, pair_group: Any, out: Any) -> None:
-    """``out[r] = pair_group[pair of row r]``: each row's group, -1 where a name is missing."""
-    for r in range(person_codes.shape[0]):
-        out[r] = pair_group[(np.int64(person_codes[r]) + 1) * width + np.int64(kp_codes[r]) + 1]
-
-
-def _key_type(n_groups: int) -> type[np.signedinteger[Any]]:
-    """The integer type of group keys ``-1 .. n_groups - 1`` (small keys sort by radix)."""
-    return np.int16 if n_groups < 2**15 else np.int64
-
-
-def human_tracks(scene: Scene, skeleton: Skeleton) -> HumanTracks:
-    """Split the scene's human (and head) streams per person, offsets applied.
-
-    Raises:
-        SceneError: the human stream has keypoints the skeleton does not know.
-    """
-    human = scene.human
-    offsets = scene.meta.time_offset_s
-    person_codes, person_names = _codes(human["person"])
-    kp_codes, kp_names = _codes(human["keypoint"])
-    unknown = [n for n in kp_names if n not in skeleton.keypoints]
-    if unknown:
-        raise SceneError(
-            stream_path(scene, "human"),
-            [Problem("column keypoint", keypoint_message(n, skeleton.keypoints)) for n in unknown],
-        )
-    # One code per (person name, keypoint name) pair of a row, missing names (-1) included.
-    width = len(kp_names) + 1
-    n_pairs = (len(person_names) + 1) * width
-    rows_per_pair = _pair_counts(person_codes, kp_codes, width, n_pairs).reshape(-1, width)
-    seen = np.flatnonzero(rows_per_pair[1:].sum(axis=1))  # names with a row
-    persons = sorted({person_names[c] for c in seen}, key=_person_key)
-    person_index = {name: i for i, name in enumerate(persons)}
-    n_keypoints = skeleton.n_keypoints
-    # The group (person index * K + keypoint index) of each pair; -1 where a name is missing.
-    remap = np.asarray([person_index.get(n, -1) for n in person_names], dtype=np.int64)
-    kp_remap = np.asarray([skeleton.keypoints.index(n) for n in kp_names], dtype=np.int64)
-    table = np.full((len(person_names) + 1, width), -1, dtype=np.int64)
-    table[1:, 1:] = remap[:, None] * n_keypoints + kp_remap[None, :]
-    table[1:][remap < 0] = -1
-    pair_group = table.reshape(-1)
-    key_type = _key_type(len(persons) * n_keypoints)
-    group = np.empty(len(person_codes), dtype=key_type)
-    _pair_groups(person_codes, kp_codes, width, pair_group.astype(key_type), group)
-    del kp_codes
-    known = pair_group >= 0
-    group_rows = np.bincount(
-        pair_group[known],
-        weights=rows_per_pair.reshape(-1)[known],
-        minlength=len(persons) * n_keypoints,
-    ).astype(np.int64)
-
-    t = float_column(human, "t") if len(human) else np.zeros(0)
-    if offsets.human != 0.0:
-        t = t + offsets.human
-    xyz = [float_column(human, c) for c in ("x", "y", "z")]  # views, no copy
-    tracks = _split_tracks(t, group, xyz, len(persons), n_keypoints, group_rows=group_rows)
-    del group
-
-    head_tracks: tuple[tuple[_Track, ...], ...] | None = None
-    if scene.head is not None:
-        head = scene.head
-        codes, names = _codes(head["person"])
-        hremap = np.asarray([person_index.get(n, -1) for n in names] + [-1], dtype=np.int64)
-        q = head[["qw", "qx", "qy", "qz"]].to_numpy(dtype=np.float64)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            norm = np.linalg.norm(q, axis=1, keepdims=True)
-            q = np.where(norm > 1e-12, q / norm, np.nan)
-        th = head["t"].to_numpy(dtype=np.float64) + offsets.human
-        columns = [q[:, i] for i in range(4)]
-        head_group = hremap.astype(_key_type(len(persons)))[codes]  # code -1 picks the last
-        head_tracks = tuple(_split_tracks(th, head_group, columns, len(persons), 1))
-    return HumanTracks(
-        persons=tuple(persons),
-        keypoints=skeleton.keypoints,
-        tracks=tuple(tracks),
-        head=head_tracks,
-        time_offset_s=offsets,
-    )
 
 
 def _bracket(
