@@ -133,6 +133,8 @@ def test_compare_cli_writes_report_and_tables(tmp_path, write_cell, capsys):
     assert code == 0, captured.err
     html = (out / "comparison.html").read_text()
     assert "limits.v_max_mps" in html and "CELL-B" in html
+    assert "assessed on the same recorded motion" in html
+    assert "what-if replay is compared" not in html  # neither cell replays
     assert (out / "key_figures.csv").is_file() and (out / "differences.csv").is_file()
     assert (out / "CELL-B" / "handover_non_dangerous" / "timeline.csv").is_file()
     assert "CELL-B" in captured.out

@@ -206,6 +206,9 @@ def test_compare_prints_and_reports_the_tradeoff(files, tmp_path, capsys):
     html = (out / "comparison.html").read_text()
     assert "Safety gained against cycle time lost" in html and ASSUMPTION in html
     assert 'id="figure-replay-tradeoff"' in html
+    # the outcome sentences are about the recorded motion; the replay has its own table
+    assert "assessed on the same recorded motion" in html
+    assert "re-timed motion of a what-if replay is compared in its own table" in html
     assert verify(out).ok
 
 
