@@ -51,7 +51,9 @@ INT_COLUMNS = ("human_index", "link_index", "quality", "gated", *ISO_FLAGS)
 #: packed after it), the TCP slot, the head, nose and ear indices and ``use_quaternion``.
 _PACKED_HEADER = 12
 #: Consecutive robot capsules per group: a group's bounding sphere prunes them for a limb at once.
-_CAPSULE_GROUP = 3
+#: 4 measured fastest on the UR10's 12 capsules (3.8 us per frame, against 4.0 us with 3 and 5,
+#: 4.4 us with 2); the value changes only which pairs are pruned, never a number.
+_CAPSULE_GROUP = 4
 
 
 @njit(cache=True, inline="always")
