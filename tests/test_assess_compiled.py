@@ -206,7 +206,7 @@ def test_warm_up_loads_the_signatures_of_the_real_calls(example_cell, monkeypatc
     before = [list(kernel.signatures) for kernel in kernels]
     scene = load_scene(EXAMPLE_SCENES / "handover_dangerous")
     whole = assess(example_cell, scene)
-    monkeypatch.setattr(compiled, "_CHUNK_FRAMES", 128)  # several calls: offsets, not slices
+    monkeypatch.setattr(compiled, "_BLOCK_FRAMES", 64)  # many blocks, each from its own start
     assert_tables_match(assess(example_cell, scene).timeline, whole.timeline)
     monitor = Monitor(example_cell, "azure_kinect_32", persons=("1",))
     j = example_cell.robot.n_joints

@@ -57,8 +57,6 @@ _BLOCK_FRAMES = 512
 #: The fewest frames of a block: a scene shorter than two of them runs on one thread (waking
 #: a second one costs some tens of microseconds, about as much as a few dozen frames).
 _MIN_BLOCK_FRAMES = 64
-#: Frames per kernel call: bounds the output buffers (about 180 bytes per frame and person).
-_CHUNK_FRAMES = 1 << 16
 
 
 @njit(cache=True, inline="always")
@@ -132,8 +130,9 @@ def _frames_kernel(
     head_values: Any,
     packed_f: Any,
     packed_i: Any,
-    out: Any,
-    out_int: Any,
+    floats: Any,
+    indices: Any,
+    flags: Any,
     tcp_speed: Any,
     complete: Any,
     covered: Any,
@@ -141,9 +140,10 @@ def _frames_kernel(
 ) -> None:
     """Frames ``start:stop`` of ``t`` (analysis times), ``q``/``qd`` (joint states): their values.
 
-    Writes rows ``i - start`` of ``out (M, P, len(OUT_COLUMNS))``, ``out_int (M, P,
-    len(INT_COLUMNS))`` and ``complete (M, P)``, and columns ``i`` of ``tcp_speed (N,)``,
-    ``covered (T, N)`` (each keypoint track's frames with data) and ``head_covered (P, N)``.
+    Writes frame ``i``'s values in place: ``floats[:, p, i]`` (:data:`OUT_COLUMNS`),
+    ``indices[:, p, i]`` (the first three :data:`INT_COLUMNS`), ``flags[:, p, i]`` (the rest,
+    as booleans) and ``complete[p, i]`` (the blocks of :class:`_Frames`), ``tcp_speed[i]``,
+    ``covered[:, i]`` (each keypoint track's frames with data) and ``head_covered[:, i]``.
     Whole arrays and offsets rather than slices: every argument is C-contiguous, so there is
     one signature (the one :func:`warm_up` loads).
     """
@@ -155,6 +155,9 @@ def _frames_kernel(
         heads = np.full((max(n_persons, 1), 4), np.nan)
         known = np.zeros(max(n_persons, 1), dtype=np.int64)
         scratch = _new_scratch(packed_i, n_persons)
+        n_index, n_flags = indices.shape[0], flags.shape[0]
+        row_f = np.empty((n_persons, floats.shape[0]))  # the kernel's rows of one frame
+        row_i = np.empty((n_persons, n_index + n_flags), dtype=np.int64)
         # Each track's searchsorted count at the previous frame, advanced frame by frame.
         cursor = np.zeros(n_tracks, dtype=np.int64)
         head_cursor = np.zeros(max(n_persons, 1), dtype=np.int64)
@@ -223,19 +226,17 @@ def _frames_kernel(
                     for d in range(4):
                         heads[p, d] = heads[p, d] / norm
             for p in range(n_persons):
-                complete[row, p] = known[p] == n_keypoints
+                complete[p, i] = known[p] == n_keypoints
             tcp_speed[i] = _frame_core(
-                q[i],
-                qd[i],
-                kp,
-                heads,
-                has_heads,
-                packed_f,
-                packed_i,
-                scratch,
-                out[row],
-                out_int[row],
+                q[i], qd[i], kp, heads, has_heads, packed_f, packed_i, scratch, row_f, row_i
             )
+            for p in range(n_persons):  # into the person-first blocks
+                for c in range(row_f.shape[1]):
+                    floats[c, p, i] = row_f[p, c]
+                for c in range(n_index):
+                    indices[c, p, i] = row_i[p, c]
+                for c in range(n_flags):
+                    flags[c, p, i] = row_i[p, n_index + c] != 0
             previous_t = ti
 
 
@@ -334,27 +335,20 @@ def evaluate(
     covered = np.zeros((n_tracks, n), dtype=bool)
     head_covered = np.zeros((n_p, n), dtype=bool)
     frames.t[:] = t_s
-    step = min(_CHUNK_FRAMES, max(n, 1))
-    out = np.empty((step, n_p, len(OUT_COLUMNS)))
-    out_int = np.empty((step, n_p, len(INT_COLUMNS)), dtype=np.int64)
-    complete = np.empty((step, n_p), dtype=bool)
-    q = np.ascontiguousarray(q, dtype=np.float64)
-    qd = np.ascontiguousarray(qd, dtype=np.float64)
+    q, qd = _joint_view(q), _joint_view(qd)
     t_s = np.ascontiguousarray(t_s, dtype=np.float64)
     previous = numba.get_num_threads()
     limit = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
     # Blocks of at most _BLOCK_FRAMES frames, at least one per thread for a short scene (240
     # frames: two blocks of 120 on two cores), none shorter than _MIN_BLOCK_FRAMES.
     workers = max(1, min(threads, limit))
-    block = min(_BLOCK_FRAMES, max(_MIN_BLOCK_FRAMES, -(-min(n, step) // workers)))
+    block = min(_BLOCK_FRAMES, max(_MIN_BLOCK_FRAMES, -(-n // workers)))
     numba.set_num_threads(max(1, min(workers, -(-n // block))))
     try:
-        for start in range(0, n, step):
-            stop = min(n, start + step)
-            m = stop - start
+        if n:  # one call: the kernel writes every frame's values in place
             _frames_kernel(
-                start,
-                stop,
+                0,
+                n,
                 block,
                 t_s,
                 q,
@@ -375,33 +369,28 @@ def evaluate(
                 flat.head_values,
                 kernel.packed_f,
                 kernel.packed_i,
-                out,
-                out_int,
+                frames.floats,
+                frames.indices,
+                frames.flags,
                 frames.tcp_speed,
-                complete,
+                frames.complete,
                 covered,
                 head_covered,
             )
-            _store(frames, slice(start, stop), out[:m], out_int[:m], complete[:m])
     finally:
         numba.set_num_threads(previous)
     return _gaps(tracks, skeleton, flat, t_s, covered, head_covered, _runs)
 
 
-def _store(
-    frames: _Frames, sl: slice, out: np.ndarray, out_int: np.ndarray, complete: np.ndarray
-) -> None:
-    """The kernel's frame-first rows into ``frames``' person-first arrays."""
-    for c, name in enumerate(OUT_COLUMNS):
-        target = frames.per[name] if name in frames.per else frames.iso_q[name]
-        target[:, sl] = out[:, :, c].T
-    frames.human_idx[:, sl] = out_int[:, :, 0].T
-    frames.link_idx[:, sl] = out_int[:, :, 1].T
-    frames.quality[:, sl] = out_int[:, :, 2].T
-    frames.gated[:, sl] = out_int[:, :, 3].T != 0
-    for c, name in enumerate(INT_COLUMNS[4:], start=4):
-        frames.iso_f[name][:, sl] = out_int[:, :, c].T != 0
-    frames.complete[:, sl] = complete.T
+def _joint_view(values: np.ndarray) -> np.ndarray:
+    """Joint states as the kernel takes them: C-contiguous float64, read-only.
+
+    A read-only view of the caller's array when it is one already (a scene's own arrays are
+    read-only; no copy of a long recording), so that the kernel has one signature.
+    """
+    view = np.ascontiguousarray(values, dtype=np.float64).view()
+    view.flags.writeable = False
+    return view
 
 
 def _gaps(
@@ -475,17 +464,18 @@ def warm_up() -> None:
         *(np.full(n_fp, 0.5), np.ones(1)),  # parameters, PFL speed limits
     )
     packed_f, packed_i = _pack(header, ints, floats)
-    q, qd = np.zeros((1, 1)), np.ones((1, 1))
+    q, qd = np.zeros((1, 1)), np.ones((1, 1))  # the monitor's own (writable) joint states
     values = np.array([0.5, 0.0, 0.0, 0.5, 0.0, 1.0])  # one sample of two keypoints
     out = np.empty((1, 1, len(OUT_COLUMNS)))
     out_int = np.empty((1, 1, len(INT_COLUMNS)), dtype=np.int64)
+    n_index = 3  # human and link index, quality; then the flags (_Frames' blocks)
     _frames_kernel(
         0,
         1,
         _BLOCK_FRAMES,
         np.zeros(1),
-        q,
-        qd,
+        _joint_view(q),
+        _joint_view(qd),
         1,
         2,
         0.1,
@@ -502,8 +492,9 @@ def warm_up() -> None:
         np.array([[1.0, 0.0, 0.0, 0.0]]),  # head quaternions
         packed_f,
         packed_i,
-        out,
-        out_int,
+        np.empty((len(OUT_COLUMNS), 1, 1)),  # floats
+        np.empty((n_index, 1, 1), dtype=np.int64),  # indices
+        np.empty((len(INT_COLUMNS) - n_index, 1, 1), dtype=bool),  # flags
         np.empty(1),  # TCP speed
         np.empty((1, 1), dtype=bool),  # complete
         np.empty((1, 1), dtype=bool),  # covered

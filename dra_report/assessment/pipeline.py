@@ -77,9 +77,16 @@ def recorded_joint_states(cell: Cell, scene: Scene) -> tuple[np.ndarray, np.ndar
 
     robot = cell.robot
     order = check_joint_names(scene, robot.joint_names, urdf=cell.urdf_path.name)
-    q = scene.robot.q_rad[:, order]
+    # The scene's own (read-only) arrays when its joints are already in URDF order: a long
+    # recording is not copied.
+    in_order = np.array_equal(order, np.arange(len(order)))
+
+    def ordered(values: np.ndarray) -> np.ndarray:
+        return values if in_order and values.shape[1] == len(order) else values[:, order]
+
+    q = ordered(scene.robot.q_rad)
     if scene.robot.qd_rad_s is not None:
-        return q, scene.robot.qd_rad_s[:, order]
+        return q, ordered(scene.robot.qd_rad_s)
     qd = joint_velocities_central_difference(scene.robot.t_s, q, unwrap=robot.continuous_joints)
     return q, qd
 
@@ -300,6 +307,11 @@ class _Frames:
 
     Filled chunk by chunk by :func:`assess` and frame by frame by
     :class:`dra_report.monitor.Monitor`; :func:`_assessment` turns them into the result.
+    The per-person arrays are views of three blocks, in the kernel's column order, so that
+    the compiled path writes each frame's values in place: ``floats`` ``(len(OUT_COLUMNS),
+    P, N)`` behind ``per`` and ``iso_q``; ``indices`` ``(3, P, N)`` behind ``human_idx``,
+    ``link_idx`` and ``quality``; ``flags`` ``(1 + len(ISO_FLAGS), P, N)`` behind ``gated``
+    and ``iso_f``.
     """
 
     t: np.ndarray
@@ -312,6 +324,9 @@ class _Frames:
     link_idx: np.ndarray
     quality: np.ndarray
     complete: np.ndarray
+    floats: np.ndarray
+    indices: np.ndarray
+    flags: np.ndarray
 
     @classmethod
     def empty(cls, n_p: int, n: int, *, filled: bool = True) -> _Frames:
@@ -324,17 +339,26 @@ class _Frames:
         def full(shape: tuple[int, ...], value: Any, dtype: Any = np.float64) -> np.ndarray:
             return np.full(shape, value, dtype=dtype) if filled else np.empty(shape, dtype=dtype)
 
+        n_q = len(PER_PERSON_QUANTITIES)
+        floats = full((n_q + len(ISO_QUANTITIES), n_p, n), np.nan)
+        indices = full((3, n_p, n), 0, np.int64)
+        if filled:
+            indices[:2] = -1  # no human capsule, no link
+        flags = full((1 + len(ISO_FLAGS), n_p, n), False, bool)
         return cls(
             t=np.empty(n),
             tcp_speed=full((n,), np.nan),
-            per={key: full((n_p, n), np.nan) for key in PER_PERSON_QUANTITIES},
-            gated=full((n_p, n), False, bool),
-            iso_q={key: full((n_p, n), np.nan) for key in ISO_QUANTITIES},
-            iso_f={key: full((n_p, n), False, bool) for key in ISO_FLAGS},
-            human_idx=full((n_p, n), -1, np.int64),
-            link_idx=full((n_p, n), -1, np.int64),
-            quality=full((n_p, n), 0, np.int64),
+            per={key: floats[c] for c, key in enumerate(PER_PERSON_QUANTITIES)},
+            gated=flags[0],
+            iso_q={key: floats[n_q + c] for c, key in enumerate(ISO_QUANTITIES)},
+            iso_f={key: flags[1 + c] for c, key in enumerate(ISO_FLAGS)},
+            human_idx=indices[0],
+            link_idx=indices[1],
+            quality=indices[2],
             complete=full((n_p, n), False, bool),
+            floats=floats,
+            indices=indices,
+            flags=flags,
         )
 
     def store(
