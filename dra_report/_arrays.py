@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, DTypeLike, NDArray
 
-__all__ = ["ReadOnlyArrays", "freeze_arrays", "readonly"]
+__all__ = ["ReadOnlyArrays", "freeze_arrays", "readonly", "readonly_view"]
 
 
 def readonly(
@@ -29,6 +29,17 @@ def readonly(
     arr = np.array(array, dtype=dtype, copy=True) if copy else np.asarray(array, dtype=dtype)
     arr.setflags(write=False)
     return arr
+
+
+def readonly_view(array: NDArray[Any]) -> NDArray[Any]:
+    """A read-only view of ``array``: the same values, no copy, the array itself unchanged.
+
+    For arrays someone else owns (a DataFrame's block, a caller's joint states), which
+    :func:`readonly` would freeze in place.
+    """
+    view = array.view()
+    view.flags.writeable = False
+    return view
 
 
 def freeze_arrays(instance: Any) -> None:

@@ -19,6 +19,8 @@ import numpy as np
 import pandas as pd
 from pandas.api.extensions import ExtensionArray
 
+from dra_report._arrays import readonly_view
+
 __all__ = ["float_column", "frame_of", "label_array"]
 
 #: The dtype pandas infers for a column of strings (``str`` in pandas 3, ``object`` before).
@@ -65,9 +67,7 @@ def float_column(frame: pd.DataFrame, name: str) -> np.ndarray:
     if getter is not None and isinstance(frame.columns, pd.Index) and frame.columns.is_unique:
         values = getter(frame.columns.get_loc(name))
         if isinstance(values, np.ndarray) and values.dtype == np.float64:
-            view = values.view()
-            view.flags.writeable = False  # as pandas' own read-only views: the frame stays as is
-            return view
+            return readonly_view(values)  # as pandas' own read-only views: the frame stays as is
     return frame[name].to_numpy(dtype=np.float64)
 
 

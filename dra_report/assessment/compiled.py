@@ -34,6 +34,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from dra_report._arrays import readonly_view
 from dra_report.exceedances import _run_peaks, _runs
 from dra_report.kernels import (
     INT_COLUMNS,
@@ -388,9 +389,7 @@ def _joint_view(values: np.ndarray) -> np.ndarray:
     A read-only view of the caller's array when it is one already (a scene's own arrays are
     read-only; no copy of a long recording), so that the kernel has one signature.
     """
-    view = np.ascontiguousarray(values, dtype=np.float64).view()
-    view.flags.writeable = False
-    return view
+    return readonly_view(np.ascontiguousarray(values, dtype=np.float64))
 
 
 def _gaps(
