@@ -33,7 +33,7 @@ import numpy as np
 from numba import njit
 
 from dra_report.assessment.columns import ISO_FLAGS, ISO_QUANTITIES, PER_PERSON_QUANTITIES
-from dra_report.retiming.kernel import _segment
+from dra_report.retiming import kernel as _retiming
 
 if TYPE_CHECKING:
     from dra_report.assessment.quantities import _HumanBody, _RobotSurface
@@ -50,10 +50,14 @@ INT_COLUMNS = ("human_index", "link_index", "quality", "gated", *ISO_FLAGS)
 #: Leading entries of :attr:`FrameKernel.packed_i`: J, L, C, H, R, F (the sizes of the arrays
 #: packed after it), the TCP slot, the head, nose and ear indices and ``use_quaternion``.
 _PACKED_HEADER = 12
-#: Consecutive robot capsules per group: a group's bounding sphere prunes them for a limb at once.
-#: 4 measured fastest on the UR10's 12 capsules (3.8 us per frame, against 4.0 us with 3 and 5,
-#: 4.4 us with 2); the value changes only which pairs are pruned, never a number.
-_CAPSULE_GROUP = 4
+#: Consecutive robot capsules per group: a group's bounding box prunes them for a limb at once.
+#: 6 measured fastest on the UR10's 12 capsules (3.13 us per frame, against 3.26 us with 4 and
+#: 12, 3.58 us with 3); the value changes only which pairs are pruned, never a number.
+_CAPSULE_GROUP = 6
+
+#: The segment distance of :mod:`dra_report.retiming.kernel`, inlined into the frame kernel
+#: (the same function and arithmetic; a call per candidate pair measured 4 % slower).
+_segment = njit(cache=True, inline="always")(_retiming._segment.py_func)
 
 
 @njit(cache=True, inline="always")
@@ -84,9 +88,9 @@ def _scratch_layout(packed_i: Any) -> tuple[int, ...]:
 
     Slots ``0..J`` of rotation (9 each), origin, angular and linear velocity (3 each); per
     link frame its rotation and origin; per robot capsule its first end and axis vector (3
-    each), its bounding-sphere centre and radius; the same spheres around each group of
-    :data:`_CAPSULE_GROUP` consecutive capsules; then two seeds per person (the previous
-    frame's closest limb and capsule, -1 for none).
+    each); the lower and the upper corners of its axis-aligned bounding box (3 each); the
+    same corners of the box around each group of :data:`_CAPSULE_GROUP` consecutive capsules;
+    then two seeds per person (the previous frame's closest limb and capsule, -1 for none).
     """
     n_j, n_l, n_c = packed_i[0], packed_i[1], packed_i[2]
     n_g = (n_c + _CAPSULE_GROUP - 1) // _CAPSULE_GROUP
@@ -98,12 +102,15 @@ def _scratch_layout(packed_i: Any) -> tuple[int, ...]:
     s_lpos = s_lrot + 9 * n_l
     s_ra = s_lpos + 3 * n_l
     s_rd = s_ra + 3 * n_c
-    s_rc = s_rd + 3 * n_c
-    s_rr = s_rc + 3 * n_c
-    s_gc = s_rr + n_c
-    s_gr = s_gc + 3 * n_g
-    s_seed = s_gr + n_g
-    return s_rot, s_org, s_omega, s_lin, s_lrot, s_lpos, s_ra, s_rd, s_rc, s_rr, s_gc, s_gr, s_seed
+    s_low = s_rd + 3 * n_c
+    s_high = s_low + 3 * n_c
+    s_glow = s_high + 3 * n_c
+    s_ghigh = s_glow + 3 * n_g
+    s_seed = s_ghigh + 3 * n_g
+    return (
+        *(s_rot, s_org, s_omega, s_lin, s_lrot, s_lpos, s_ra, s_rd),
+        *(s_low, s_high, s_glow, s_ghigh, s_seed),
+    )
 
 
 @njit(cache=True)
@@ -133,6 +140,34 @@ def _pair_axis2(
     return _segment(r, d1, d2)
 
 
+@njit(cache=True, inline="always")
+def _apart(
+    sc: Any,
+    low: int,
+    high: int,
+    x0: float,
+    x1: float,
+    y0: float,
+    y1: float,
+    z0: float,
+    z1: float,
+    room: float,
+) -> bool:
+    """Whether two axis-aligned boxes are farther apart than ``room``.
+
+    One box has its corners at ``sc[low:low + 3]`` and ``sc[high:high + 3]``, the other is
+    ``[x0, x1] x [y0, y1] x [z0, z1]``. The boxes' distance (0 when they overlap) bounds from
+    below the distance between anything inside the two; with ``room < 0`` any gap between
+    them is enough. Squared: no root.
+    """
+    gx = max(0.0, sc[low] - x1, x0 - sc[high])
+    gy = max(0.0, sc[low + 1] - y1, y0 - sc[high + 1])
+    gz = max(0.0, sc[low + 2] - z1, z0 - sc[high + 2])
+    if room < 0:
+        return gx + gy + gz > 0
+    return gx * gx + gy * gy + gz * gz > room * room
+
+
 @njit(cache=True, error_model="numpy")
 def _frame_core(
     q: Any,
@@ -155,7 +190,7 @@ def _frame_core(
     everything else stays in scalars.
 
     The closest pair starts from the previous frame's closest pair of the person (its seed in
-    ``scratch``), so that the bounding spheres of groups of capsules and of capsules prune
+    ``scratch``), so that the bounding boxes of groups of capsules and of capsules prune
     nearly every other pair at once; the pairs are then visited in order and a tie goes to
     the later pair, so neither the seed nor the pruning changes a number.
 
@@ -193,7 +228,7 @@ def _frame_core(
     f_pfl = f_fp + n_fp
     layout = _scratch_layout(pi)
     s_rot, s_org, s_omega, s_lin, s_lrot, s_lpos, s_ra, s_rd = layout[:8]
-    s_rc, s_rr, s_gc, s_gr, s_seed = layout[8:]
+    s_low, s_high, s_glow, s_ghigh, s_seed = layout[8:]
     n_seeds = (sc.shape[0] - s_seed) // 2
 
     # Forward kinematics and velocities of the joint frames (robot.py's recursion), slot 0 the
@@ -263,8 +298,8 @@ def _frame_core(
     tvz = sc[s_lin + 3 * ts + 2] + tw0 * tly - tw1 * tlx
     tcp_speed = math.sqrt(tvx * tvx + tvy * tvy + tvz * tvz)
 
-    # Robot capsules in the base frame and their bounding spheres (half length + radius: no
-    # point of the capsule is farther from the centre); the frames of the links that carry
+    # Robot capsules in the base frame and their axis-aligned bounding boxes (the box of the
+    # two ends grown by the radius holds the capsule); the frames of the links that carry
     # capsules, each once when a link's capsules are consecutive.
     last = -1
     for c in range(n_c):
@@ -283,28 +318,23 @@ def _frame_core(
         a = _rows(sc, lo, pf[ca], pf[ca + 1], pf[ca + 2])
         b = _rows(sc, lo, pf[cb], pf[cb + 1], pf[cb + 2])
         ra, rd = s_ra + 3 * c, s_rd + 3 * c
+        radius = pf[f_cap_r + c]
         for i in range(3):
             pos = sc[s_lpos + 3 * lk + i]
-            sc[ra + i] = a[i] + pos
-            sc[rd + i] = (b[i] + pos) - sc[ra + i]
-            sc[s_rc + 3 * c + i] = sc[ra + i] + 0.5 * sc[rd + i]
-        half = 0.5 * math.sqrt(sc[rd] ** 2 + sc[rd + 1] ** 2 + sc[rd + 2] ** 2)
-        sc[s_rr + c] = half + pf[f_cap_r + c]
+            end_a, end_b = a[i] + pos, b[i] + pos
+            sc[ra + i] = end_a
+            sc[rd + i] = end_b - end_a
+            sc[s_low + 3 * c + i] = min(end_a, end_b) - radius
+            sc[s_high + 3 * c + i] = max(end_a, end_b) + radius
     n_g = (n_c + _CAPSULE_GROUP - 1) // _CAPSULE_GROUP
-    for g in range(n_g):  # a sphere around the group's spheres: centre their mean
+    for g in range(n_g):  # the box around the group's boxes
         first, last = g * _CAPSULE_GROUP, min(n_c, (g + 1) * _CAPSULE_GROUP)
-        gc = s_gc + 3 * g
         for i in range(3):
-            total = 0.0
+            low, high = math.inf, -math.inf
             for c in range(first, last):
-                total += sc[s_rc + 3 * c + i]
-            sc[gc + i] = total / (last - first)
-        reach = 0.0
-        for c in range(first, last):
-            rc = s_rc + 3 * c
-            ex, ey, ez = sc[rc] - sc[gc], sc[rc + 1] - sc[gc + 1], sc[rc + 2] - sc[gc + 2]
-            reach = max(reach, math.sqrt(ex * ex + ey * ey + ez * ez) + sc[s_rr + c])
-        sc[s_gr + g] = reach
+                low = min(low, sc[s_low + 3 * c + i])
+                high = max(high, sc[s_high + 3 * c + i])
+            sc[s_glow + 3 * g + i], sc[s_ghigh + 3 * g + i] = low, high
 
     d_min, d_reach, alpha = pf[f_fp], pf[f_fp + 1], pf[f_fp + 2]
     v_min, v_max, beta = pf[f_fp + 3], pf[f_fp + 4], pf[f_fp + 5]
@@ -327,12 +357,15 @@ def _frame_core(
             quality |= 1
         elif n_known < kp.shape[0]:
             quality |= 2
-        # Closest pair. Bounding spheres: a pair whose spheres are farther apart than the best
-        # gap (with room for rounding) cannot be closer; NaN bounds never skip. The test
-        # |centre - centre| - reaches > best + 1e-9, squared (no root per pair), first against
-        # a group of capsules, then against each capsule of it. The pairs are visited in
-        # order and a tie goes to the later pair, as in assess; the person's closest pair of
-        # the previous frame (its seed) is evaluated first, which changes no result.
+        # Closest pair. Bounding boxes: a limb's box (its two keypoints, grown by its radius)
+        # and a capsule's box hold the two solids, so the distance between the boxes bounds
+        # the pair's gap from below (0 for overlapping boxes, whatever the gap). A pair whose
+        # boxes are farther apart than the best gap so far (with room for rounding) cannot be
+        # closer and is skipped: first the limb against a group of capsules, then against
+        # each capsule of it; squared (no root per pair). A pair with a NaN keypoint has a
+        # NaN gap and is never chosen, skipped or not. The pairs are visited in order and a
+        # tie goes to the later pair, as in assess; the person's closest pair of the previous
+        # frame (its seed) is evaluated first, which changes no result.
         best, bh, bc, bs, bt, baxis = math.inf, -1, -1, 0.0, 0.0, 0.0
         if p < n_seeds and detected:
             h, c = int(sc[s_seed + 2 * p]), int(sc[s_seed + 2 * p + 1])
@@ -344,22 +377,17 @@ def _frame_core(
                     best, bh, bc, bs, bt, baxis = gap, h, c, s, tt, axis_m
         for h in range(n_h):
             f, t = pi[i_from + h], pi[i_to + h]
-            hx, hy, hz = kp[f, 0], kp[f, 1], kp[f, 2]
-            e0, e1, e2 = kp[t, 0] - hx, kp[t, 1] - hy, kp[t, 2] - hz
-            cx, cy, cz = hx + 0.5 * e0, hy + 0.5 * e1, hz + 0.5 * e2
             h_radius = pf[f_hum_r + h]
-            h_reach = 0.5 * math.sqrt(e0**2 + e1**2 + e2**2) + h_radius
+            x0, x1 = min(kp[f, 0], kp[t, 0]) - h_radius, max(kp[f, 0], kp[t, 0]) + h_radius
+            y0, y1 = min(kp[f, 1], kp[t, 1]) - h_radius, max(kp[f, 1], kp[t, 1]) + h_radius
+            z0, z1 = min(kp[f, 2], kp[t, 2]) - h_radius, max(kp[f, 2], kp[t, 2]) + h_radius
             for g in range(n_g):
-                gc = s_gc + 3 * g
-                ex, ey, ez = cx - sc[gc], cy - sc[gc + 1], cz - sc[gc + 2]
-                room = best + 1e-9 + h_reach + sc[s_gr + g]
-                if room < 0 or ex * ex + ey * ey + ez * ez > room * room:
+                if _apart(sc, s_glow + 3 * g, s_ghigh + 3 * g, x0, x1, y0, y1, z0, z1, best + 1e-9):
                     continue
                 for c in range(g * _CAPSULE_GROUP, min(n_c, (g + 1) * _CAPSULE_GROUP)):
-                    rc = s_rc + 3 * c
-                    ex, ey, ez = cx - sc[rc], cy - sc[rc + 1], cz - sc[rc + 2]
-                    room = best + 1e-9 + h_reach + sc[s_rr + c]
-                    if room < 0 or ex * ex + ey * ey + ez * ez > room * room:
+                    if _apart(
+                        sc, s_low + 3 * c, s_high + 3 * c, x0, x1, y0, y1, z0, z1, best + 1e-9
+                    ):
                         continue
                     dist2, s, tt = _pair_axis2(kp, f, t, sc, s_ra, s_rd, c)
                     axis_m = math.sqrt(dist2)

@@ -164,30 +164,66 @@ def packed(kernel):
 
 def test_closest_pair_is_the_exhaustive_minimum(kernel):
     """Pruning keeps the pair of the smallest gap: the gap equals the minimum over all pairs."""
+    rng = np.random.default_rng(5)
+    scratch = _new_scratch(kernel.packed_i, 1)
+    for q, qd, kp in _random_frames(kernel, rng, 30, 1):
+        _assert_exhaustive_minimum(kernel, q, qd, kp, scratch)
+
+
+def test_closest_pair_when_limbs_go_through_the_robot(kernel):
+    """Negative gaps (a limb inside a capsule) and exact ties: still the exhaustive minimum.
+
+    The bounding boxes prune with a negative best gap too (only boxes apart are skipped), and
+    a tie between two limbs at the same place goes to the later limb, as without pruning.
+    """
+    rng = np.random.default_rng(8)
+    scratch = _new_scratch(kernel.packed_i, 1)
+    s_ra, n_c = _scratch_ra(kernel), len(kernel.cap_link)
+    # lower_spine and middle_spine: the thickest limbs (same radius), one keypoint apart.
+    spine = (kernel.hum_from[0], kernel.hum_to[0], kernel.hum_to[1])
+    assert kernel.hum_to[0] == kernel.hum_from[1]
+    assert kernel.hum_radius[0] == kernel.hum_radius[1] == kernel.hum_radius.max()
+    for q, qd, kp in _random_frames(kernel, rng, 20, 1):
+        _frame_core(q, qd, kp, np.zeros((1, 4)), False, *packed(kernel), scratch, *_outs(1))
+        ra = scratch[s_ra : s_ra + 3 * n_c].reshape(n_c, 3).copy()
+        rd = scratch[s_ra + 3 * n_c : s_ra + 6 * n_c].reshape(n_c, 3).copy()
+        for c in rng.choice(n_c, 3, replace=False):  # a forearm through a capsule's axis
+            limb = rng.integers(10, 14)
+            kp[0, kernel.hum_from[limb]] = ra[c] + 0.3 * rd[c] + rng.normal(0, 0.01, 3)
+            kp[0, kernel.hum_to[limb]] = ra[c] + 0.7 * rd[c] + rng.normal(0, 0.01, 3)
+        c = rng.integers(n_c)  # the spine shrunk to one point on a capsule's axis: a tie
+        kp[0, spine] = ra[c] + 0.5 * rd[c]
+        out, out_int = _assert_exhaustive_minimum(kernel, q, qd, kp, scratch)
+        assert out[0, OUT_COLUMNS.index("distance_m")] == 0.0  # penetration reads as contact
+        assert out_int[0, INT_COLUMNS.index("human_index")] == 1  # the later of the two
+
+
+def _outs(n_p):
+    return np.empty((n_p, len(OUT_COLUMNS))), np.empty((n_p, len(INT_COLUMNS)), np.int64)
+
+
+def _assert_exhaustive_minimum(kernel, q, qd, kp, scratch):
+    """The kernel's closest pair of ``kp[0]`` is the minimum gap over every pair, later on ties."""
     from dra_report.retiming.kernel import _segment
 
-    rng = np.random.default_rng(5)
-    n_p = 1
-    scratch = _new_scratch(kernel.packed_i, n_p)
-    for q, qd, kp in _random_frames(kernel, rng, 30, n_p):
-        out = np.empty((n_p, len(OUT_COLUMNS)))
-        out_int = np.empty((n_p, len(INT_COLUMNS)), np.int64)
-        _frame_core(q, qd, kp, np.zeros((1, 4)), False, *packed(kernel), scratch, out, out_int)
-        s_ra = _scratch_ra(kernel)
-        n_c = len(kernel.cap_link)
-        ra = scratch[s_ra : s_ra + 3 * n_c].reshape(n_c, 3)
-        rd = scratch[s_ra + 3 * n_c : s_ra + 6 * n_c].reshape(n_c, 3)
-        gaps = np.empty((len(kernel.hum_from), n_c))
-        for h, (f, t) in enumerate(zip(kernel.hum_from, kernel.hum_to, strict=True)):
-            p0 = kp[0, f]
-            for c in range(n_c):
-                r = tuple(p0 - ra[c])
-                d2, _, _ = _segment(r, tuple(kp[0, t] - p0), tuple(rd[c]))
-                gaps[h, c] = np.sqrt(d2) - kernel.hum_radius[h] - kernel.cap_radius[c]
-        h, c = np.argwhere(gaps == gaps.min())[-1]  # a tie goes to the later pair
-        assert out[0, OUT_COLUMNS.index("distance_m")] == max(gaps.min(), 0.0)
-        assert out_int[0, INT_COLUMNS.index("human_index")] == h
-        assert out_int[0, INT_COLUMNS.index("link_index")] == kernel.cap_link[c]
+    out, out_int = _outs(1)
+    _frame_core(q, qd, kp, np.zeros((1, 4)), False, *packed(kernel), scratch, out, out_int)
+    s_ra = _scratch_ra(kernel)
+    n_c = len(kernel.cap_link)
+    ra = scratch[s_ra : s_ra + 3 * n_c].reshape(n_c, 3)
+    rd = scratch[s_ra + 3 * n_c : s_ra + 6 * n_c].reshape(n_c, 3)
+    gaps = np.empty((len(kernel.hum_from), n_c))
+    for h, (f, t) in enumerate(zip(kernel.hum_from, kernel.hum_to, strict=True)):
+        p0 = kp[0, f]
+        for c in range(n_c):
+            r = tuple(p0 - ra[c])
+            d2, _, _ = _segment(r, tuple(kp[0, t] - p0), tuple(rd[c]))
+            gaps[h, c] = np.sqrt(d2) - kernel.hum_radius[h] - kernel.cap_radius[c]
+    h, c = np.argwhere(gaps == gaps.min())[-1]  # a tie goes to the later pair
+    assert out[0, OUT_COLUMNS.index("distance_m")] == max(gaps.min(), 0.0)
+    assert out_int[0, INT_COLUMNS.index("human_index")] == h
+    assert out_int[0, INT_COLUMNS.index("link_index")] == kernel.cap_link[c]
+    return out, out_int
 
 
 def _scratch_ra(kernel):
