@@ -7,12 +7,22 @@ order take.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 import pytest
 
-from dra_report.scene import RobotStream, Scene, SceneMeta, align_humans, human_tracks
+from dra_report.scene import (
+    RobotStream,
+    Scene,
+    SceneMeta,
+    align_humans,
+    human_tracks,
+    load_scene,
+)
 from dra_report.skeletons import load_skeleton
+from tests.conftest import EXAMPLE_SCENES
 
 SKELETON = load_skeleton("generic_15")
 KEYPOINTS = SKELETON.keypoints
@@ -209,3 +219,38 @@ def test_tracks_equal_a_reference_with_missing_names_and_unused_categories(categ
         for tr, (_, times, values) in zip(own, want, strict=True):
             np.testing.assert_array_equal(tr.t_s, times)
             np.testing.assert_array_equal(tr.values, values)
+
+
+def test_regular_rows_are_read_in_place_and_give_the_numbers_of_copied_tracks(example_cell):
+    """Every row valid and in the pattern: the tracks read the scene's columns (no copy).
+
+    The compiled path then reads the values from the scene's own x, y and z columns, shared
+    by every person; the same rows shuffled give tracks with copies, put end to end for the
+    kernel. Both give the same timeline, bit for bit.
+    """
+    from dra_report._tables import float_column
+    from dra_report.assessment import assess
+    from dra_report.assessment.compiled import FlatTracks
+
+    human = regular_rows(persons=("1", "2", "3"), order=np.arange(len(KEYPOINTS))[::-1])
+    regular = human_tracks(scene_of(human), SKELETON)
+    columns = [float_column(human, c) for c in ("x", "y", "z")]
+    for own in regular.tracks:
+        (track,) = own
+        assert track.stride == 3 * len(KEYPOINTS)
+        assert all(np.shares_memory(s, c) for s, c in zip(track.source, columns, strict=True))
+    in_place = FlatTracks.of(regular)
+    assert np.shares_memory(in_place.xs, columns[0]) and not in_place.xs.flags.writeable
+    copied = FlatTracks.of(human_tracks(scene_of(shuffled(human)), SKELETON))
+    assert len(copied.xs) == len(human) and not np.shares_memory(copied.xs, columns[0])
+    # The people beside the example cell's robot, over its first 1.3 s.
+    robot = load_scene(EXAMPLE_SCENES / "handover_dangerous").robot
+    n = int(np.searchsorted(robot.t_s, robot.t_s[0] + 1.3))
+    qd = None if robot.qd_rad_s is None else robot.qd_rad_s[:n]
+    robot = RobotStream(robot.t_s[:n] - robot.t_s[0], robot.joint_names, robot.q_rad[:n], qd)
+    timelines = [
+        assess(example_cell, dataclasses.replace(scene_of(rows), robot=robot)).timeline
+        for rows in (human, shuffled(human))
+    ]
+    assert timelines[0]["distance_m"].notna().sum() > 100
+    pd.testing.assert_frame_equal(*timelines)

@@ -123,8 +123,12 @@ def _frames_kernel(
     track_times: Any,
     track_channel_bounds: Any,
     track_channels: Any,
-    track_value_start: Any,
-    track_values: Any,
+    track_start: Any,
+    track_stride: Any,
+    track_column: Any,
+    xs: Any,
+    ys: Any,
+    zs: Any,
     has_heads: bool,
     head_bounds: Any,
     head_times: Any,
@@ -191,16 +195,19 @@ def _frames_kernel(
                             k = track_channels[m]
                             kp[p, k, 0] = kp[p, k, 1] = kp[p, k, 2] = np.nan
                     continue
-                g = c1 - c0
-                base = track_value_start[j]
-                for m in range(g):
-                    k = track_channels[c0 + m]
-                    o0 = base + ((lc - track_bounds[j]) * g + m) * 3
-                    o1 = base + ((rc - track_bounds[j]) * g + m) * 3
-                    for d in range(3):
-                        v0 = track_values[o0 + d]
-                        kp[p, k, d] = v0 + w * (track_values[o1 + d] - v0)
-                known[p] += g
+                # Samples lc and rc (FlatTracks: sample s of channel m at start + s * stride
+                # + column[m] of the x, y and z columns).
+                r0 = track_start[j] + (lc - lo) * track_stride[j]
+                r1 = track_start[j] + (rc - lo) * track_stride[j]
+                for m in range(c0, c1):
+                    k, col = track_channels[m], track_column[m]
+                    v0 = xs[r0 + col]
+                    kp[p, k, 0] = v0 + w * (xs[r1 + col] - v0)
+                    v0 = ys[r0 + col]
+                    kp[p, k, 1] = v0 + w * (ys[r1 + col] - v0)
+                    v0 = zs[r0 + col]
+                    kp[p, k, 2] = v0 + w * (zs[r1 + col] - v0)
+                known[p] += c1 - c0
             if has_heads:
                 for p in range(n_persons):
                     head_covered[p, i] = False
@@ -246,10 +253,13 @@ class FlatTracks:
     """The keypoint and head tracks of :class:`dra_report.scene.HumanTracks`, flattened.
 
     Track ``j`` (of person ``person[j]``) has the samples ``bounds[j]:bounds[j + 1]`` of
-    ``times``, the keypoints ``channels[channel_bounds[j]:channel_bounds[j + 1]]`` and its
-    values, ``(samples, keypoints, 3)`` in C order, from ``values[value_start[j]]`` on. The
-    head quaternions of person ``p`` are ``head_times``/``head_values``
-    ``[head_bounds[p]:head_bounds[p + 1]]``.
+    ``times`` and the keypoints ``channels[m]`` for ``m`` in
+    ``channel_bounds[j]:channel_bounds[j + 1]``; sample ``s`` of keypoint ``channels[m]`` is
+    at ``start[j] + s * stride[j] + column[m]`` of ``xs``, ``ys`` and ``zs`` (the tracks'
+    value columns: the scene's own columns when the tracks read them in place, else theirs
+    end to end). The head quaternions of person ``p`` are ``head_times``/``head_values``
+    ``[head_bounds[p]:head_bounds[p + 1]]``. Every array is C-contiguous and read-only (one
+    signature of the kernel).
     """
 
     person: np.ndarray
@@ -257,8 +267,12 @@ class FlatTracks:
     times: np.ndarray
     channel_bounds: np.ndarray
     channels: np.ndarray
-    value_start: np.ndarray
-    values: np.ndarray
+    start: np.ndarray
+    stride: np.ndarray
+    column: np.ndarray
+    xs: np.ndarray
+    ys: np.ndarray
+    zs: np.ndarray
     has_heads: bool
     head_bounds: np.ndarray
     head_times: np.ndarray
@@ -266,11 +280,11 @@ class FlatTracks:
 
     @classmethod
     def of(cls, tracks: HumanTracks) -> FlatTracks:
-        """Flatten ``tracks`` (one copy of the samples)."""
+        """Flatten ``tracks``: their times; their values only when they are in several columns."""
         flat = [(p, track) for p, own in enumerate(tracks.tracks) for track in own]
         n_samples = [len(track.t_s) for _, track in flat]
         n_channels = [len(track.channels) for _, track in flat]
-        sizes = [track.values.size for _, track in flat]
+        shift, columns = _shared_columns([track.source for _, track in flat], 3)
 
         def cat(parts: list[np.ndarray], dtype: Any) -> np.ndarray:
             """The parts end to end: one copy at most (none for one contiguous part)."""
@@ -289,8 +303,14 @@ class FlatTracks:
             times=cat([track.t_s for _, track in flat], np.float64),
             channel_bounds=np.concatenate(([0], np.cumsum(n_channels))).astype(np.int64),
             channels=cat([track.channels for _, track in flat], np.int64),
-            value_start=np.concatenate(([0], np.cumsum(sizes)))[:-1].astype(np.int64),
-            values=cat([track.values.reshape(-1) for _, track in flat], np.float64),
+            start=np.asarray(
+                [track.start + s for (_, track), s in zip(flat, shift, strict=True)], np.int64
+            ),
+            stride=np.asarray([track.stride for _, track in flat], dtype=np.int64),
+            column=cat([track.column for _, track in flat], np.int64),
+            xs=columns[0],
+            ys=columns[1],
+            zs=columns[2],
             has_heads=tracks.head is not None,
             head_bounds=np.concatenate(([0], np.cumsum(head_counts))).astype(np.int64),
             head_times=cat([h.t_s for h in heads], np.float64),
@@ -300,6 +320,34 @@ class FlatTracks:
                 else np.zeros((0, 4))
             ),
         )
+
+
+def _shared_columns(
+    sources: list[tuple[np.ndarray, ...]], n_values: int
+) -> tuple[list[int], list[np.ndarray]]:
+    """One column per value for every track, and each track's shift into it.
+
+    Tracks that read the same scene columns share them (no copy); distinct columns are put
+    end to end (one copy), a track's values then starting at its column's shift.
+    """
+    unique: dict[tuple[int, ...], tuple[np.ndarray, ...]] = {}
+    for source in sources:
+        unique.setdefault(tuple(id(c) for c in source), source)
+    shifts: dict[tuple[int, ...], int] = {}
+    at = 0
+    for key, source in unique.items():
+        shifts[key] = at
+        at += len(source[0])
+    keys = list(unique)
+    columns = []
+    for d in range(n_values):
+        parts = [np.asarray(unique[key][d], dtype=np.float64) for key in keys]
+        if len(parts) == 1:
+            column = np.ascontiguousarray(parts[0])
+        else:
+            column = np.concatenate(parts) if parts else np.zeros(0)
+        columns.append(readonly_view(column))
+    return [shifts[tuple(id(c) for c in source)] for source in sources], columns
 
 
 def evaluate(
@@ -362,8 +410,12 @@ def evaluate(
                 flat.times,
                 flat.channel_bounds,
                 flat.channels,
-                flat.value_start,
-                flat.values,
+                flat.start,
+                flat.stride,
+                flat.column,
+                flat.xs,
+                flat.ys,
+                flat.zs,
                 flat.has_heads,
                 flat.head_bounds,
                 flat.head_times,
@@ -465,6 +517,8 @@ def warm_up() -> None:
     packed_f, packed_i = _pack(header, ints, floats)
     q, qd = np.zeros((1, 1)), np.ones((1, 1))  # the monitor's own (writable) joint states
     values = np.array([0.5, 0.0, 0.0, 0.5, 0.0, 1.0])  # one sample of two keypoints
+    # Its x, y and z as the scene's columns (read-only, as FlatTracks passes them).
+    xs, ys, zs = (readonly_view(values[d::3].copy()) for d in range(3))
     out = np.empty((1, 1, len(OUT_COLUMNS)))
     out_int = np.empty((1, 1, len(INT_COLUMNS)), dtype=np.int64)
     n_index = 3  # human and link index, quality; then the flags (_Frames' blocks)
@@ -483,8 +537,12 @@ def warm_up() -> None:
         np.zeros(1),  # track times
         np.array([0, 2]),  # track channel bounds
         np.array([0, 1]),  # channels
-        np.zeros(1, dtype=np.int64),  # value start
-        values,
+        np.zeros(1, dtype=np.int64),  # track start
+        np.array([2]),  # track stride
+        np.array([0, 1]),  # track columns
+        xs,
+        ys,
+        zs,
         True,
         np.array([0, 1]),  # head bounds
         np.zeros(1),  # head times

@@ -141,7 +141,7 @@ def _interpolate(
     for lo in range(0, len(t), _BLOCK_FRAMES):
         hi = min(lo + _BLOCK_FRAMES, len(t))
         lc, rc, weight, covered = _bracket(track.t_s, t[lo:hi], max_gap_s)
-        v0, v1 = track.values[lc], track.values[rc]  # (b, G, D)
+        v0, v1 = track.values_at(lc), track.values_at(rc)  # (b, G, D)
         if quaternion:
             # Normalised linear interpolation along the shorter arc.
             v1 = np.where((np.sum(v0 * v1, axis=-1) < 0)[..., None], -v1, v1)

@@ -5,8 +5,10 @@ sample, person and keypoint, into :class:`HumanTracks`: per person, the keypoint
 their sample times, with their valid samples in time order and the scene's time offsets
 applied. :mod:`dra_report.scene.align` interpolates those tracks onto the robot sample times;
 the compiled path of ``assess`` (:mod:`dra_report.assessment.compiled`) reads them flattened.
-A long recording has millions of rows, so the per-row work (codes, groups, validity, the
-interleaving of the values) is done in compiled passes and only valid rows are copied.
+A long recording has millions of rows, so the per-row work (codes, groups, validity) is
+done in compiled passes, and a track's values are not copied at all when the rows repeat one
+pattern per sample time (the common layout): the track then reads the scene's own columns.
+Otherwise only the valid rows are copied, one column at a time.
 """
 
 from __future__ import annotations
@@ -32,11 +34,50 @@ __all__ = ["HumanTracks", "human_tracks"]
 
 @dataclass(frozen=True, eq=False)
 class _Track:
-    """Valid samples of one person's keypoints that share their sample times."""
+    """Valid samples of one person's keypoints that share their sample times.
+
+    Value ``d`` (x, y, z of a position, or w, x, y, z of a quaternion) of channel ``m`` at
+    sample ``s`` is ``source[d][start + s * stride + column[m]]``: ``source`` are the scene's
+    own value columns when its rows repeat one pattern (row ``s * stride + column[m]``, no
+    copy), else copies of the track's valid rows (``stride`` = G, ``column`` = 0 .. G-1).
+    """
 
     channels: np.ndarray  # (G,) indices of the keypoints (channels) in this track
     t_s: np.ndarray  # (M,) strictly increasing, offsets applied
-    values: np.ndarray  # (M, G, D): positions (D = 3) or quaternions (D = 4)
+    source: tuple[np.ndarray, ...]  # D 1-d float64 columns holding the values
+    start: int  # where sample 0 starts in them
+    stride: int  # elements from one sample to the next
+    column: np.ndarray  # (G,) each channel's place within a sample
+
+    def rows(self, samples: np.ndarray) -> np.ndarray:
+        """``(b, G)`` indices into :attr:`source` of the track's samples ``samples`` (b,)."""
+        return self.start + np.asarray(samples)[:, None] * self.stride + self.column[None, :]
+
+    def values_at(self, samples: np.ndarray) -> np.ndarray:
+        """``(b, G, D)`` values of the samples ``samples`` (b,)."""
+        index = self.rows(samples)
+        return np.stack([np.asarray(c, dtype=np.float64)[index] for c in self.source], axis=-1)
+
+    @property
+    def values(self) -> np.ndarray:
+        """``(M, G, D)`` every sample's values (a copy)."""
+        return self.values_at(np.arange(len(self.t_s)))
+
+
+def _gathered(
+    channels: np.ndarray, t_s: np.ndarray, columns: Sequence[np.ndarray], index: np.ndarray
+) -> _Track:
+    """A track whose values are copied out of ``columns`` at the ``(M, G)`` row ``index``."""
+    g = index.shape[1]
+    source = tuple(np.asarray(c, dtype=np.float64)[index].reshape(-1) for c in columns)
+    return _Track(
+        channels=channels,
+        t_s=t_s,
+        source=source,
+        start=0,
+        stride=g,
+        column=np.arange(g, dtype=np.int64),
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,10 +176,8 @@ def _split_tracks(
                 groups.append((tc, [c], [source]))
         out.append(
             tuple(
-                _Track(
-                    channels=np.asarray(members, dtype=np.intp),
-                    t_s=times,
-                    values=_gather(columns, np.stack(taken, axis=1)),
+                _gathered(
+                    np.asarray(members, dtype=np.intp), times, columns, np.stack(taken, axis=1)
                 )
                 for times, members, taken in groups
             )
@@ -160,45 +199,6 @@ def _valid_rows(group: Any, t: Any, columns: Any) -> tuple[Any, int]:
     return valid, count
 
 
-def _gather(columns: Sequence[np.ndarray], index: Any) -> np.ndarray:
-    """``(M, G, D)`` values: ``columns[d][index]`` for an ``(M, G)`` row index.
-
-    The interleaving (every sample's D values side by side) is one compiled pass: numpy's
-    strided copies, three passes over short rows, take about twice as long on a long
-    recording (6.4 M keypoint rows: about 0.15 s).
-    """
-    parts = tuple(np.asarray(c[index], dtype=np.float64) for c in columns)
-    values = np.empty((*parts[0].shape, len(parts)))
-    if parts[0].ndim != 2 or not parts[0].size:
-        for d, part in enumerate(parts):
-            values[..., d] = part
-        return values
-    if len({p.flags.c_contiguous for p in parts}) > 1:  # one array type for the kernel
-        parts = tuple(np.ascontiguousarray(p) for p in parts)
-    _interleave(parts, values)
-    return values
-
-
-@njit(cache=True)
-def _interleave(parts: Any, out: Any) -> None:
-    """``out[i, j, d] = parts[d][i, j]`` for a tuple of D ``(M, G)`` arrays."""
-    m, g = parts[0].shape
-    for i in range(m):  # each output row written once, its D values side by side
-        for j in range(g):
-            for d in range(len(parts)):
-                out[i, j, d] = parts[d][i, j]
-
-
-def _take_columns(table: np.ndarray, at: np.ndarray) -> np.ndarray:
-    """``table[:, at]``: a view when ``at`` are consecutive columns, else :func:`numpy.take`.
-
-    (``np.take`` along an axis is many times faster than fancy indexing of a long table.)
-    """
-    if len(at) and np.array_equal(at, np.arange(at[0], at[0] + len(at))):
-        return table[:, int(at[0]) : int(at[0]) + len(at)]
-    return np.take(table, at, axis=1)
-
-
 def _periodic_tracks(
     group: np.ndarray,
     t_rows: np.ndarray,
@@ -214,7 +214,8 @@ def _periodic_tracks(
     rows of the group at position j of the pattern are rows j, j + L, j + 2L, ... of a table
     of L columns. Taken only when every group's times strictly increase down the table and
     each person's keypoints share their times (one track per person), so that the tracks are
-    exactly those of the general path.
+    exactly those of the general path. With every row valid (``rows`` None) a track reads
+    the scene's columns where they are; else its valid rows are copied.
     """
     present = np.flatnonzero(counts)
     width = len(present)
@@ -222,13 +223,14 @@ def _periodic_tracks(
         return None
     height = len(group) // width
     pattern = group[:width]
-    if not np.array_equal(group.reshape(height, width), np.broadcast_to(pattern, (height, width))):
-        return None
-    times = t_rows.reshape(height, width)
-    if height > 1 and not np.all(times[1:] > times[:-1]):
-        return None
-    position = np.empty(len(counts), dtype=np.intp)
+    position = np.empty(len(counts), dtype=np.int64)
     position[pattern] = np.arange(width)
+    # Each pattern position's person, and where that person's first keypoint sits in it.
+    person_of = pattern.astype(np.int64) // n_channels
+    first = np.full(n_persons, width, dtype=np.int64)
+    np.minimum.at(first, person_of, np.arange(width))
+    if not _repeats(group, t_rows, width, first[person_of]):
+        return None
     out: list[tuple[_Track, ...]] = []
     for p in range(n_persons):
         channels = np.flatnonzero(counts[p * n_channels : (p + 1) * n_channels])
@@ -236,16 +238,43 @@ def _periodic_tracks(
             out.append(())
             continue
         at = position[p * n_channels + channels]
-        own = _take_columns(times, at)
-        if not np.all(own == own[:, :1]):
-            return None
+        t_s = np.ascontiguousarray(t_rows[int(first[p]) :: width])
         if rows is None:
-            values = _gather([_take_columns(c.reshape(height, width), at) for c in columns], ...)
+            track = _Track(
+                channels=channels.astype(np.intp),
+                t_s=t_s,
+                source=tuple(np.asarray(c, dtype=np.float64) for c in columns),
+                start=0,
+                stride=width,
+                column=at,
+            )
         else:
-            values = _gather(columns, _take_columns(rows.reshape(height, width), at))
-        track = _Track(channels=channels.astype(np.intp), t_s=own[:, 0].copy(), values=values)
+            index = rows.reshape(height, width)[:, at]
+            track = _gathered(channels.astype(np.intp), t_s, columns, index)
         out.append((track,))
     return out
+
+
+@njit(cache=True)
+def _repeats(group: Any, t: Any, width: int, first: Any) -> bool:
+    """Whether the rows repeat the pattern ``group[:width]`` with one time per person and sample.
+
+    Row ``r`` is at position ``a = r % width`` of sample ``s = r // width``: its group must be
+    ``group[a]``, its time that of the person's first position ``first[a]`` in the same sample,
+    and each position's times must strictly increase from sample to sample.
+    """
+    a = 0
+    row0 = 0  # the sample's first row
+    for r in range(group.shape[0]):
+        if group[r] != group[a] or t[r] != t[row0 + first[a]]:
+            return False
+        if row0 > 0 and not t[r] > t[r - width]:
+            return False
+        a += 1
+        if a == width:
+            a = 0
+            row0 += width
+    return True
 
 
 def _codes(series: Any) -> tuple[np.ndarray, list[str]]:
