@@ -158,19 +158,28 @@ def fixed_cost_s(cell, calls: int = 50, compiled: bool = True, rounds: int = 1) 
 
 
 def time_assess(cell, scene, repeat: int = 2, compiled: bool = True) -> float:
+    """Seconds of the fastest of ``repeat`` ``assess`` calls after a warm-up call."""
+    return min(times_assess(cell, scene, repeat, compiled))
+
+
+def times_assess(cell, scene, repeat: int, compiled: bool = True) -> list[float]:
+    """Seconds of ``repeat`` ``assess`` calls after a warm-up call, in order."""
     from dra_report.assessment import assess
 
     assess(cell, scene, compiled=compiled)  # warm-up: capsule cache, imports, kernel
-    best = np.inf
+    times = []
     for _ in range(repeat):
         start = time.perf_counter()
         assess(cell, scene, compiled=compiled)
-        best = min(best, time.perf_counter() - start)
-    return best
+        times.append(time.perf_counter() - start)
+    return times
 
 
 #: Targets of issue 14: frames/s on both scene kinds, and seconds of one call after the first.
 THROUGHPUT_TARGET_FPS = 400_000
+#: Calls timed per scene kind: the fastest and the median are printed (the VM's noise comes in
+#: bursts of seconds, which the median shows and the fastest call mostly escapes).
+THROUGHPUT_CALLS = 5
 FIXED_COST_TARGET_S = 0.005
 
 
@@ -369,10 +378,13 @@ def main() -> None:
         ("500 Hz robot, people at 30 Hz", tiled_scene(args.frames, robot_rate_hz=500.0)),
         ("people at the robot's rate (125 Hz)", same_rate_scene(args.frames)),
     ):
-        seconds = time_assess(cell, kind, compiled=compiled)
+        times = times_assess(cell, kind, THROUGHPUT_CALLS, compiled=compiled)
+        best, median = min(times), float(np.median(times))
         print(
-            f"capsule mode, {path}, {label}: {args.frames} frames in {seconds:.2f} s = "
-            f"{args.frames / seconds:,.0f} frames/s (target >= {THROUGHPUT_TARGET_FPS:,})"
+            f"capsule mode, {path}, {label}: {args.frames} frames in {best:.2f} s = "
+            f"{args.frames / best:,.0f} frames/s, fastest of {THROUGHPUT_CALLS} calls (median "
+            f"{median:.2f} s = {args.frames / median:,.0f} frames/s; target >= "
+            f"{THROUGHPUT_TARGET_FPS:,})"
         )
         del kind
     fixed = fixed_cost_s(cell, compiled=compiled, rounds=3)
