@@ -210,7 +210,7 @@ def kernel_us_per_frame(cell, frames: int = 20_000, repeat: int = 7) -> tuple[fl
     @njit
     def run(q, qd, kp, packed_f, packed_i, out, out_int):
         heads = np.zeros((kp.shape[1], 4))
-        scratch = _new_scratch(packed_i, kp.shape[1])
+        scratch = _new_scratch(packed_i, kp.shape[1], 1)
         for i in range(q.shape[0]):
             _frame_core(q[i], qd[i], kp[i], heads, False, packed_f, packed_i, scratch, out, out_int)
 

@@ -61,36 +61,39 @@ _segment = njit(cache=True, inline="always")(_retiming._segment.py_func)
 
 
 @njit(cache=True, inline="always")
-def _rows(m: Any, at: int, v0: float, v1: float, v2: float) -> tuple[float, float, float]:
-    """The 3x3 matrix stored row-major at ``m[at:at + 9]`` times ``(v0, v1, v2)``."""
-    return (
-        m[at] * v0 + m[at + 1] * v1 + m[at + 2] * v2,
-        m[at + 3] * v0 + m[at + 4] * v1 + m[at + 5] * v2,
-        m[at + 6] * v0 + m[at + 7] * v1 + m[at + 8] * v2,
-    )
+def _compose_lanes(sc: Any, at: int, left: int, pf: Any, right: int, lanes: int) -> None:
+    """Rows ``at:at + 9`` of ``sc`` = rows ``left:left + 9`` @ ``pf[right:right + 9]``, per lane.
 
-
-@njit(cache=True, inline="always")
-def _compose(sc: Any, at: int, left: int, pf: Any, right: int) -> None:
-    """``sc[at:at + 9] = sc[left:left + 9] @ pf[right:right + 9]`` (3x3, row-major)."""
+    3x3 matrices, row-major: one per lane (column) of ``sc``, one constant in ``pf``.
+    """
     for i in range(3):
+        r = left + 3 * i
         for j in range(3):
-            sc[at + 3 * i + j] = (
-                sc[left + 3 * i] * pf[right + j]
-                + sc[left + 3 * i + 1] * pf[right + 3 + j]
-                + sc[left + 3 * i + 2] * pf[right + 6 + j]
-            )
+            c0, c1, c2 = pf[right + j], pf[right + 3 + j], pf[right + 6 + j]
+            for lane in range(lanes):
+                sc[at + 3 * i + j, lane] = (
+                    sc[r, lane] * c0 + sc[r + 1, lane] * c1 + sc[r + 2, lane] * c2
+                )
 
 
 @njit(cache=True, inline="always")
 def _scratch_layout(packed_i: Any) -> tuple[int, ...]:
-    """Offsets in the scratch array of :func:`_frame_core`; the last one is where seeds start.
+    """Where :func:`_frame_core` keeps what it computes: the scratch's two arrays.
 
-    Slots ``0..J`` of rotation (9 each), origin, angular and linear velocity (3 each); per
-    link frame its rotation and origin; per robot capsule its first end and axis vector (3
-    each); the lower and the upper corners of its axis-aligned bounding box (3 each); the
-    same corners of the box around each group of :data:`_CAPSULE_GROUP` consecutive capsules;
-    then two seeds per person (the previous frame's closest limb and capsule, -1 for none).
+    ``(lanes, frames)`` of :func:`_new_scratch`. ``lanes`` holds one row per quantity with
+    the scratch's frames side by side in it (one column per frame, a lane): slots ``0..J``
+    of rotation (9 rows each), origin, angular and linear velocity (3 each); per link frame
+    its rotation and origin; the joint positions and rates (J each, written by the caller);
+    working rows of the kinematics (8); then two seeds per person in lane 0 (the previous
+    frame's closest limb and capsule, -1 for none). ``frames`` holds one row per frame, what
+    the closest-pair search reads for it: per robot capsule its first end and axis vector (3
+    each), the lower and the upper corners of its axis-aligned bounding box (3 each), the
+    same corners of the box around each group of :data:`_CAPSULE_GROUP` consecutive
+    capsules, the TCP's position, velocity and speed (7).
+
+    Returns the rows of ``lanes`` (rot, org, omega, lin, link rot, link origin, q, qd, work,
+    seeds), then the columns of ``frames`` (a, d, low, high, group low, group high, TCP) and
+    its width.
     """
     n_j, n_l, n_c = packed_i[0], packed_i[1], packed_i[2]
     n_g = (n_c + _CAPSULE_GROUP - 1) // _CAPSULE_GROUP
@@ -100,49 +103,56 @@ def _scratch_layout(packed_i: Any) -> tuple[int, ...]:
     s_lin = s_omega + 3 * (n_j + 1)
     s_lrot = s_lin + 3 * (n_j + 1)
     s_lpos = s_lrot + 9 * n_l
-    s_ra = s_lpos + 3 * n_l
+    s_q = s_lpos + 3 * n_l
+    s_qd = s_q + n_j
+    s_work = s_qd + n_j
+    s_seed = s_work + 8
+    s_ra = 0
     s_rd = s_ra + 3 * n_c
     s_low = s_rd + 3 * n_c
     s_high = s_low + 3 * n_c
     s_glow = s_high + 3 * n_c
     s_ghigh = s_glow + 3 * n_g
-    s_seed = s_ghigh + 3 * n_g
+    s_tcp = s_ghigh + 3 * n_g
+    width = s_tcp + 7
     return (
-        *(s_rot, s_org, s_omega, s_lin, s_lrot, s_lpos, s_ra, s_rd),
-        *(s_low, s_high, s_glow, s_ghigh, s_seed),
+        *(s_rot, s_org, s_omega, s_lin, s_lrot, s_lpos, s_q, s_qd, s_work, s_seed),
+        *(s_ra, s_rd, s_low, s_high, s_glow, s_ghigh, s_tcp, width),
     )
 
 
 @njit(cache=True)
-def _new_scratch(packed_i: Any, n_persons: int) -> Any:
-    """Scratch of :func:`_frame_core` with room for ``n_persons`` seeds, none set yet.
+def _new_scratch(packed_i: Any, n_persons: int, lanes: int) -> Any:
+    """Scratch of :func:`_frame_core` for ``lanes`` frames, room for ``n_persons`` seeds, none set.
 
-    One per thread: the core writes into it. Persons beyond ``n_persons`` get no seed (the
-    same numbers, a little slower).
+    The tuple ``(lanes, frames)`` of :func:`_scratch_layout`. One per thread: the kernels
+    write into it. Persons beyond ``n_persons`` get no seed (the same numbers, a little
+    slower).
     """
-    s_seed = _scratch_layout(packed_i)[-1]
-    scratch = np.empty(s_seed + 2 * n_persons)
-    scratch[s_seed:] = -1.0
-    return scratch
+    layout = _scratch_layout(packed_i)
+    s_seed, width = layout[9], layout[-1]
+    rows = np.empty((s_seed + 2 * n_persons, lanes))
+    rows[s_seed:] = -1.0
+    return rows, np.empty((lanes, width))
 
 
 @njit(cache=True, inline="always")
 def _pair_axis2(
-    kp: Any, f: int, t: int, scratch: Any, s_ra: int, s_rd: int, c: int
+    kp: Any, f: int, t: int, fr: Any, s_ra: int, s_rd: int, c: int
 ) -> tuple[float, float, float]:
     """Squared axis distance and ``(s, t)`` of limb ``kp[f] -> kp[t]`` and robot capsule ``c``."""
     hx, hy, hz = kp[f, 0], kp[f, 1], kp[f, 2]
     d1 = (kp[t, 0] - hx, kp[t, 1] - hy, kp[t, 2] - hz)
     a = s_ra + 3 * c
-    r = (hx - scratch[a], hy - scratch[a + 1], hz - scratch[a + 2])
+    r = (hx - fr[a], hy - fr[a + 1], hz - fr[a + 2])
     d = s_rd + 3 * c
-    d2 = (scratch[d], scratch[d + 1], scratch[d + 2])
+    d2 = (fr[d], fr[d + 1], fr[d + 2])
     return _segment(r, d1, d2)
 
 
 @njit(cache=True, inline="always")
 def _apart(
-    sc: Any,
+    fr: Any,
     low: int,
     high: int,
     x0: float,
@@ -155,54 +165,30 @@ def _apart(
 ) -> bool:
     """Whether two axis-aligned boxes are farther apart than ``room``.
 
-    One box has its corners at ``sc[low:low + 3]`` and ``sc[high:high + 3]``, the other is
+    One box has its corners at ``fr[low:low + 3]`` and ``fr[high:high + 3]``, the other is
     ``[x0, x1] x [y0, y1] x [z0, z1]``. The boxes' distance (0 when they overlap) bounds from
     below the distance between anything inside the two; with ``room < 0`` any gap between
     them is enough. Squared: no root.
     """
-    gx = max(0.0, sc[low] - x1, x0 - sc[high])
-    gy = max(0.0, sc[low + 1] - y1, y0 - sc[high + 1])
-    gz = max(0.0, sc[low + 2] - z1, z0 - sc[high + 2])
+    gx = max(0.0, fr[low] - x1, x0 - fr[high])
+    gy = max(0.0, fr[low + 1] - y1, y0 - fr[high + 1])
+    gz = max(0.0, fr[low + 2] - z1, z0 - fr[high + 2])
     if room < 0:
         return gx + gy + gz > 0
     return gx * gx + gy * gy + gz * gz > room * room
 
 
-@njit(cache=True, error_model="numpy")
-def _frame_core(
-    q: Any,
-    qd: Any,
-    keypoints: Any,
-    heads: Any,
-    has_heads: bool,
-    packed_f: Any,
-    packed_i: Any,
-    scratch: Any,
-    out: Any,
-    out_int: Any,
-) -> float:
-    """Every person's values of one frame into ``out``/``out_int``; returns the TCP speed.
+@njit(cache=True, inline="always")
+def _offsets(packed_i: Any) -> tuple[int, ...]:
+    """Where :meth:`FrameKernel._pack` put each constant: integer offsets, then float offsets.
 
-    ``keypoints (P, K, 3)``, ``heads (P, 4)`` (read when ``has_heads``), the constants packed
-    as :meth:`FrameKernel._pack` lays them out, ``scratch`` from :func:`_new_scratch` (not
-    shared between threads), ``out (P, len(OUT_COLUMNS))`` and ``out_int (P, len(INT_COLUMNS))``.
-    Nothing is allocated: the kinematics, link frames and robot capsules go into ``scratch``,
-    everything else stays in scalars.
-
-    The closest pair starts from the previous frame's closest pair of the person (its seed in
-    ``scratch``), so that the bounding boxes of groups of capsules and of capsules prune
-    nearly every other pair at once; the pairs are then visited in order and a tie goes to
-    the later pair, so neither the seed nor the pruning changes a number.
-
-    The float parameters (``fp`` in the packed constants): d_min, d_reach, alpha, v_min, v_max,
-    beta, c_deg, saturation_deg, w_d, w_v, w_p, gate (1 paper), velocity point (1 tcp), phh
-    missing (1 worst_case, 2 ignore), v_h, T_r, T_stop, C, Z_d, Z_r, S_s constant (NaN: none),
-    standstill speed.
+    Integers: joint parents, joint kinds, link slots, capsule links, limb starts, limb ends,
+    limb regions. Floats: joint rotations (9 each), translations, axes (3 each), the root's
+    rotation and origin, link rotations and translations, the TCP's rotation and translation,
+    capsule ends a and b (3 each), capsule radii, limb radii, the quaternion's forward axis,
+    the float parameters (``fp``) and the PFL limits per body region.
     """
-    pf, pi, sc = packed_f, packed_i, scratch
-    n_j, n_l, n_c, n_h, n_fp = pi[0], pi[1], pi[2], pi[3], pi[5]
-    tcp_slot, head_index, nose_index, ear_left, ear_right = pi[6], pi[7], pi[8], pi[9], pi[10]
-    use_quaternion = pi[11] != 0
+    n_j, n_l, n_c, n_h, n_fp = packed_i[0], packed_i[1], packed_i[2], packed_i[3], packed_i[5]
     i_parent = _PACKED_HEADER
     i_kind = i_parent + n_j
     i_link_slot = i_kind + n_j
@@ -226,77 +212,174 @@ def _frame_core(
     f_quat = f_hum_r + n_h
     f_fp = f_quat + 3
     f_pfl = f_fp + n_fp
+    return (
+        *(i_parent, i_kind, i_link_slot, i_cap_link, i_from, i_to, i_region),
+        *(f_jrot, f_jtra, f_jaxis, f_root_rot, f_root_org, f_lrot, f_ltra, f_tcp_rot),
+        *(f_tcp_tra, f_cap_a, f_cap_b, f_cap_r, f_hum_r, f_quat, f_fp, f_pfl),
+    )
+
+
+@njit(cache=True, inline="always")
+def _joints_into(scratch: Any, lane: int, q: Any, qd: Any, packed_i: Any) -> None:
+    """One frame's joint positions ``q`` and rates ``qd`` (J,) into ``lane`` of ``scratch``."""
+    s_q, s_qd = _scratch_layout(packed_i)[6:8]
+    rows = scratch[0]
+    for k in range(packed_i[0]):
+        rows[s_q + k, lane] = q[k]
+        rows[s_qd + k, lane] = qd[k]
+
+
+@njit(cache=True, error_model="numpy")
+def _frame_core(
+    q: Any,
+    qd: Any,
+    keypoints: Any,
+    heads: Any,
+    has_heads: bool,
+    packed_f: Any,
+    packed_i: Any,
+    scratch: Any,
+    out: Any,
+    out_int: Any,
+) -> float:
+    """Every person's values of one frame into ``out``/``out_int``; returns the TCP speed.
+
+    ``q``/``qd (J,)``, ``keypoints (P, K, 3)``, ``heads (P, 4)`` (read when ``has_heads``),
+    the constants packed as :meth:`FrameKernel._pack` lays them out, ``scratch`` from
+    :func:`_new_scratch` (any number of lanes; not shared between threads), ``out (P,
+    len(OUT_COLUMNS))`` and ``out_int (P, len(INT_COLUMNS))``. Nothing is allocated.
+
+    The frame goes into lane 0 of ``scratch``: :func:`_robot_frames`, then
+    :func:`_person_values`. The batch path calls the two itself, the robot for many frames at
+    once.
+    """
+    _joints_into(scratch, 0, q, qd, packed_i)
+    _robot_frames(packed_f, packed_i, scratch, 1)
+    return _person_values(0, keypoints, heads, has_heads, packed_f, packed_i, scratch, out, out_int)
+
+
+@njit(cache=True, error_model="numpy")
+def _robot_frames(packed_f: Any, packed_i: Any, scratch: Any, count: int) -> None:
+    """The robot of frames (lanes) ``0:count`` of ``scratch``, from its joint rows, into it.
+
+    Forward kinematics and velocities of the joint frames (as
+    :meth:`dra_report.robot.RobotModel.kinematics`), the TCP's position and velocity, the
+    robot capsules in the base frame and their bounding boxes (the rows of
+    :func:`_scratch_layout`). The caller writes each lane's joint positions and rates into
+    the rows ``s_q`` and ``s_qd``.
+
+    Every step is a loop over the lanes with the same arithmetic, in the same order, for
+    each: the compiler evaluates several frames side by side in vector registers, and each
+    frame's numbers are those of one frame alone, bit for bit (no reassociation, no fused
+    multiply-add: numba's default floating-point rules).
+    """
+    pf, pi, n = packed_f, packed_i, count
+    sc, fr = scratch
+    n_j, n_c, tcp_slot = pi[0], pi[2], pi[6]
+    o_ = _offsets(pi)
+    i_parent, i_kind, i_link_slot, i_cap_link = o_[0], o_[1], o_[2], o_[3]
+    f_jrot, f_jtra, f_jaxis, f_root_rot, f_root_org, f_lrot, f_ltra = o_[7:14]
+    f_tcp_tra, f_cap_a, f_cap_b, f_cap_r = o_[15], o_[16], o_[17], o_[18]
     layout = _scratch_layout(pi)
-    s_rot, s_org, s_omega, s_lin, s_lrot, s_lpos, s_ra, s_rd = layout[:8]
-    s_low, s_high, s_glow, s_ghigh, s_seed = layout[8:]
-    n_seeds = (sc.shape[0] - s_seed) // 2
+    s_rot, s_org, s_omega, s_lin, s_lrot, s_lpos, s_q, s_qd, s_work = layout[:9]
+    s_ra, s_rd, s_low, s_high, s_glow, s_ghigh, s_tcp = layout[10:17]
+    # working rows: the joint's offset o (3) and axis (3) in the base frame, cos q, sin q
+    w_o, w_axis, w_cos, w_sin = s_work, s_work + 3, s_work + 6, s_work + 7
 
     # Forward kinematics and velocities of the joint frames (robot.py's recursion), slot 0 the
     # base: rotation, origin, angular and linear velocity per slot.
     for i in range(9):
-        sc[s_rot + i] = pf[f_root_rot + i]
+        value = pf[f_root_rot + i]
+        for lane in range(n):
+            sc[s_rot + i, lane] = value
     for i in range(3):
-        sc[s_org + i] = pf[f_root_org + i]
-        sc[s_omega + i] = 0.0
-        sc[s_lin + i] = 0.0
+        value = pf[f_root_org + i]
+        for lane in range(n):
+            sc[s_org + i, lane] = value
+            sc[s_omega + i, lane] = 0.0
+            sc[s_lin + i, lane] = 0.0
     for k in range(n_j):
         p = pi[i_parent + k] + 1
         slot = k + 1
-        rp, rs, jr = s_rot + 9 * p, s_rot + 9 * slot, f_jrot + 9 * k
-        _compose(sc, rs, rp, pf, jr)  # placed = rot[p] @ joint_rotation[k], into rot[s]
-        t = f_jtra + 3 * k
-        o = _rows(sc, rp, pf[t], pf[t + 1], pf[t + 2])
-        ja = f_jaxis + 3 * k
+        rp, rs = s_rot + 9 * p, s_rot + 9 * slot
+        # placed = rot[p] @ joint_rotation[k], into rot[slot]
+        _compose_lanes(sc, rs, rp, pf, f_jrot + 9 * k, n)
+        t, ja = f_jtra + 3 * k, f_jaxis + 3 * k
+        t0, t1, t2 = pf[t], pf[t + 1], pf[t + 2]
         a0, a1, a2 = pf[ja], pf[ja + 1], pf[ja + 2]
-        axis = _rows(sc, rs, a0, a1, a2)
-        value, rate = q[k], qd[k]
+        for i in range(3):  # o = rot[p] @ translation, axis = placed @ joint axis
+            r, m = rp + 3 * i, rs + 3 * i
+            for lane in range(n):
+                sc[w_o + i, lane] = sc[r, lane] * t0 + sc[r + 1, lane] * t1 + sc[r + 2, lane] * t2
+                sc[w_axis + i, lane] = (
+                    sc[m, lane] * a0 + sc[m + 1, lane] * a1 + sc[m + 2, lane] * a2
+                )
         op, os_ = s_org + 3 * p, s_org + 3 * slot
         prismatic = pi[i_kind + k] != 0
         if prismatic:
             for i in range(3):
-                sc[os_ + i] = sc[op + i] + o[i] + axis[i] * value
+                for lane in range(n):
+                    sc[os_ + i, lane] = (
+                        sc[op + i, lane]
+                        + sc[w_o + i, lane]
+                        + sc[w_axis + i, lane] * sc[s_q + k, lane]
+                    )
         else:
-            cos_q, sin_q = math.cos(value), math.sin(value)
+            for lane in range(n):
+                sc[w_cos, lane] = math.cos(sc[s_q + k, lane])
+                sc[w_sin, lane] = math.sin(sc[s_q + k, lane])
             for i in range(3):
-                # placed @ skew(a), row i
+                # rot[slot] = cos q placed + sin q placed @ skew(a) + (1 - cos q) axis a^T, row i
                 r = rs + 3 * i
-                p0, p1, p2 = sc[r], sc[r + 1], sc[r + 2]
-                pa0 = p1 * a2 - p2 * a1
-                pa1 = p2 * a0 - p0 * a2
-                pa2 = p0 * a1 - p1 * a0
-                sc[r] = cos_q * p0 + sin_q * pa0 + (1.0 - cos_q) * axis[i] * a0
-                sc[r + 1] = cos_q * p1 + sin_q * pa1 + (1.0 - cos_q) * axis[i] * a1
-                sc[r + 2] = cos_q * p2 + sin_q * pa2 + (1.0 - cos_q) * axis[i] * a2
-                sc[os_ + i] = sc[op + i] + o[i]
-        lx = sc[os_] - sc[op]
-        ly = sc[os_ + 1] - sc[op + 1]
-        lz = sc[os_ + 2] - sc[op + 2]
+                for lane in range(n):
+                    cos_q, sin_q, axis_i = sc[w_cos, lane], sc[w_sin, lane], sc[w_axis + i, lane]
+                    p0, p1, p2 = sc[r, lane], sc[r + 1, lane], sc[r + 2, lane]
+                    pa0 = p1 * a2 - p2 * a1
+                    pa1 = p2 * a0 - p0 * a2
+                    pa2 = p0 * a1 - p1 * a0
+                    sc[r, lane] = cos_q * p0 + sin_q * pa0 + (1.0 - cos_q) * axis_i * a0
+                    sc[r + 1, lane] = cos_q * p1 + sin_q * pa1 + (1.0 - cos_q) * axis_i * a1
+                    sc[r + 2, lane] = cos_q * p2 + sin_q * pa2 + (1.0 - cos_q) * axis_i * a2
+                    sc[os_ + i, lane] = sc[op + i, lane] + sc[w_o + i, lane]
         wp, ws = s_omega + 3 * p, s_omega + 3 * slot
-        w0, w1, w2 = sc[wp], sc[wp + 1], sc[wp + 2]
         vp, vs = s_lin + 3 * p, s_lin + 3 * slot
-        cx = sc[vp] + w1 * lz - w2 * ly
-        cy = sc[vp + 1] + w2 * lx - w0 * lz
-        cz = sc[vp + 2] + w0 * ly - w1 * lx
-        if prismatic:
-            sc[ws], sc[ws + 1], sc[ws + 2] = w0, w1, w2
-            sc[vs] = cx + axis[0] * rate
-            sc[vs + 1] = cy + axis[1] * rate
-            sc[vs + 2] = cz + axis[2] * rate
-        else:
-            for i in range(3):
-                sc[ws + i] = sc[wp + i] + axis[i] * rate
-            sc[vs], sc[vs + 1], sc[vs + 2] = cx, cy, cz
+        for lane in range(n):
+            lx = sc[os_, lane] - sc[op, lane]
+            ly = sc[os_ + 1, lane] - sc[op + 1, lane]
+            lz = sc[os_ + 2, lane] - sc[op + 2, lane]
+            w0, w1, w2 = sc[wp, lane], sc[wp + 1, lane], sc[wp + 2, lane]
+            cx = sc[vp, lane] + w1 * lz - w2 * ly
+            cy = sc[vp + 1, lane] + w2 * lx - w0 * lz
+            cz = sc[vp + 2, lane] + w0 * ly - w1 * lx
+            rate = sc[s_qd + k, lane]
+            if prismatic:
+                sc[ws, lane], sc[ws + 1, lane], sc[ws + 2, lane] = w0, w1, w2
+                sc[vs, lane] = cx + sc[w_axis, lane] * rate
+                sc[vs + 1, lane] = cy + sc[w_axis + 1, lane] * rate
+                sc[vs + 2, lane] = cz + sc[w_axis + 2, lane] * rate
+            else:
+                sc[ws, lane] = w0 + sc[w_axis, lane] * rate
+                sc[ws + 1, lane] = w1 + sc[w_axis + 1, lane] * rate
+                sc[ws + 2, lane] = w2 + sc[w_axis + 2, lane] * rate
+                sc[vs, lane], sc[vs + 1, lane], sc[vs + 2, lane] = cx, cy, cz
 
-    ts = tcp_slot
-    rs, os_ = s_rot + 9 * ts, s_org + 3 * ts
-    tr = _rows(sc, rs, pf[f_tcp_tra], pf[f_tcp_tra + 1], pf[f_tcp_tra + 2])
-    tpx, tpy, tpz = sc[os_] + tr[0], sc[os_ + 1] + tr[1], sc[os_ + 2] + tr[2]
-    tlx, tly, tlz = tpx - sc[os_], tpy - sc[os_ + 1], tpz - sc[os_ + 2]
-    tw0, tw1, tw2 = sc[s_omega + 3 * ts], sc[s_omega + 3 * ts + 1], sc[s_omega + 3 * ts + 2]
-    tvx = sc[s_lin + 3 * ts] + tw1 * tlz - tw2 * tly
-    tvy = sc[s_lin + 3 * ts + 1] + tw2 * tlx - tw0 * tlz
-    tvz = sc[s_lin + 3 * ts + 2] + tw0 * tly - tw1 * tlx
-    tcp_speed = math.sqrt(tvx * tvx + tvy * tvy + tvz * tvz)
+    # The TCP: position org + rot @ t of its slot, velocity v + omega x (p - org), speed.
+    rs, os_ = s_rot + 9 * tcp_slot, s_org + 3 * tcp_slot
+    wt, vt = s_omega + 3 * tcp_slot, s_lin + 3 * tcp_slot
+    t0, t1, t2 = pf[f_tcp_tra], pf[f_tcp_tra + 1], pf[f_tcp_tra + 2]
+    for lane in range(n):
+        o0, o1, o2 = sc[os_, lane], sc[os_ + 1, lane], sc[os_ + 2, lane]
+        tpx = o0 + (sc[rs, lane] * t0 + sc[rs + 1, lane] * t1 + sc[rs + 2, lane] * t2)
+        tpy = o1 + (sc[rs + 3, lane] * t0 + sc[rs + 4, lane] * t1 + sc[rs + 5, lane] * t2)
+        tpz = o2 + (sc[rs + 6, lane] * t0 + sc[rs + 7, lane] * t1 + sc[rs + 8, lane] * t2)
+        tlx, tly, tlz = tpx - o0, tpy - o1, tpz - o2
+        tw0, tw1, tw2 = sc[wt, lane], sc[wt + 1, lane], sc[wt + 2, lane]
+        tvx = sc[vt, lane] + tw1 * tlz - tw2 * tly
+        tvy = sc[vt + 1, lane] + tw2 * tlx - tw0 * tlz
+        tvz = sc[vt + 2, lane] + tw0 * tly - tw1 * tlx
+        fr[lane, s_tcp], fr[lane, s_tcp + 1], fr[lane, s_tcp + 2] = tpx, tpy, tpz
+        fr[lane, s_tcp + 3], fr[lane, s_tcp + 4], fr[lane, s_tcp + 5] = tvx, tvy, tvz
+        fr[lane, s_tcp + 6] = math.sqrt(tvx * tvx + tvy * tvy + tvz * tvz)
 
     # Robot capsules in the base frame and their axis-aligned bounding boxes (the box of the
     # two ends grown by the radius holds the capsule); the frames of the links that carry
@@ -305,37 +388,93 @@ def _frame_core(
     for c in range(n_c):
         lk = pi[i_cap_link + c]
         lo = s_lrot + 9 * lk
+        lp = s_lpos + 3 * lk
         if lk != last:  # the link's frame: rot[slot] @ R, org[slot] + rot[slot] @ t
-            last, m = lk, lk
-            rs = s_rot + 9 * pi[i_link_slot + m]
-            os_ = s_org + 3 * pi[i_link_slot + m]
-            _compose(sc, lo, rs, pf, f_lrot + 9 * m)
-            t = f_ltra + 3 * m
-            tr = _rows(sc, rs, pf[t], pf[t + 1], pf[t + 2])
+            last = lk
+            rs = s_rot + 9 * pi[i_link_slot + lk]
+            os_ = s_org + 3 * pi[i_link_slot + lk]
+            _compose_lanes(sc, lo, rs, pf, f_lrot + 9 * lk, n)
+            t = f_ltra + 3 * lk
+            t0, t1, t2 = pf[t], pf[t + 1], pf[t + 2]
             for i in range(3):
-                sc[s_lpos + 3 * m + i] = sc[os_ + i] + tr[i]
+                r = rs + 3 * i
+                for lane in range(n):
+                    sc[lp + i, lane] = sc[os_ + i, lane] + (
+                        sc[r, lane] * t0 + sc[r + 1, lane] * t1 + sc[r + 2, lane] * t2
+                    )
         ca, cb = f_cap_a + 3 * c, f_cap_b + 3 * c
-        a = _rows(sc, lo, pf[ca], pf[ca + 1], pf[ca + 2])
-        b = _rows(sc, lo, pf[cb], pf[cb + 1], pf[cb + 2])
+        xa, ya, za = pf[ca], pf[ca + 1], pf[ca + 2]
+        xb, yb, zb = pf[cb], pf[cb + 1], pf[cb + 2]
         ra, rd = s_ra + 3 * c, s_rd + 3 * c
         radius = pf[f_cap_r + c]
         for i in range(3):
-            pos = sc[s_lpos + 3 * lk + i]
-            end_a, end_b = a[i] + pos, b[i] + pos
-            sc[ra + i] = end_a
-            sc[rd + i] = end_b - end_a
-            sc[s_low + 3 * c + i] = min(end_a, end_b) - radius
-            sc[s_high + 3 * c + i] = max(end_a, end_b) + radius
+            r = lo + 3 * i
+            for lane in range(n):
+                m0, m1, m2 = sc[r, lane], sc[r + 1, lane], sc[r + 2, lane]
+                pos = sc[lp + i, lane]
+                end_a = (m0 * xa + m1 * ya + m2 * za) + pos
+                end_b = (m0 * xb + m1 * yb + m2 * zb) + pos
+                fr[lane, ra + i] = end_a
+                fr[lane, rd + i] = end_b - end_a
+                fr[lane, s_low + 3 * c + i] = min(end_a, end_b) - radius
+                fr[lane, s_high + 3 * c + i] = max(end_a, end_b) + radius
     n_g = (n_c + _CAPSULE_GROUP - 1) // _CAPSULE_GROUP
-    for g in range(n_g):  # the box around the group's boxes
-        first, last = g * _CAPSULE_GROUP, min(n_c, (g + 1) * _CAPSULE_GROUP)
-        for i in range(3):
-            low, high = math.inf, -math.inf
-            for c in range(first, last):
-                low = min(low, sc[s_low + 3 * c + i])
-                high = max(high, sc[s_high + 3 * c + i])
-            sc[s_glow + 3 * g + i], sc[s_ghigh + 3 * g + i] = low, high
+    for lane in range(n):
+        row = fr[lane]
+        for g in range(n_g):  # the box around the group's boxes
+            first, last = g * _CAPSULE_GROUP, min(n_c, (g + 1) * _CAPSULE_GROUP)
+            for i in range(3):
+                low, high = math.inf, -math.inf
+                for c in range(first, last):
+                    low = min(low, row[s_low + 3 * c + i])
+                    high = max(high, row[s_high + 3 * c + i])
+                row[s_glow + 3 * g + i], row[s_ghigh + 3 * g + i] = low, high
 
+
+@njit(cache=True, error_model="numpy")
+def _person_values(
+    lane: int,
+    keypoints: Any,
+    heads: Any,
+    has_heads: bool,
+    packed_f: Any,
+    packed_i: Any,
+    scratch: Any,
+    out: Any,
+    out_int: Any,
+) -> float:
+    """Every person's values of the frame in ``lane`` of ``scratch``; returns the TCP speed.
+
+    :func:`_robot_frames` has put the frame's robot into the lane; ``keypoints``, ``heads``,
+    ``out`` and ``out_int`` as for :func:`_frame_core`. Each person's seed (lane 0 of the seed
+    rows) is the closest pair of the frame evaluated before for that person.
+
+    The closest pair starts from the previous frame's closest pair of the person (its seed in
+    ``scratch``), so that the bounding boxes of groups of capsules and of capsules prune
+    nearly every other pair at once; the pairs are then visited in order and a tie goes to
+    the later pair, so neither the seed nor the pruning changes a number.
+
+    The float parameters (``fp`` in the packed constants): d_min, d_reach, alpha, v_min, v_max,
+    beta, c_deg, saturation_deg, w_d, w_v, w_p, gate (1 paper), velocity point (1 tcp), phh
+    missing (1 worst_case, 2 ignore), v_h, T_r, T_stop, C, Z_d, Z_r, S_s constant (NaN: none),
+    standstill speed.
+    """
+    pf, pi = packed_f, packed_i
+    sc, fr = scratch[0], scratch[1][lane]
+    n_c, n_h = pi[2], pi[3]
+    head_index, nose_index, ear_left, ear_right = pi[7], pi[8], pi[9], pi[10]
+    use_quaternion = pi[11] != 0
+    o_ = _offsets(pi)
+    i_link_slot, i_cap_link, i_from, i_to, i_region = o_[2], o_[3], o_[4], o_[5], o_[6]
+    f_cap_r, f_hum_r, f_quat, f_fp, f_pfl = o_[18], o_[19], o_[20], o_[21], o_[22]
+    layout = _scratch_layout(pi)
+    s_org, s_omega, s_lin, s_seed = layout[1], layout[2], layout[3], layout[9]
+    s_ra, s_rd, s_low, s_high, s_glow, s_ghigh, s_tcp = layout[10:17]
+    n_seeds = (sc.shape[0] - s_seed) // 2
+    n_g = (n_c + _CAPSULE_GROUP - 1) // _CAPSULE_GROUP
+    tpx, tpy, tpz = fr[s_tcp], fr[s_tcp + 1], fr[s_tcp + 2]
+    tvx, tvy, tvz = fr[s_tcp + 3], fr[s_tcp + 4], fr[s_tcp + 5]
+    tcp_speed = fr[s_tcp + 6]
     d_min, d_reach, alpha = pf[f_fp], pf[f_fp + 1], pf[f_fp + 2]
     v_min, v_max, beta = pf[f_fp + 3], pf[f_fp + 4], pf[f_fp + 5]
     c_deg, sat_deg = pf[f_fp + 6], pf[f_fp + 7]
@@ -368,9 +507,9 @@ def _frame_core(
         # frame (its seed) is evaluated first, which changes no result.
         best, bh, bc, bs, bt, baxis = math.inf, -1, -1, 0.0, 0.0, 0.0
         if p < n_seeds and detected:
-            h, c = int(sc[s_seed + 2 * p]), int(sc[s_seed + 2 * p + 1])
+            h, c = int(sc[s_seed + 2 * p, 0]), int(sc[s_seed + 2 * p + 1, 0])
             if 0 <= h < n_h and 0 <= c < n_c:
-                dist2, s, tt = _pair_axis2(kp, pi[i_from + h], pi[i_to + h], sc, s_ra, s_rd, c)
+                dist2, s, tt = _pair_axis2(kp, pi[i_from + h], pi[i_to + h], fr, s_ra, s_rd, c)
                 axis_m = math.sqrt(dist2)
                 gap = axis_m - pf[f_hum_r + h] - pf[f_cap_r + c]
                 if gap <= best:
@@ -382,20 +521,20 @@ def _frame_core(
             y0, y1 = min(kp[f, 1], kp[t, 1]) - h_radius, max(kp[f, 1], kp[t, 1]) + h_radius
             z0, z1 = min(kp[f, 2], kp[t, 2]) - h_radius, max(kp[f, 2], kp[t, 2]) + h_radius
             for g in range(n_g):
-                if _apart(sc, s_glow + 3 * g, s_ghigh + 3 * g, x0, x1, y0, y1, z0, z1, best + 1e-9):
+                if _apart(fr, s_glow + 3 * g, s_ghigh + 3 * g, x0, x1, y0, y1, z0, z1, best + 1e-9):
                     continue
                 for c in range(g * _CAPSULE_GROUP, min(n_c, (g + 1) * _CAPSULE_GROUP)):
                     if _apart(
-                        sc, s_low + 3 * c, s_high + 3 * c, x0, x1, y0, y1, z0, z1, best + 1e-9
+                        fr, s_low + 3 * c, s_high + 3 * c, x0, x1, y0, y1, z0, z1, best + 1e-9
                     ):
                         continue
-                    dist2, s, tt = _pair_axis2(kp, f, t, sc, s_ra, s_rd, c)
+                    dist2, s, tt = _pair_axis2(kp, f, t, fr, s_ra, s_rd, c)
                     axis_m = math.sqrt(dist2)
                     gap = axis_m - h_radius - pf[f_cap_r + c]
                     if gap <= best:  # a tie goes to the later pair, as in assess
                         best, bh, bc, bs, bt, baxis = gap, h, c, s, tt, axis_m
         if p < n_seeds:
-            sc[s_seed + 2 * p], sc[s_seed + 2 * p + 1] = bh, bc
+            sc[s_seed + 2 * p, 0], sc[s_seed + 2 * p + 1, 0] = bh, bc
         if bh < 0:
             distance = nan
             link = -1
@@ -409,9 +548,9 @@ def _frame_core(
             phy = kp[f, 1] + bs * (kp[t, 1] - kp[f, 1])
             phz = kp[f, 2] + bs * (kp[t, 2] - kp[f, 2])
             ra, rd = s_ra + 3 * bc, s_rd + 3 * bc
-            prx = sc[ra] + bt * sc[rd]
-            pry = sc[ra + 1] + bt * sc[rd + 1]
-            prz = sc[ra + 2] + bt * sc[rd + 2]
+            prx = fr[ra] + bt * fr[rd]
+            pry = fr[ra + 1] + bt * fr[rd + 1]
+            prz = fr[ra + 2] + bt * fr[rd + 2]
             if baxis > 0:
                 ux, uy, uz = (phx - prx) / baxis, (phy - pry) / baxis, (phz - prz) / baxis
                 sx, sy, sz = ux, uy, uz
@@ -428,11 +567,11 @@ def _frame_core(
             link = pi[i_cap_link + bc]
             sl = pi[i_link_slot + link]
             o, w, v = s_org + 3 * sl, s_omega + 3 * sl, s_lin + 3 * sl
-            lx, ly, lz = px - sc[o], py - sc[o + 1], pz - sc[o + 2]
-            w0, w1, w2 = sc[w], sc[w + 1], sc[w + 2]
-            vpx = sc[v] + w1 * lz - w2 * ly
-            vpy = sc[v + 1] + w2 * lx - w0 * lz
-            vpz = sc[v + 2] + w0 * ly - w1 * lx
+            lx, ly, lz = px - sc[o, lane], py - sc[o + 1, lane], pz - sc[o + 2, lane]
+            w0, w1, w2 = sc[w, lane], sc[w + 1, lane], sc[w + 2, lane]
+            vpx = sc[v, lane] + w1 * lz - w2 * ly
+            vpy = sc[v + 1, lane] + w2 * lx - w0 * lz
+            vpz = sc[v + 2, lane] + w0 * ly - w1 * lx
         if point_tcp:
             vx, vy, vz = tvx, tvy, tvz
             dx, dy, dz = hpx - tpx, hpy - tpy, hpz - tpz
@@ -632,7 +771,7 @@ def _frame_kernel(
         pfl_limits,
     )
     packed_f, packed_i = _pack(header, ints, floats)
-    scratch = _new_scratch(packed_i, 0)
+    scratch = _new_scratch(packed_i, 0, 1)
     return float(
         _frame_core(q, qd, keypoints, heads, has_heads, packed_f, packed_i, scratch, out, out_int)
     )
@@ -788,7 +927,7 @@ class FrameKernel:
                 heads is not None,
                 self.packed_f,
                 self.packed_i,
-                _new_scratch(self.packed_i, 0),
+                _new_scratch(self.packed_i, 0, 1),
                 out,
                 out_int,
             )

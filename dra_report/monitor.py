@@ -410,7 +410,7 @@ class Monitor:
         if kernel is not None:  # FrameKernel.__call__ without its Python frame
             scratch = self._scratch
             if scratch is None:
-                scratch = self._scratch = _new_scratch(kernel.packed_i, n_p)
+                scratch = self._scratch = _new_scratch(kernel.packed_i, n_p, 1)
             self._raw_tcp[i] = _frame_core(
                 q,
                 qd,

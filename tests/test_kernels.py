@@ -93,7 +93,7 @@ def test_packed_constants_give_the_same_frame(kernel, with_heads):
         np.testing.assert_array_equal(got[1], expected[1])
         has_heads = heads is not None
         packed = (kernel.packed_f, kernel.packed_i)
-        scratch = _new_scratch(kernel.packed_i, 0)
+        scratch = _new_scratch(kernel.packed_i, 0, 1)
         direct = _frame_core(
             q, qd, kp, heads if has_heads else np.zeros((n_p, 4)), has_heads, *packed, scratch, *got
         )
@@ -137,25 +137,25 @@ def test_seeds_change_no_number(kernel):
     """The previous frame's closest pair, evaluated first, prunes more and changes nothing."""
     rng = np.random.default_rng(11)
     n_p = 3
-    seeded = _new_scratch(kernel.packed_i, n_p)
-    stale = _new_scratch(kernel.packed_i, n_p)
+    seeded = _new_scratch(kernel.packed_i, n_p, 1)
+    stale = _new_scratch(kernel.packed_i, n_p, 1)
     for i, (q, qd, kp) in enumerate(_random_frames(kernel, rng, 40, n_p)):
         heads = np.zeros((n_p, 4))
         expected = np.empty((n_p, len(OUT_COLUMNS))), np.empty((n_p, len(INT_COLUMNS)), np.int64)
         got = np.empty_like(expected[0]), np.empty_like(expected[1])
-        alone = _new_scratch(kernel.packed_i, 0)  # no seeds
+        alone = _new_scratch(kernel.packed_i, 0, 1)  # no seeds
         speed = _frame_core(q, qd, kp, heads, False, *packed(kernel), alone, *expected)
         assert _frame_core(q, qd, kp, heads, False, *packed(kernel), seeded, *got) == speed
         np.testing.assert_array_equal(got[0], expected[0])
         np.testing.assert_array_equal(got[1], expected[1])
         # A seed from an unrelated frame (or out of range) still gives the same numbers.
-        s_seed = len(stale) - 2 * n_p
-        stale[s_seed:] = rng.integers(-3, 40, 2 * n_p)
+        s_seed = len(stale[0]) - 2 * n_p
+        stale[0][s_seed:, 0] = rng.integers(-3, 40, 2 * n_p)
         assert _frame_core(q, qd, kp, heads, False, *packed(kernel), stale, *got) == speed
         np.testing.assert_array_equal(got[0], expected[0])
         np.testing.assert_array_equal(got[1], expected[1])
         if i > 0:  # the seed is the closest pair just found
-            assert seeded[s_seed] == expected[1][0, 0]
+            assert seeded[0][s_seed, 0] == expected[1][0, 0]
 
 
 def packed(kernel):
@@ -165,7 +165,7 @@ def packed(kernel):
 def test_closest_pair_is_the_exhaustive_minimum(kernel):
     """Pruning keeps the pair of the smallest gap: the gap equals the minimum over all pairs."""
     rng = np.random.default_rng(5)
-    scratch = _new_scratch(kernel.packed_i, 1)
+    scratch = _new_scratch(kernel.packed_i, 1, 1)
     for q, qd, kp in _random_frames(kernel, rng, 30, 1):
         _assert_exhaustive_minimum(kernel, q, qd, kp, scratch)
 
@@ -177,7 +177,7 @@ def test_closest_pair_when_limbs_go_through_the_robot(kernel):
     a tie between two limbs at the same place goes to the later limb, as without pruning.
     """
     rng = np.random.default_rng(8)
-    scratch = _new_scratch(kernel.packed_i, 1)
+    scratch = _new_scratch(kernel.packed_i, 1, 1)
     s_ra, n_c = _scratch_ra(kernel), len(kernel.cap_link)
     # lower_spine and middle_spine: the thickest limbs (same radius), one keypoint apart.
     spine = (kernel.hum_from[0], kernel.hum_to[0], kernel.hum_to[1])
@@ -185,8 +185,8 @@ def test_closest_pair_when_limbs_go_through_the_robot(kernel):
     assert kernel.hum_radius[0] == kernel.hum_radius[1] == kernel.hum_radius.max()
     for q, qd, kp in _random_frames(kernel, rng, 20, 1):
         _frame_core(q, qd, kp, np.zeros((1, 4)), False, *packed(kernel), scratch, *_outs(1))
-        ra = scratch[s_ra : s_ra + 3 * n_c].reshape(n_c, 3).copy()
-        rd = scratch[s_ra + 3 * n_c : s_ra + 6 * n_c].reshape(n_c, 3).copy()
+        ra = scratch[1][0, s_ra : s_ra + 3 * n_c].reshape(n_c, 3).copy()
+        rd = scratch[1][0, s_ra + 3 * n_c : s_ra + 6 * n_c].reshape(n_c, 3).copy()
         for c in rng.choice(n_c, 3, replace=False):  # a forearm through a capsule's axis
             limb = rng.integers(10, 14)
             kp[0, kernel.hum_from[limb]] = ra[c] + 0.3 * rd[c] + rng.normal(0, 0.01, 3)
@@ -210,8 +210,8 @@ def _assert_exhaustive_minimum(kernel, q, qd, kp, scratch):
     _frame_core(q, qd, kp, np.zeros((1, 4)), False, *packed(kernel), scratch, out, out_int)
     s_ra = _scratch_ra(kernel)
     n_c = len(kernel.cap_link)
-    ra = scratch[s_ra : s_ra + 3 * n_c].reshape(n_c, 3)
-    rd = scratch[s_ra + 3 * n_c : s_ra + 6 * n_c].reshape(n_c, 3)
+    ra = scratch[1][0, s_ra : s_ra + 3 * n_c].reshape(n_c, 3)
+    rd = scratch[1][0, s_ra + 3 * n_c : s_ra + 6 * n_c].reshape(n_c, 3)
     gaps = np.empty((len(kernel.hum_from), n_c))
     for h, (f, t) in enumerate(zip(kernel.hum_from, kernel.hum_to, strict=True)):
         p0 = kp[0, f]
@@ -227,7 +227,7 @@ def _assert_exhaustive_minimum(kernel, q, qd, kp, scratch):
 
 
 def _scratch_ra(kernel):
-    """Where the capsules' first ends start in the scratch array."""
+    """Where the capsules' first ends start in a frame's row of the scratch."""
     from dra_report.kernels import _scratch_layout
 
-    return _scratch_layout.py_func(kernel.packed_i)[6]
+    return _scratch_layout.py_func(kernel.packed_i)[10]

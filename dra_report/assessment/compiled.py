@@ -42,8 +42,11 @@ from dra_report.kernels import (
     FrameKernel,
     _all_finite,
     _frame_core,
+    _joints_into,
     _new_scratch,
     _pack,
+    _person_values,
+    _robot_frames,
 )
 
 if TYPE_CHECKING:
@@ -55,6 +58,11 @@ __all__ = ["FlatTracks", "evaluate", "warm_up"]
 
 #: Frames evaluated by one thread between two looks at the work queue (at most).
 _BLOCK_FRAMES = 512
+#: Frames whose robot (kinematics, capsules, boxes) one thread evaluates side by side
+#: (:func:`dra_report.kernels._robot_frames`, vector registers across frames): on the UR10,
+#: 0.63 to 0.72 us per frame with 32, against 1.37 to 1.43 us one frame at a time; 16 gave
+#: 0.84 to 0.96 us and 64 no more than 32. The value changes no number.
+_LANES = 32
 #: The fewest frames of a block: a scene shorter than two of them runs on one thread (waking
 #: a second one costs some tens of microseconds, about as much as a few dozen frames).
 _MIN_BLOCK_FRAMES = 64
@@ -159,7 +167,7 @@ def _frames_kernel(
         kp = np.full((n_persons, n_keypoints, 3), np.nan)
         heads = np.full((max(n_persons, 1), 4), np.nan)
         known = np.zeros(max(n_persons, 1), dtype=np.int64)
-        scratch = _new_scratch(packed_i, n_persons)
+        scratch = _new_scratch(packed_i, n_persons, _LANES)
         n_index, n_flags = indices.shape[0], flags.shape[0]
         row_f = np.empty((n_persons, floats.shape[0]))  # the kernel's rows of one frame
         row_i = np.empty((n_persons, n_index + n_flags), dtype=np.int64)
@@ -175,77 +183,86 @@ def _frames_kernel(
             for m in range(track_channel_bounds[j], track_channel_bounds[j + 1]):
                 owners[track_person[j], track_channels[m]] += 1
         shared = (owners > 1).any()
-        for row in range(block * block_frames, min(n, (block + 1) * block_frames)):
-            i = start + row
-            ti = t[i]
-            if shared:
-                kp[:] = np.nan
-            known[:] = 0
-            for j in range(n_tracks):
-                p = track_person[j]
-                lo, hi = track_bounds[j], track_bounds[j + 1]
-                right = _advance(track_times, lo, hi, cursor[j], ti, previous_t)
-                cursor[j] = right
-                lc, rc, w = _bracket_at(track_times, lo, hi, right, ti, max_gap_s)
-                covered[j, i] = lc >= 0
-                c0, c1 = track_channel_bounds[j], track_channel_bounds[j + 1]
-                if lc < 0:
-                    if not shared:
-                        for m in range(c0, c1):
-                            k = track_channels[m]
-                            kp[p, k, 0] = kp[p, k, 1] = kp[p, k, 2] = np.nan
-                    continue
-                # Samples lc and rc (FlatTracks: sample s of channel m at start + s * stride
-                # + column[m] of the x, y and z columns).
-                r0 = track_start[j] + (lc - lo) * track_stride[j]
-                r1 = track_start[j] + (rc - lo) * track_stride[j]
-                for m in range(c0, c1):
-                    k, col = track_channels[m], track_column[m]
-                    v0 = xs[r0 + col]
-                    kp[p, k, 0] = v0 + w * (xs[r1 + col] - v0)
-                    v0 = ys[r0 + col]
-                    kp[p, k, 1] = v0 + w * (ys[r1 + col] - v0)
-                    v0 = zs[r0 + col]
-                    kp[p, k, 2] = v0 + w * (zs[r1 + col] - v0)
-                known[p] += c1 - c0
-            if has_heads:
-                for p in range(n_persons):
-                    head_covered[p, i] = False
-                    lo, hi = head_bounds[p], head_bounds[p + 1]
-                    if hi == lo:
-                        continue  # heads[p] stays NaN
-                    right = _advance(head_times, lo, hi, head_cursor[p], ti, previous_t)
-                    head_cursor[p] = right
-                    lc, rc, w = _bracket_at(head_times, lo, hi, right, ti, max_gap_s)
+        # The robot of up to _LANES frames at once (vector registers across frames), then
+        # frame by frame in order: the people's keypoints onto the frame's time, their values.
+        block_end = min(n, (block + 1) * block_frames)
+        for first in range(block * block_frames, block_end, _LANES):
+            count = min(_LANES, block_end - first)
+            for lane in range(count):
+                i = start + first + lane
+                _joints_into(scratch, lane, q[i], qd[i], packed_i)
+            _robot_frames(packed_f, packed_i, scratch, count)
+            for lane in range(count):
+                i = start + first + lane
+                ti = t[i]
+                if shared:
+                    kp[:] = np.nan
+                known[:] = 0
+                for j in range(n_tracks):
+                    p = track_person[j]
+                    lo, hi = track_bounds[j], track_bounds[j + 1]
+                    right = _advance(track_times, lo, hi, cursor[j], ti, previous_t)
+                    cursor[j] = right
+                    lc, rc, w = _bracket_at(track_times, lo, hi, right, ti, max_gap_s)
+                    covered[j, i] = lc >= 0
+                    c0, c1 = track_channel_bounds[j], track_channel_bounds[j + 1]
                     if lc < 0:
-                        heads[p, :] = np.nan
+                        if not shared:
+                            for m in range(c0, c1):
+                                k = track_channels[m]
+                                kp[p, k, 0] = kp[p, k, 1] = kp[p, k, 2] = np.nan
                         continue
-                    head_covered[p, i] = True
-                    v0 = head_values[lc]
-                    v1 = head_values[rc]
-                    dot = v0[0] * v1[0] + v0[1] * v1[1] + v0[2] * v1[2] + v0[3] * v1[3]
-                    sign = -1.0 if dot < 0 else 1.0
-                    s2 = 0.0
-                    for d in range(4):
-                        value = v0[d] + w * (sign * v1[d] - v0[d])
-                        heads[p, d] = value
-                        s2 += value * value
-                    norm = math.sqrt(s2)
-                    for d in range(4):
-                        heads[p, d] = heads[p, d] / norm
-            for p in range(n_persons):
-                complete[p, i] = known[p] == n_keypoints
-            tcp_speed[i] = _frame_core(
-                q[i], qd[i], kp, heads, has_heads, packed_f, packed_i, scratch, row_f, row_i
-            )
-            for p in range(n_persons):  # into the person-first blocks
-                for c in range(row_f.shape[1]):
-                    floats[c, p, i] = row_f[p, c]
-                for c in range(n_index):
-                    indices[c, p, i] = row_i[p, c]
-                for c in range(n_flags):
-                    flags[c, p, i] = row_i[p, n_index + c] != 0
-            previous_t = ti
+                    # Samples lc and rc (FlatTracks: sample s of channel m at start + s * stride
+                    # + column[m] of the x, y and z columns).
+                    r0 = track_start[j] + (lc - lo) * track_stride[j]
+                    r1 = track_start[j] + (rc - lo) * track_stride[j]
+                    for m in range(c0, c1):
+                        k, col = track_channels[m], track_column[m]
+                        v0 = xs[r0 + col]
+                        kp[p, k, 0] = v0 + w * (xs[r1 + col] - v0)
+                        v0 = ys[r0 + col]
+                        kp[p, k, 1] = v0 + w * (ys[r1 + col] - v0)
+                        v0 = zs[r0 + col]
+                        kp[p, k, 2] = v0 + w * (zs[r1 + col] - v0)
+                    known[p] += c1 - c0
+                if has_heads:
+                    for p in range(n_persons):
+                        head_covered[p, i] = False
+                        lo, hi = head_bounds[p], head_bounds[p + 1]
+                        if hi == lo:
+                            continue  # heads[p] stays NaN
+                        right = _advance(head_times, lo, hi, head_cursor[p], ti, previous_t)
+                        head_cursor[p] = right
+                        lc, rc, w = _bracket_at(head_times, lo, hi, right, ti, max_gap_s)
+                        if lc < 0:
+                            heads[p, :] = np.nan
+                            continue
+                        head_covered[p, i] = True
+                        v0 = head_values[lc]
+                        v1 = head_values[rc]
+                        dot = v0[0] * v1[0] + v0[1] * v1[1] + v0[2] * v1[2] + v0[3] * v1[3]
+                        sign = -1.0 if dot < 0 else 1.0
+                        s2 = 0.0
+                        for d in range(4):
+                            value = v0[d] + w * (sign * v1[d] - v0[d])
+                            heads[p, d] = value
+                            s2 += value * value
+                        norm = math.sqrt(s2)
+                        for d in range(4):
+                            heads[p, d] = heads[p, d] / norm
+                for p in range(n_persons):
+                    complete[p, i] = known[p] == n_keypoints
+                tcp_speed[i] = _person_values(
+                    lane, kp, heads, has_heads, packed_f, packed_i, scratch, row_f, row_i
+                )
+                for p in range(n_persons):  # into the person-first blocks
+                    for c in range(row_f.shape[1]):
+                        floats[c, p, i] = row_f[p, c]
+                    for c in range(n_index):
+                        indices[c, p, i] = row_i[p, c]
+                    for c in range(n_flags):
+                        flags[c, p, i] = row_i[p, n_index + c] != 0
+                previous_t = ti
 
 
 @dataclass(frozen=True, eq=False)
@@ -560,7 +577,7 @@ def warm_up() -> None:
     keypoints = values.reshape(1, 2, 3)
     heads = np.array([[1.0, 0.0, 0.0, 0.0]])
     # The monitor keeps a scratch between frames; FrameKernel's one-off call makes its own.
-    scratch = _new_scratch(packed_i, 1)
+    scratch = _new_scratch(packed_i, 1, 1)
     _frame_core(
         q[0], qd[0], keypoints, heads, True, packed_f, packed_i, scratch, out[0], out_int[0]
     )
