@@ -187,16 +187,29 @@ FIXED_COST_TARGET_S = 0.005
 ISO_BUDGET = 0.25
 
 
-def kernel_us_per_frame(cell, frames: int = 20_000, repeat: int = 7) -> tuple[float, float]:
+def kernel_us_per_frame(
+    cell, frames: int = 20_000, repeat: int = 7
+) -> dict[str, tuple[float, float]]:
     """Microseconds per frame of the frame kernel alone, one thread: median and best of runs.
 
-    The kernel of the compiled path (:func:`dra_report.kernels._frame_core`, one scratch array,
-    frame after frame as a thread of ``assess`` runs it) on the 500 Hz scene's frames with
-    its one person aligned beforehand.
+    Two forms on the 500 Hz scene's frames with its one person aligned beforehand: ``batch``
+    as a thread of ``assess`` runs it (the robot of :data:`_LANES` frames at once with
+    :func:`dra_report.kernels._robot_frames`, then each frame's person with
+    :func:`~dra_report.kernels._person_values`), and ``one frame`` as the monitor calls it
+    (:func:`~dra_report.kernels._frame_core`, frame after frame).
     """
     from numba import njit
 
-    from dra_report.kernels import INT_COLUMNS, OUT_COLUMNS, _frame_core, _new_scratch
+    from dra_report.assessment.compiled import _LANES
+    from dra_report.kernels import (
+        INT_COLUMNS,
+        OUT_COLUMNS,
+        _frame_core,
+        _joints_into,
+        _new_scratch,
+        _person_values,
+        _robot_frames,
+    )
     from dra_report.scene import align_humans, load_scene_skeleton
 
     scene = tiled_scene(frames, robot_rate_hz=500.0)
@@ -208,23 +221,40 @@ def kernel_us_per_frame(cell, frames: int = 20_000, repeat: int = 7) -> tuple[fl
     qd = np.ascontiguousarray(np.gradient(q, scene.robot.t_s, axis=0) if qd is None else qd)
 
     @njit
-    def run(q, qd, kp, packed_f, packed_i, out, out_int):
+    def one_frame(q, qd, kp, packed_f, packed_i, out, out_int):
         heads = np.zeros((kp.shape[1], 4))
         scratch = _new_scratch(packed_i, kp.shape[1], 1)
         for i in range(q.shape[0]):
             _frame_core(q[i], qd[i], kp[i], heads, False, packed_f, packed_i, scratch, out, out_int)
 
+    @njit
+    def batch(q, qd, kp, packed_f, packed_i, out, out_int):
+        heads = np.zeros((kp.shape[1], 4))
+        scratch = _new_scratch(packed_i, kp.shape[1], _LANES)
+        for first in range(0, q.shape[0], _LANES):
+            count = min(_LANES, q.shape[0] - first)
+            for lane in range(count):
+                _joints_into(scratch, lane, q[first + lane], qd[first + lane], packed_i)
+            _robot_frames(packed_f, packed_i, scratch, count)
+            for lane in range(count):
+                _person_values(
+                    lane, kp[first + lane], heads, False, packed_f, packed_i, scratch, out, out_int
+                )
+
     n_p = kp.shape[1]
     out = np.empty((n_p, len(OUT_COLUMNS)))
     out_int = np.empty((n_p, len(INT_COLUMNS)), dtype=np.int64)
     args = (kernel.packed_f, kernel.packed_i, out, out_int)
-    run(q[:2], qd[:2], kp[:2], *args)
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        run(q, qd, kp, *args)
-        times.append((time.perf_counter() - start) / len(q) * 1e6)
-    return float(np.median(times)), float(min(times))
+    result = {}
+    for name, run in (("batch", batch), ("one frame", one_frame)):
+        run(q[:2], qd[:2], kp[:2], *args)
+        times = []
+        for _ in range(repeat):
+            start = time.perf_counter()
+            run(q, qd, kp, *args)
+            times.append((time.perf_counter() - start) / len(q) * 1e6)
+        result[name] = (float(np.median(times)), float(min(times)))
+    return result
 
 
 def _prepared_kernel(cell, skeleton):
@@ -366,11 +396,11 @@ def main() -> None:
 
     cell = load_cell(CELL)
     if args.kernel:
-        median, best = kernel_us_per_frame(cell)
-        print(
-            f"frame kernel alone (one thread, one person, 500 Hz scene): {median:.2f} us per "
-            f"frame (median of 7 runs of 20,000 frames; best {best:.2f} us)"
-        )
+        for form, (median, best) in kernel_us_per_frame(cell).items():
+            print(
+                f"frame kernel alone, {form} (one thread, one person, 500 Hz scene): "
+                f"{median:.2f} us per frame (median of 7 runs of 20,000 frames; best {best:.2f} us)"
+            )
         return
     compiled = not args.numpy
     path = "numpy path" if args.numpy else "compiled path"

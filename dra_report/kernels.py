@@ -11,17 +11,23 @@ deviation, the indicators (docs/method.md sections 1 and 2) and the ISO/TS 15066
 (section 7). The numpy path stays the reference: the monitor's tests compare the two (and
 the monitor's timeline with ``assess``'s) to 1e-9.
 
-:func:`_frame_core` is that computation; it allocates nothing (the caller passes a scratch
-array, one per thread, that also holds each person's previous closest pair as the seed of the
-next search) and costs a few microseconds per frame and person. The monitor
+The computation has two halves. :func:`_robot_frames` evaluates the robot (kinematics, TCP,
+capsules and their bounding boxes) of up to a scratch's width of frames at once, each step a
+loop over the frames that the compiler turns into vector instructions, with each frame's
+arithmetic exactly that of a frame alone. :func:`_person_values` then evaluates every person
+of one of those frames (the closest pair, indicators, ISO/TS 15066). Neither allocates: the
+caller passes a scratch (:func:`_new_scratch`, one per thread) that also holds each person's
+previous closest pair as the seed of the next search. :func:`_frame_core` is one frame through
+both, a few microseconds per frame and person. The monitor
 (:class:`dra_report.monitor.Monitor`) calls it once per update with a scratch kept between
-frames; the batch path of ``assess`` (:mod:`dra_report.assessment.compiled`) calls it frame
-after frame inside a ``prange`` block, one scratch per block; :meth:`FrameKernel.__call__` is
-the one-off call with a scratch of its own (no seeds).
+frames; :meth:`FrameKernel.__call__` is the one-off call with a scratch of its own (no
+seeds); the batch path of ``assess`` (:mod:`dra_report.assessment.compiled`) calls the two
+halves itself inside a ``prange`` block, 32 frames' robot at a time, one scratch per block.
 
-One module on purpose (about 750 lines): :func:`_frame_core` and the inline helpers it calls
-are one numba compilation unit, cached together, and the layout of the packed constants
-(:meth:`FrameKernel._pack`, :func:`_scratch_layout`) sits beside the code that reads it.
+One module on purpose (about 900 lines): the kernels and the inline helpers they call are
+one numba compilation unit, cached together, and the layouts of the packed constants
+(:meth:`FrameKernel._pack`, :func:`_offsets`) and of the scratch (:func:`_scratch_layout`)
+sit beside the code that reads them.
 """
 
 from __future__ import annotations

@@ -7,10 +7,12 @@ kernel (compiled once, cached on disk) takes a range of robot frames and, for ea
 its own, interpolates every person's keypoints and head quaternion onto the robot time (the
 rule of :func:`dra_report.scene.align_humans`: linear between the two valid samples around it
 when they are at most ``max_gap_s`` apart, normalised linear along the shorter arc for
-quaternions) and evaluates the monitor's frame kernel (:func:`dra_report.kernels._frame_core`):
-forward kinematics, the closest (limb, robot capsule) pair, the velocity of the closest robot
-point and the head yaw deviation (docs/method.md section 1), the indicators (section 2) and the
-ISO/TS 15066 quantities (section 7). Frames are spread over threads with ``prange``.
+quaternions) and evaluates the monitor's frame kernel (:mod:`dra_report.kernels`): forward
+kinematics (for :data:`_LANES` frames at once, :func:`~dra_report.kernels._robot_frames`),
+then per frame (:func:`~dra_report.kernels._person_values`) the closest (limb, robot capsule)
+pair, the velocity of the closest robot point and the head yaw deviation (docs/method.md
+section 1), the indicators (section 2) and the ISO/TS 15066 quantities (section 7). Frames
+are spread over threads with ``prange``.
 
 The numpy path stays the reference (``assess(..., compiled=False)``); the tests compare both
 on every example scene and on a scene with several persons, every timeline column to 1e-9.
