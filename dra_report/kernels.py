@@ -452,11 +452,10 @@ def _person_values(
     """Every person's values of the frame in ``lane`` of ``scratch``; returns the TCP speed.
 
     :func:`_robot_frames` has put the frame's robot into the lane; ``keypoints``, ``heads``,
-    ``out`` and ``out_int`` as for :func:`_frame_core`. Each person's seed (lane 0 of the seed
-    rows) is the closest pair of the frame evaluated before for that person.
+    ``out`` and ``out_int`` as for :func:`_frame_core`.
 
-    The closest pair starts from the previous frame's closest pair of the person (its seed in
-    ``scratch``), so that the bounding boxes of groups of capsules and of capsules prune
+    The closest pair starts from the closest pair of the person in the frame evaluated before
+    (its seed, lane 0 of the seed rows of ``scratch``), so that the bounding boxes of groups of capsules and of capsules prune
     nearly every other pair at once; the pairs are then visited in order and a tie goes to
     the later pair, so neither the seed nor the pruning changes a number.
 

@@ -61,9 +61,10 @@ __all__ = ["FlatTracks", "evaluate", "warm_up"]
 #: Frames evaluated by one thread between two looks at the work queue (at most).
 _BLOCK_FRAMES = 512
 #: Frames whose robot (kinematics, capsules, boxes) one thread evaluates side by side
-#: (:func:`dra_report.kernels._robot_frames`, vector registers across frames): on the UR10,
-#: 0.63 to 0.72 us per frame with 32, against 1.37 to 1.43 us one frame at a time; 16 gave
-#: 0.84 to 0.96 us and 64 no more than 32. The value changes no number.
+#: (:func:`dra_report.kernels._robot_frames`, vector registers across frames). On the UR10
+#: and one thread, the robot's part of a frame (with the interpolation) took 1.3 us with 32
+#: against 1.7 us one frame at a time; with the whole kernel, 8 was slower than one frame at a
+#: time, 16 in between and 64 no faster than 32. The value changes no number.
 _LANES = 32
 #: The fewest frames of a block: a scene shorter than two of them runs on one thread (waking
 #: a second one costs some tens of microseconds, about as much as a few dozen frames).
