@@ -455,9 +455,10 @@ def _person_values(
     ``out`` and ``out_int`` as for :func:`_frame_core`.
 
     The closest pair starts from the closest pair of the person in the frame evaluated before
-    (its seed, lane 0 of the seed rows of ``scratch``), so that the bounding boxes of groups of capsules and of capsules prune
-    nearly every other pair at once; the pairs are then visited in order and a tie goes to
-    the later pair, so neither the seed nor the pruning changes a number.
+    (its seed, lane 0 of the seed rows of ``scratch``), so that the bounding boxes of groups
+    of capsules and of capsules prune nearly every other pair at once; the pairs are then
+    visited in order and a tie goes to the later pair, so neither the seed nor the pruning
+    changes a number.
 
     The float parameters (``fp`` in the packed constants): d_min, d_reach, alpha, v_min, v_max,
     beta, c_deg, saturation_deg, w_d, w_v, w_p, gate (1 paper), velocity point (1 tcp), phh
