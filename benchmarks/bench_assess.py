@@ -194,22 +194,15 @@ def kernel_us_per_frame(
 
     Two forms on the 500 Hz scene's frames with its one person aligned beforehand: ``batch``
     as a thread of ``assess`` runs it (the robot of :data:`_LANES` frames at once with
-    :func:`dra_report.kernels._robot_frames`, then each frame's person with
+    :func:`dra_report.robot_frames._robot_frames`, then each frame's person with
     :func:`~dra_report.kernels._person_values`), and ``one frame`` as the monitor calls it
     (:func:`~dra_report.kernels._frame_core`, frame after frame).
     """
     from numba import njit
 
     from dra_report.assessment.compiled import _LANES
-    from dra_report.kernels import (
-        INT_COLUMNS,
-        OUT_COLUMNS,
-        _frame_core,
-        _joints_into,
-        _new_scratch,
-        _person_values,
-        _robot_frames,
-    )
+    from dra_report.kernels import INT_COLUMNS, OUT_COLUMNS, _frame_core, _person_values
+    from dra_report.robot_frames import _joints_into, _new_scratch, _robot_frames
     from dra_report.scene import align_humans, load_scene_skeleton
 
     scene = tiled_scene(frames, robot_rate_hz=500.0)

@@ -8,7 +8,7 @@ its own, interpolates every person's keypoints and head quaternion onto the robo
 rule of :func:`dra_report.scene.align_humans`: linear between the two valid samples around it
 when they are at most ``max_gap_s`` apart, normalised linear along the shorter arc for
 quaternions) and evaluates the monitor's frame kernel (:mod:`dra_report.kernels`): forward
-kinematics (for :data:`_LANES` frames at once, :func:`~dra_report.kernels._robot_frames`),
+kinematics (for :data:`_LANES` frames at once, :func:`~dra_report.robot_frames._robot_frames`),
 then per frame (:func:`~dra_report.kernels._person_values`) the closest (limb, robot capsule)
 pair, the velocity of the closest robot point and the head yaw deviation (docs/method.md
 section 1), the indicators (section 2) and the ISO/TS 15066 quantities (section 7). Frames
@@ -44,12 +44,10 @@ from dra_report.kernels import (
     FrameKernel,
     _all_finite,
     _frame_core,
-    _joints_into,
-    _new_scratch,
     _pack,
     _person_values,
-    _robot_frames,
 )
+from dra_report.robot_frames import _joints_into, _new_scratch, _robot_frames
 
 if TYPE_CHECKING:
     from dra_report.assessment.pipeline import _Frames
@@ -61,7 +59,7 @@ __all__ = ["FlatTracks", "evaluate", "warm_up"]
 #: Frames evaluated by one thread between two looks at the work queue (at most).
 _BLOCK_FRAMES = 512
 #: Frames whose robot (kinematics, capsules, boxes) one thread evaluates side by side
-#: (:func:`dra_report.kernels._robot_frames`, vector registers across frames). On the UR10
+#: (:func:`dra_report.robot_frames._robot_frames`, vector registers across frames). On the UR10
 #: and one thread, the robot's part of a frame (with the interpolation) took 1.3 us with 32
 #: against 1.7 us one frame at a time; with the whole kernel, 8 was slower than one frame at a
 #: time, 16 in between and 64 no faster than 32. The value changes no number.
