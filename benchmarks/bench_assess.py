@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import resource
 import subprocess
 import sys
 import time
@@ -343,6 +342,21 @@ def reference_fps(cell, scene, frames: int = 200) -> float:
     return frames / (time.perf_counter() - start)
 
 
+def peak_rss_mb() -> float:
+    """This process's own peak resident set size in MB (``VmHWM`` of ``/proc/self/status``).
+
+    Not ``getrusage(RUSAGE_SELF).ru_maxrss``: Linux carries that figure over ``fork`` and
+    ``execve``, so a child started by this benchmark would report the parent's peak (the
+    throughput runs above hold a few GB) instead of its own. ``VmHWM`` belongs to the
+    memory map, which ``execve`` replaces, so it starts from zero in the child.
+    """
+    with open("/proc/self/status", encoding="ascii") as status:
+        for line in status:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    raise RuntimeError("/proc/self/status has no VmHWM line (the memory figure needs Linux)")
+
+
 def memory_child(folder: str) -> None:
     """Run in a subprocess: load a scene folder, assess it, print peak RSS (MB) and times."""
     from dra_report.assessment import assess
@@ -353,11 +367,11 @@ def memory_child(folder: str) -> None:
     start = time.perf_counter()
     scene = load_scene(folder)
     loading = time.perf_counter() - start
-    after_load = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    after_load = peak_rss_mb()
     start = time.perf_counter()
     assess(cell, scene)
     elapsed = time.perf_counter() - start
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    peak = peak_rss_mb()
     print(f"{peak:.0f} {after_load:.0f} {elapsed:.2f} {loading:.2f}")
 
 
