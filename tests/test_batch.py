@@ -220,6 +220,15 @@ def test_faults_fail_their_items_only_and_a_rerun_resumes(inputs, tmp_path, caps
     assert not result.items[0].resumed and result.items[0].status == "ok"
     assert _files(out, "timelines") == before
 
+    # an item manifest of an earlier version, whose evidence lacks a field: run again
+    item = out / "items" / "cell=CELL-UR10-A" / "scene=handover_dangerous" / "item.json"
+    data = json.loads(item.read_text())
+    del data["evidence"]["scene"]["observed_s"]
+    item.write_text(json.dumps(data))
+    result = run_batch(plan, Output(out, report=False), workers=1)
+    assert not result.items[0].resumed and result.items[0].status == "ok"
+    assert "observed_s" in json.loads(item.read_text())["evidence"]["scene"]
+
     other = _plan(
         inputs, "p_other.yaml", {"cells": ["cells/a.yaml"], "scenes": ["scenes/handover_*"]}
     )

@@ -378,6 +378,7 @@ def _fuzz_case(tmp_path: Path, text: str, rng, i: int) -> None:
         name: SceneEvidence(
             name=name,
             duration_s=1.0,
+            observed_s=1.0,
             d_reach_m=1.3,
             within_reach_moving_s=0.0,
             inside_sp_s=0.0,

@@ -269,6 +269,15 @@ def test_frames_without_a_person_count_nowhere():
     ev = evidence(frame=frame)
     assert ev.inside_sp_frames == 0 and ev.within_reach_moving_s == 0
     assert all(r.pfl_violation_frames == 0 for r in ev.regions)
+    assert ev.observed_s == 0 and ev.duration_s == pytest.approx(100 * DT_S)
+
+
+def test_observed_time_counts_the_frames_with_a_person():
+    distance = np.full(100, 2.0)
+    distance[10:40] = np.nan  # 30 frames without a person
+    ev = evidence(frame=timeline(distance_m=distance))
+    assert ev.observed_s == pytest.approx(70 * DT_S)
+    assert ev.duration_s == pytest.approx(100 * DT_S)
 
 
 # --------------------------------------------------------------------------- S, F, P
@@ -607,6 +616,54 @@ def test_validation_plan_lists_unrecorded_tasks():
     assert [i.subject for i in items] == ["T-MAINTENANCE"]
 
 
+def nobody(name: str) -> SceneEvidence:
+    """The evidence of a scene in which no person is observed in any frame."""
+    frame = timeline(distance_m=np.nan, r_phh=np.nan, speed_mps=np.nan)
+    frame["closest_region"] = pd.Categorical([None] * len(frame), categories=[HAND])
+    return evidence(name, frame)
+
+
+def test_task_whose_scenes_show_no_person_is_not_assessable():
+    """Frames without a person are no evidence: such a task is as if it had no recording."""
+    result = assess(base_register(), {"op": nobody("op")})
+    s = result.situation("T-OP", "HRC-IMPACT-HAND")
+    assert s.verdict == NOT_ASSESSABLE
+    assert s.plr is None
+    assert "no person is observed in any frame of the task's scenes (op)" in s.reason
+    assert [e.source for e in s.estimates] == ["none"] * 3
+    assert "no person is observed" in s.severity.evidence
+    (item,) = [i for i in result.validation_plan if i.topic == "task without recording"]
+    assert item.subject == "T-OP" and "no person is observed in any frame of op" in item.what
+
+
+def test_task_whose_scenes_show_no_person_is_evaluated_from_hand_estimates():
+    data = base_register()
+    data["estimates"] = [
+        {
+            "task": "T-OP",
+            "hazard": "HRC-IMPACT-HAND",
+            "severity": hand("S1"),
+            "frequency": hand("F1"),
+            "avoidance": hand("P1"),
+        }
+    ]
+    s = assess(data, {"op": nobody("op")}).situation("T-OP", "HRC-IMPACT-HAND")
+    assert s.plr == "a" and s.verdict == ADEQUATELY_REDUCED, s.reason
+
+
+def test_one_scene_with_a_person_is_enough_evidence_and_the_texts_say_how_long():
+    distance = np.full(100, 2.0)
+    distance[:50] = np.nan
+    data = base_register()
+    data["tasks"][-1]["scenes"] = ["op", "empty"]
+    scenes = {"op": evidence("op", timeline(distance_m=distance)), "empty": nobody("empty")}
+    s = assess(data, scenes).situation("T-OP", "HRC-IMPACT-HAND")
+    assert s.verdict == ADEQUATELY_REDUCED, s.reason
+    assert s.severity.evidence.endswith("(4.00 s recorded, a person observed in 1.00 s)")
+    assert "a person observed in 1.00 s" in s.frequency.evidence
+    assert s.avoidance.evidence.endswith("(4.00 s recorded, a person observed in 1.00 s)")
+
+
 # --------------------------------------------------------------------------- the example
 
 
@@ -649,6 +706,7 @@ def test_scene_evidence_survives_json_with_an_infinite_ratio():
     evidence = SceneEvidence(
         name="s",
         duration_s=2.0,
+        observed_s=1.5,
         d_reach_m=1.3,
         within_reach_moving_s=0.5,
         inside_sp_s=0.2,

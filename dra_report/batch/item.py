@@ -373,6 +373,17 @@ def read_item_manifest(out: Path, folder: str) -> ItemManifest | None:
         return None
 
 
+def _evidence_readable(evidence: dict[str, Any]) -> bool:
+    """Whether an item manifest's ``evidence`` has every field :class:`SceneEvidence` needs."""
+    from dra_report.risk import SceneEvidence
+
+    try:
+        SceneEvidence.from_dict(evidence["scene"])
+    except (KeyError, TypeError, ValueError):
+        return False
+    return True
+
+
 def _matches(ref: str, size: int, sha: str, base: Path) -> bool:
     try:
         path = resolve_ref(ref, base)
@@ -384,9 +395,10 @@ def _matches(ref: str, size: int, sha: str, base: Path) -> bool:
 def verified_item(task: ItemTask, *, expected_outputs: int | None = None) -> ItemResult | None:
     """The result of an item done by an earlier run, when its manifest still verifies.
 
-    It verifies when the manifest is valid and names this item, every input it records has
-    its recorded SHA-256 (the cell, URDF, meshes, skeleton and scene files are unchanged) and
-    every output it lists has its recorded SHA-256.
+    It verifies when the manifest is valid and names this item, its risk evidence is one
+    this version reads (a manifest of an earlier version may lack a field), every input it
+    records has its recorded SHA-256 (the cell, URDF, meshes, skeleton and scene files are
+    unchanged) and every output it lists has its recorded SHA-256.
 
     Args:
         task: the item.
@@ -398,6 +410,8 @@ def verified_item(task: ItemTask, *, expected_outputs: int | None = None) -> Ite
     out = Path(task.out)
     manifest = read_item_manifest(out, task.folder)
     if manifest is None or (manifest.cell, manifest.scene) != (task.cell, task.scene):
+        return None
+    if not _evidence_readable(manifest.evidence):
         return None
     if expected_outputs is not None and len(manifest.outputs) != expected_outputs:
         return None

@@ -168,7 +168,8 @@ def replay_times(scene: Scene, path: RecordedPath) -> FloatArray:
     first = max(0, math.ceil((float(th.min()) - t0) / dt - 1e-9))
     last = max(first, math.floor((float(th.max()) - t0) / dt + 1e-9))
     # Rounded to the nanosecond, so that the written times read as the recording's do.
-    return np.round(t0 + dt * np.arange(first, last + 1), 9)
+    times: FloatArray = t0 + dt * np.arange(first, last + 1, dtype=np.float64)
+    return times.round(9)
 
 
 @dataclass(frozen=True, eq=False)

@@ -73,6 +73,11 @@ def _regions_text(regions: Sequence[str]) -> str:
     return "any body region" if tuple(regions) == BODY_REGIONS else listed(regions)
 
 
+def _observed_text(evidence: Sequence[SceneEvidence]) -> str:
+    """How long a person was in view in the scenes: what the recordings' evidence covers."""
+    return f"a person observed in {secs(sum(s.observed_s for s in evidence))}"
+
+
 def severity_from_recordings(
     regions: Sequence[str], evidence: Sequence[SceneEvidence], catalog: Catalog
 ) -> ParameterEstimate:
@@ -107,7 +112,10 @@ def severity_from_recordings(
             f" and {listed(r for r in regions if r in no_transient)} never within S_p of the "
             "moving robot"
         )
-    text += f" in {listed(s.name for s in evidence)} ({secs(total)} recorded)"
+    text += (
+        f" in {listed(s.name for s in evidence)} ({secs(total)} recorded, "
+        f"{_observed_text(evidence)})"
+    )
     return ParameterEstimate("S", "S1", "recordings", text)
 
 
@@ -132,7 +140,7 @@ def frequency_from_recordings(
     exposure = (
         f"a person within d_reach of the moving robot for {secs(within_s)} of {secs(total_s)} "
         f"recorded in {listed(s.name for s in evidence)} ({100 * share:.1f} %, "
-        f"{'more than' if exposed else 'at most'} 1/20)"
+        f"{'more than' if exposed else 'at most'} 1/20; {_observed_text(evidence)})"
     )
     value = "F2" if frequent or exposed else "F1"
     return ParameterEstimate("F", value, "recordings", f"{recur}; {exposure}")
@@ -163,7 +171,14 @@ def avoidance_from_recordings(evidence: Sequence[SceneEvidence]) -> ParameterEst
     scenes = listed(s.name for s in evidence)
     inside = [s for s in evidence if s.inside_sp_frames]
     if not inside:
-        return ParameterEstimate("P", "P1", "recordings", f"no frame with d_H < S_p in {scenes}")
+        total = sum(s.duration_s for s in evidence)
+        return ParameterEstimate(
+            "P",
+            "P1",
+            "recordings",
+            f"no frame with d_H < S_p in {scenes} ({secs(total)} recorded, "
+            f"{_observed_text(evidence)})",
+        )
     speed = max(s.max_speed_inside_sp_mps or 0.0 for s in inside)
     phh = max(s.max_r_phh_inside_sp or 0.0 for s in inside)
     v_avoid = min(s.avoidance_speed_mps for s in inside)

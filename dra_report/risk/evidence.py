@@ -84,6 +84,9 @@ class SceneEvidence:
     Attributes:
         name: the scene's name.
         duration_s: recorded time (sum of the frame durations) (s).
+        observed_s: time of the frames in which at least one person was observed (finite
+            ``d_H``) (s). Frames without a person are no evidence of safety: a task whose
+            scenes have ``observed_s == 0`` is not assessable from its recordings.
         d_reach_m: the reach used for the exposure (m).
         within_reach_moving_s: time a person was within ``d_reach`` of the moving robot (s).
         inside_sp_s: time with ``d_H < S_p`` (robot moving or not) (s).
@@ -102,6 +105,7 @@ class SceneEvidence:
 
     name: str
     duration_s: float
+    observed_s: float
     d_reach_m: float
     within_reach_moving_s: float
     inside_sp_s: float
@@ -218,8 +222,9 @@ def scene_evidence(
     ``distance_m <= stopping_distance_m + uncertainty_m``; an SSM violation a frame with
     ``ssm_margin_m < 0`` while ``robot_moving``. Columns ``pfl_violation``,
     ``ssm_violation`` and ``contact_unavoidable`` are used instead when present. Frames
-    without a person (NaN distance) count nowhere; a frame with ``d_H < S_p`` whose speed or
-    ``r_PHH`` is unknown counts against avoidance.
+    without a person (NaN distance) count only in ``duration_s`` (``observed_s`` counts the
+    others); a frame with ``d_H < S_p`` whose speed or ``r_PHH`` is unknown counts against
+    avoidance.
 
     With several persons (docs/method.md section 6) the timeline's columns may come from
     different persons (``closest_region`` from the distance person, the SSM and PFL columns
@@ -295,6 +300,7 @@ def scene_evidence(
             ssm = (margin < 0.0) & moving
         contact = unavoidable & moving
         inside = distance < s_p
+        observed = ~np.isnan(distance)
         within_reach = (distance < d_reach_m) & moving
         attentive = (speed < avoidance_speed_mps) & (r_phh < phh_warning)
     failed = inside & ~attentive
@@ -337,6 +343,7 @@ def scene_evidence(
     return SceneEvidence(
         name=name,
         duration_s=float(dt.sum()),
+        observed_s=time_s(observed),
         d_reach_m=float(d_reach_m),
         within_reach_moving_s=time_s(within_reach),
         inside_sp_s=time_s(inside),

@@ -58,7 +58,8 @@ def validation_plan(
     - **separation monitoring**: per SSM safety function, the sensor tests;
     - **safety function**: per other safety function that situations rely on, its test and
       the verification of its PL;
-    - **task without recording**: per task without scenes, record or observe it.
+    - **task without recording**: per task without scenes, or whose scenes show no person in
+      any frame, record or observe it.
 
     Args:
         register: the register.
@@ -158,19 +159,24 @@ def validation_plan(
             topic = "safety function"
         items.append(ValidationItem(topic=topic, subject=f.id, what=what, situations=relying))
     for task in register.spec.tasks:
-        if task.scenes:
+        if any(evidence_by_scene[name].observed_s > 0 for name in task.scenes):
             continue
         concerned = tuple(s.label for s in situations if s.task_id == task.id)
         if not concerned:
             continue
+        record = f"record '{task.name}' ({PHASE_TITLES[task.phase]}) on the cell"
+        if task.scenes:
+            record = (
+                f"no person is observed in any frame of {listed(task.scenes)}: check the "
+                f"sensor's field of view and the scenes' time offsets, {record} again"
+            )
         items.append(
             ValidationItem(
                 topic="task without recording",
                 subject=task.id,
                 what=(
-                    f"record '{task.name}' ({PHASE_TITLES[task.phase]}) on the cell and assess "
-                    "it, or estimate S, F and P by hand in the register and confirm the "
-                    "estimates by observing the task"
+                    f"{record} and assess it, or estimate S, F and P by hand in the register "
+                    "and confirm the estimates by observing the task"
                 ),
                 situations=concerned,
             )

@@ -117,12 +117,29 @@ class Situation:
 _PARAMETERS: tuple[Parameter, Parameter, Parameter] = ("S", "F", "P")
 
 
+def _no_evidence(evidence: Sequence[SceneEvidence]) -> str | None:
+    """Why the task's recordings give no evidence; None when they do.
+
+    They give none when no scene records the task, or when no person is observed in any
+    frame of its scenes: frames without a person show nothing about the person's risk.
+    """
+    if not evidence:
+        return "no scene records this task"
+    if not any(s.observed_s > 0 for s in evidence):
+        return (
+            "no person is observed in any frame of the task's scenes "
+            f"({listed(s.name for s in evidence)})"
+        )
+    return None
+
+
 def _hand_or(
     parameter: Parameter,
     register: Register,
     task: Task,
     hazard_id: str,
     from_recordings: ParameterEstimate | None,
+    no_evidence: str | None,
 ) -> ParameterEstimate:
     estimate = register.estimate_for(task.id, hazard_id)
     hand = estimate.value_of(parameter) if estimate is not None else None
@@ -131,7 +148,7 @@ def _hand_or(
     if from_recordings is not None:
         return from_recordings
     return ParameterEstimate(
-        parameter, None, "none", "no recording of this task and no estimate in the register"
+        parameter, None, "none", f"{no_evidence} and no estimate in the register"
     )
 
 
@@ -181,7 +198,7 @@ def _violations(
 
 def _verdict(
     *,
-    has_scenes: bool,
+    no_evidence: str | None,
     estimates: Sequence[ParameterEstimate],
     plr: str | None,
     measures: Sequence[Measure],
@@ -192,13 +209,15 @@ def _verdict(
 ) -> tuple[str, str]:
     """The verdict and its reason (docs/method.md section 8).
 
-    ``violations`` are those of the deciding analysis ``decides``; ``informative`` those of
-    the other one, named in the reason without changing the verdict.
+    ``no_evidence`` says why the task's recordings give no evidence (:func:`_no_evidence`),
+    ``None`` when they do. ``violations`` are those of the deciding analysis ``decides``;
+    ``informative`` those of the other one, named in the reason without changing the verdict.
     """
+    has_scenes = no_evidence is None
     if not has_scenes and not all(e.source == "hand" for e in estimates):
         missing = [e.parameter for e in estimates if e.source != "hand"]
         return NOT_ASSESSABLE, (
-            f"no scene records this task and {', '.join(missing)} "
+            f"{no_evidence} and {', '.join(missing)} "
             f"{'is' if len(missing) == 1 else 'are'} not estimated by hand in the register"
         )
     assert plr is not None  # every estimate has a value here
@@ -259,18 +278,18 @@ def assess_situation(
             collaborative operation; ``pfl`` for the default, PFL and SSM both declared).
     """
     regions = estimation.hazard_regions(hazard)
-    has_scenes = bool(evidence)
+    no_evidence = _no_evidence(evidence)
     recorded = (
         (
             estimation.severity_from_recordings(regions, evidence, catalog),
             estimation.frequency_from_recordings(task.frequency_per_hour, evidence),
             estimation.avoidance_from_recordings(evidence),
         )
-        if has_scenes
+        if no_evidence is None
         else (None, None, None)
     )
     estimates = tuple(
-        _hand_or(parameter, register, task, hazard.id, from_recordings)
+        _hand_or(parameter, register, task, hazard.id, from_recordings, no_evidence)
         for parameter, from_recordings in zip(_PARAMETERS, recorded, strict=True)
     )
     severity, frequency, avoidance = estimates
@@ -284,7 +303,7 @@ def assess_situation(
     functions = tuple(register.safety_function(f) for f in function_ids if f is not None)
     violations, informative = _violations(regions, evidence, decides)
     verdict, reason = _verdict(
-        has_scenes=has_scenes,
+        no_evidence=no_evidence,
         estimates=estimates,
         plr=plr,
         measures=measures,
