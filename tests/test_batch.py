@@ -326,7 +326,56 @@ def test_register_per_cell_and_item_reports(inputs, tmp_path):
     risk = pd.read_parquet(tmp_path / "out" / "risk_register")
     assert set(risk["cell"].astype(str)) == {"CELL-UR10-A"} and len(risk) > 0
     assert len(result.items) == 6
+    from dra_report.batch.verify import verify_batch
+
+    verified = verify_batch(tmp_path / "out")  # the register is evaluated again and compared
+    assert verified.ok, [str(d) for d in verified.differences]
+    assert verified.rerun_files_checked == 6 * 4 + 3
     for scene in SCENES:
         assert (
             tmp_path / "out" / "items" / "cell=CELL-UR10-A" / f"scene={scene}" / "report.html"
         ).is_file()
+
+
+def test_verify_rehashes_and_reruns_a_batch_folder(inputs, tmp_path, capsys):
+    from dra_report.batch.verify import verify_batch
+
+    tree = tmp_path / "tree"
+    shutil.copytree(inputs, tree)
+    plan = _plan(
+        tree, "p_verify.yaml", {"cells": ["cells/*.yaml"], "scenes": ["scenes/*", "bad_scenes/*"]}
+    )
+    out = tree / "out"
+    argv = ["batch", str(plan), "--out", str(out), "--workers", "1", "--no-report"]
+    assert main(argv) == 4  # the broken scene fails its two items
+    result = verify_batch(out)
+    assert result.ok, [str(d) for d in result.differences]
+    # 4 items ok: 3 dataset parts and the item manifest each; the summary and the ranking
+    assert result.rerun_files_checked == 4 * 4 + 2
+    capsys.readouterr()
+    assert main(["verify", str(out)]) == 0
+    assert "every file matches" in capsys.readouterr().out
+    assert main(["verify", "--no-rerun", str(out)]) == 0
+
+    cell = tree / "cells" / "b.yaml"
+    data = yaml.safe_load(cell.read_text())
+    data["robot"]["stopping_time_s"] = 0.5
+    cell.write_text(yaml.safe_dump(data))
+    (out / "summaries" / "cell=CELL-UR10-A" / "scene=broken").mkdir(parents=True)
+    (out / "summaries" / "cell=CELL-UR10-A" / "scene=broken" / "part-0.parquet").write_bytes(b"x")
+    found: dict[str, set[str]] = {}
+    for d in verify_batch(out).differences:
+        found.setdefault(d.file, set()).add(d.kind)
+    assert found["../cells/b.yaml"] == {"input changed"}
+    assert "summaries/cell=CELL-UR10-A/scene=broken/part-0.parquet" in found  # not listed
+    b_items = "items/cell=CELL-B/scene=handover_dangerous/item.json"
+    assert found[b_items] == {"rerun differs"}
+    assert found["timelines/cell=CELL-B/scene=handover_dangerous/part-0.parquet"] == {
+        "rerun differs"
+    }
+    assert not any(
+        f.startswith(("timelines/cell=CELL-UR10-A", "items/cell=CELL-UR10-A")) for f in found
+    )
+    assert main(["verify", str(out)]) == 3
+    printed = capsys.readouterr().out
+    assert f"rerun differs: {b_items}: the rerun gives other parameters" in printed

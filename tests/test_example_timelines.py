@@ -2,7 +2,8 @@
 
 ``tests/data/example_timelines.parquet`` holds every example scene's timeline (a ``scene``
 column first). A change must leave every recorded column equal: text, category and boolean
-columns exactly, numbers to ``ATOL`` (the project's "equal to 1e-9", docs/architecture.md).
+columns exactly, numbers to 1e-9 (the project's equality across machines,
+:func:`dra_report.provenance.tables.compare_tables`, docs/architecture.md).
 An issue that changes a number on purpose writes the file again in the same commit
 (``python -m tests.test_example_timelines``), so the change is visible in review. New
 columns do not disturb the old ones.
@@ -19,16 +20,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pytest
 
+from dra_report.provenance.tables import ATOL, compare_tables
 from tests.conftest import EXAMPLE_SCENES, REPO
 
 GOLDEN = REPO / "tests" / "data" / "example_timelines.parquet"
-#: Largest difference of a number from its recorded value (absolute; plus 1e-12 relative).
-ATOL = 1e-9
-RTOL = 1e-12
 
 
 def current() -> dict[str, pd.DataFrame]:
@@ -50,31 +48,6 @@ def recorded() -> dict[str, pd.DataFrame]:
     }
 
 
-def column_changes(now: pd.DataFrame, before: pd.DataFrame) -> list[str]:
-    """The recorded columns that are missing or differ, each with what differs."""
-    changes = []
-    for name in before.columns:
-        if name not in now.columns:
-            changes.append(f"{name}: missing")
-            continue
-        old, new = before[name], now[name]
-        if pd.api.types.is_float_dtype(old.dtype):
-            a = old.to_numpy(dtype=np.float64)
-            b = pd.to_numeric(new, errors="coerce").to_numpy(dtype=np.float64)
-            close = np.isclose(b, a, rtol=RTOL, atol=ATOL, equal_nan=True)
-            if not close.all():
-                i = int(np.flatnonzero(~close)[0])
-                changes.append(f"{name}: row {i} {b[i]!r}, recorded {a[i]!r}")
-        else:
-            a_text = old.astype(object).where(old.notna(), None).to_numpy()
-            b_text = new.astype(object).where(new.notna(), None).to_numpy()
-            differ = [i for i, (x, y) in enumerate(zip(a_text, b_text, strict=True)) if x != y]
-            if differ:
-                i = differ[0]
-                changes.append(f"{name}: row {i} {b_text[i]!r}, recorded {a_text[i]!r}")
-    return changes
-
-
 @pytest.fixture(scope="module")
 def now() -> dict[str, pd.DataFrame]:
     return current()
@@ -91,23 +64,25 @@ def test_every_example_scene_is_recorded(now, before):
 
 @pytest.mark.parametrize("scene", sorted(p.name for p in EXAMPLE_SCENES.iterdir()))
 def test_recorded_columns_are_unchanged(now, before, scene):
-    assert len(now[scene]) == len(before[scene])
-    changes = column_changes(now[scene], before[scene])
-    assert not changes, f"{scene}: columns changed or missing: {changes}"
+    result = compare_tables(now[scene], before[scene], new_columns=True)
+    assert result.equal, f"{scene}: columns changed or missing: {result.changes}"
 
 
 def test_a_change_beyond_the_tolerance_is_found(before):
-    scene = sorted(before)[0]
-    changed = before[scene].copy()
+    table = before[sorted(before)[0]]
+    changed = table.copy()
     changed.loc[7, "distance_m"] += 2 * ATOL
-    changed.loc[3, "closest_link"] = (
-        "base_link" if changed.loc[3, "closest_link"] != "base_link" else "shoulder_link"
-    )
-    found = column_changes(changed, before[scene])
-    assert [c.split(":")[0] for c in found] == ["distance_m", "closest_link"]
-    assert column_changes(before[scene].drop(columns="r_total"), before[scene]) == [
-        "r_total: missing"
-    ]
+    changed.loc[9, "speed_mps"] += ATOL / 2  # within the tolerance
+    link = changed["closest_link"].astype(object)
+    link[3] = "base_link" if link[3] != "base_link" else "shoulder_link"
+    changed["closest_link"] = link
+    result = compare_tables(changed, table)
+    assert [c.split(":")[0] for c in result.changes] == ["distance_m", "closest_link"]
+    assert result.max_deviation == pytest.approx(2 * ATOL)
+    assert compare_tables(table.drop(columns="r_total"), table).changes == ("r_total: missing",)
+    assert compare_tables(table.assign(extra=1.0), table, new_columns=True).equal
+    assert not compare_tables(table.assign(extra=1.0), table).equal
+    assert not compare_tables(table.iloc[:-1], table).equal
 
 
 def write_golden(path: Path = GOLDEN) -> Path:

@@ -178,6 +178,45 @@ def test_changed_timeline_byte_names_the_file(copy_of, capsys):
     assert f"output changed: {TIMELINE}" in capsys.readouterr().out
 
 
+def _recorded_elsewhere(out: Path, rel: str, column: str, row: int, delta: float) -> None:
+    """Change one number of a recorded table and its manifest entry, as if another machine
+    had written the table (the rerun here then differs in the bytes of that file)."""
+    path = out / rel
+    lines = path.read_text(encoding="utf-8").split("\n")
+    head = lines[0].split(",")
+    fields = lines[row + 1].split(",")
+    i = head.index(column)
+    fields[i] = repr(float(fields[i]) + delta)
+    lines[row + 1] = ",".join(fields)
+    path.write_text("\n".join(lines), encoding="utf-8")
+    data = json.loads((out / MANIFEST_NAME).read_text(encoding="utf-8"))
+    entry = next(o for o in data["outputs"] if o["path"] == rel)
+    entry["sha256"] = hashlib.sha256(path.read_bytes()).hexdigest()
+    entry["size_bytes"] = path.stat().st_size
+    (out / MANIFEST_NAME).write_text(json.dumps(data, indent=2), encoding="utf-8")
+
+
+def test_rerun_table_equal_to_1e_9_but_not_bit_for_bit_matches_with_a_note(copy_of, capsys):
+    """docs/architecture.md "Numbers across machines": last-bit differences are no change."""
+    _recorded_elsewhere(copy_of / "out", TIMELINE, "distance_m", 100, 4e-16)
+    result = verify(copy_of / "out")
+    assert result.ok, [str(d) for d in result.differences]
+    (note,) = [n for n in result.notes if "not bit for bit" in n]
+    assert note.startswith("1 rerun table(s) equal the recorded ones to 1e-9")
+    assert TIMELINE in note and "largest difference 4.4e-16" in note
+    assert main(["verify", str(copy_of / "out")]) == 0
+    assert "not bit for bit" in capsys.readouterr().out
+
+
+def test_rerun_table_beyond_1e_9_names_the_column_and_row(copy_of):
+    _recorded_elsewhere(copy_of / "out", TIMELINE, "distance_m", 100, 1e-6)
+    result = verify(copy_of / "out")
+    (diff,) = result.differences
+    assert (diff.kind, diff.file) == ("rerun differs", TIMELINE)
+    assert "distance_m: row 100 is" in diff.detail
+    assert not [n for n in result.notes if "not bit for bit" in n]
+
+
 def test_missing_and_added_outputs(copy_of):
     (copy_of / "out" / SCENE / "summary.parquet").unlink()
     (copy_of / "out" / "notes.txt").write_text("added later")

@@ -62,6 +62,7 @@ __all__ = [
     "remove_batch_outputs",
     "summary_table",
     "write_batch_outputs",
+    "write_batch_tables",
 ]
 
 BATCH_FORMAT: Final = "dra_report batch manifest"
@@ -332,6 +333,22 @@ def remove_batch_outputs(folder: Path) -> None:
         shutil.rmtree(folder / RISK_DIR)
 
 
+def write_batch_tables(folder: Path, plan: Plan, items: Sequence[ItemResult]) -> list[Path]:
+    """Write ``batch_summary.csv``, ``configurations.csv`` and the register per cell.
+
+    The register is read from the item manifests in ``folder`` (``dra-report verify`` calls
+    this on the items it reran into a folder of its own).
+
+    Returns:
+        The files written.
+    """
+    files = [
+        _write_csv(summary_table(items), folder / SUMMARY_NAME),
+        _write_csv(ranking_table(items), folder / RANKING_NAME),
+    ]
+    return files + _risk_by_cell(folder, plan, items)
+
+
 def write_batch_outputs(
     folder: Path, plan: Plan, items: Sequence[ItemResult], output: Output
 ) -> tuple[list[Path], Path, RenderedReport | None]:
@@ -340,13 +357,8 @@ def write_batch_outputs(
     Returns:
         The files written (the manifest excepted), the manifest's path and the report.
     """
-    summary = summary_table(items)
-    ranking = ranking_table(items)
-    files = [
-        _write_csv(summary, folder / SUMMARY_NAME),
-        _write_csv(ranking, folder / RANKING_NAME),
-    ]
-    files += _risk_by_cell(folder, plan, items)
+    files = write_batch_tables(folder, plan, items)
+    summary, ranking = summary_table(items), ranking_table(items)
     rendered = None
     if output.report:
         from dra_report.batch.report import write_batch_report

@@ -20,11 +20,15 @@ def cmd_verify(args: argparse.Namespace) -> int:
     """Check an output folder against its manifest and rerun the assessment.
 
     Re-hash every input and output file listed in DIR/manifest.json, rerun the assessment from
-    the recorded inputs and compare its timelines and exceedances with the recorded ones.
-    Reports are re-hashed only (they hold the date). Exit code 0 when everything matches, 3
-    when anything differs, 2 when the manifest is unreadable.
+    the recorded inputs and compare its timelines and exceedances with the recorded ones. DIR
+    may be a run's output folder or a batch folder (every item is assessed again). Reports
+    are re-hashed only (they hold the date). Exit code 0 when everything matches, 3 when
+    anything differs, 2 when the manifest is unreadable.
     """
-    result = verify(args.dir, rerun=not args.no_rerun)
+    from dra_report.batch.verify import is_batch_folder, verify_batch
+
+    check = verify_batch if is_batch_folder(args.dir) else verify
+    result = check(args.dir, rerun=not args.no_rerun)
     for difference in result.differences:
         print(difference)
     for note in result.notes:

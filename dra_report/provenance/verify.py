@@ -9,7 +9,7 @@ replayed scene and its assessment and compares them (docs/method.md section 9).
 from __future__ import annotations
 
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Any, Literal
@@ -18,10 +18,23 @@ from dra_report.errors import DraError
 from dra_report.provenance._json import json_safe
 from dra_report.provenance.files import resolve_ref, sha256_file
 from dra_report.provenance.log import LogError, log_entries
-from dra_report.provenance.manifest import MANIFEST_NAME, Manifest, load_manifest
+from dra_report.provenance.manifest import (
+    MANIFEST_NAME,
+    InputEntry,
+    Manifest,
+    OutputEntry,
+    load_manifest,
+)
 from dra_report.provenance.software import software_versions
 
-__all__ = ["Difference", "VerifyResult", "verify"]
+__all__ = [
+    "Difference",
+    "RecordedOutputs",
+    "VerifyResult",
+    "file_differences",
+    "provenance_notes",
+    "verify",
+]
 
 DifferenceKind = Literal[
     "input changed",
@@ -110,7 +123,7 @@ def _dict_changes(recorded: Mapping[str, Any], now: Mapping[str, Any]) -> list[s
 
 
 def _rerun(
-    manifest: Manifest, folder: Path, recorded: Mapping[str, str]
+    manifest: Manifest, folder: Path, recorded: RecordedOutputs
 ) -> tuple[list[Difference], int]:
     from dra_report.assessment import assess
     from dra_report.cell import load_cell
@@ -163,10 +176,10 @@ def _rerun(
                         )
                 target = Path(tmp) / str(index) / run.output
                 written = write_assessment(result, target)
-                if f"{run.output}/{HAZARD_MCAP}" in recorded:
+                if f"{run.output}/{HAZARD_MCAP}" in recorded.sha256:
                     written.append(write_hazard_mcap(result, target / HAZARD_MCAP))
                 compared += len(written)
-                differences += _compare_written(written, run.output, recorded)
+                differences += recorded.compare(written, run.output)
                 if replay_active(cell):
                     try:
                         _, replayed = write_replay(cell, result, target, parameters=params)
@@ -174,7 +187,7 @@ def _rerun(
                         differences.append(Difference("rerun failed", run.path, str(exc)))
                         continue
                     compared += len(replayed)
-                    differences += _compare_nested(replayed, target, run.output, recorded)
+                    differences += recorded.compare_nested(replayed, target, run.output)
             if registers and len(results) == len(entry.scenes):
                 parent = PurePosixPath(entry.scenes[0].output).parent.as_posix()
                 target = Path(tmp) / str(index) / parent
@@ -184,7 +197,7 @@ def _rerun(
                     differences.append(Difference("rerun failed", registers[0].path, str(exc)))
                     continue
                 compared += len(written)
-                differences += _compare_written(written, parent, recorded)
+                differences += recorded.compare(written, parent)
     return differences, compared
 
 
@@ -201,57 +214,103 @@ def _rerun_register(ref: str, folder: Path, results: list[Any], target: Path) ->
     return write_table(assess_risk(register, results).to_frame(), target / RISK_REGISTER_STEM)
 
 
-def _compare_written(
-    written: list[Path], parent: str, recorded: Mapping[str, str]
-) -> list[Difference]:
-    """Differences between files the rerun wrote into ``parent`` and the recorded outputs."""
-    differences = []
-    for path in written:
-        rel = path.name if parent in ("", ".") else f"{parent}/{path.name}"
-        sha = sha256_file(path)
-        if rel not in recorded:
-            differences.append(
-                Difference("rerun differs", rel, "written by the rerun, not recorded")
-            )
-        elif recorded[rel] != sha:
-            differences.append(
-                Difference(
-                    "rerun differs",
-                    rel,
-                    f"the rerun gives SHA-256 {_short(sha)}..., recorded "
-                    f"{_short(recorded[rel])}...",
+@dataclass
+class RecordedOutputs:
+    """A manifest's recorded outputs, which a rerun's files are compared with.
+
+    A rerun file matches when its SHA-256 is the recorded one. A table (``.csv``,
+    ``.parquet``) whose bytes differ still matches when every value equals the recorded
+    file's to 1e-9 (:func:`dra_report.provenance.tables.compare_tables`): on another
+    processor or with other numerical libraries the numbers can differ in their last bits
+    (docs/architecture.md, "Numbers across machines"). Such files are collected for a note.
+
+    Attributes:
+        folder: the manifest's folder (the recorded files are read from it).
+        sha256: the recorded SHA-256 per output path.
+        near: the tables equal to 1e-9 but not bit for bit, with their largest deviation.
+    """
+
+    folder: Path
+    sha256: dict[str, str]
+    near: list[tuple[str, float]] = field(default_factory=list)
+
+    def _table_changes(self, path: Path, rel: str) -> list[str] | None:
+        """The recorded table's changes in the rerun; None when they cannot be compared."""
+        from dra_report.provenance.tables import compare_tables, read_table_file
+
+        if path.suffix not in (".csv", ".parquet") or not (self.folder / rel).is_file():
+            return None
+        try:
+            result = compare_tables(read_table_file(path), read_table_file(self.folder / rel))
+        except (OSError, ValueError):
+            return None
+        if result.equal:
+            self.near.append((rel, result.max_deviation))
+        return list(result.changes)
+
+    def compare(self, written: Sequence[Path], parent: str) -> list[Difference]:
+        """Differences between files a rerun wrote into ``parent`` and the recorded outputs."""
+        differences = []
+        for path in written:
+            rel = path.name if parent in ("", ".") else f"{parent}/{path.name}"
+            sha = sha256_file(path)
+            if rel not in self.sha256:
+                differences.append(
+                    Difference("rerun differs", rel, "written by the rerun, not recorded")
                 )
+                continue
+            if self.sha256[rel] == sha:
+                continue
+            changes = self._table_changes(path, rel)
+            if changes == []:
+                continue
+            detail = (
+                f"the rerun gives SHA-256 {_short(sha)}..., recorded {_short(self.sha256[rel])}..."
             )
-    return differences
+            if changes:
+                detail += "; " + "; ".join(changes[:3])
+                if len(changes) > 3:
+                    detail += f"; and {len(changes) - 3} more column(s)"
+            differences.append(Difference("rerun differs", rel, detail))
+        return differences
+
+    def compare_nested(self, written: Sequence[Path], root: Path, parent: str) -> list[Difference]:
+        """:meth:`compare` for files in sub-folders of ``root`` (the replay's folders)."""
+        differences = []
+        for path in written:
+            sub = path.parent.relative_to(root).as_posix()
+            differences += self.compare([path], parent if sub == "." else f"{parent}/{sub}")
+        return differences
+
+    def note(self) -> list[str]:
+        """The note on the tables equal to 1e-9 but not bit for bit (none when there are none)."""
+        if not self.near:
+            return []
+        names = [rel for rel, _ in self.near]
+        shown = ", ".join(names[:4]) + (f" and {len(names) - 4} more" if len(names) > 4 else "")
+        largest = max(d for _, d in self.near)
+        return [
+            f"{len(names)} rerun table(s) equal the recorded ones to 1e-9 but not bit for bit "
+            f"(largest difference {largest:.2g}; another processor or numerical library, "
+            f"docs/architecture.md): {shown}"
+        ]
 
 
-def _compare_nested(
-    written: list[Path], root: Path, parent: str, recorded: Mapping[str, str]
-) -> list[Difference]:
-    """:func:`_compare_written` for files in sub-folders of ``root`` (the replay's folders)."""
-    differences = []
-    for path in written:
-        sub = path.parent.relative_to(root).as_posix()
-        folder = parent if sub == "." else f"{parent}/{sub}"
-        differences += _compare_written([path], folder, recorded)
-    return differences
-
-
-def _log_of(manifest: Manifest, folder: Path) -> Path | None:
-    if manifest.log is None:
+def _log_of(log: str | None, folder: Path) -> Path | None:
+    if log is None:
         return None
     try:
-        return resolve_ref(manifest.log, folder)
+        return resolve_ref(log, folder)
     except DraError:
         return None
 
 
-def _log_notes(manifest: Manifest, manifest_path: Path, log_path: Path | None) -> list[str]:
+def _log_notes(log: str | None, manifest_path: Path, log_path: Path | None) -> list[str]:
     """Whether the assessment log still holds this run (a removed last entry is found here)."""
-    if manifest.log is None:
+    if log is None:
         return []
     if log_path is None or not log_path.is_file():
-        return [f"assessment log {manifest.log} not found: the run's log entry is not checked"]
+        return [f"assessment log {log} not found: the run's log entry is not checked"]
     sha = sha256_file(manifest_path)
     try:
         entries = log_entries(log_path)
@@ -259,9 +318,68 @@ def _log_notes(manifest: Manifest, manifest_path: Path, log_path: Path | None) -
         return [str(exc)]
     if any(e is not None and e.get("manifest_sha256") == sha for e in entries):
         return []
-    return [
-        f"assessment log {manifest.log} has no entry for this manifest (SHA-256 {_short(sha)}...)"
-    ]
+    return [f"assessment log {log} has no entry for this manifest (SHA-256 {_short(sha)}...)"]
+
+
+def file_differences(
+    inputs: Sequence[InputEntry],
+    outputs: Sequence[OutputEntry],
+    folder: Path,
+    log: str | None,
+) -> list[Difference]:
+    """Every input and output file that does not match its record, and unlisted files.
+
+    Args:
+        inputs: the manifest's inputs (paths relative to ``folder`` or absolute).
+        outputs: the manifest's outputs (paths relative to ``folder``).
+        folder: the manifest's folder.
+        log: the manifest's reference to the assessment log (not an unlisted file when kept
+            in the folder).
+
+    Returns:
+        The differences: inputs first, then outputs, then files the manifest does not list.
+    """
+    differences: list[Difference] = []
+    for item in inputs:
+        try:
+            path: Path | None = resolve_ref(item.path, folder)
+        except DraError:
+            path = None
+        diff = _check_file(path, item.size_bytes, item.sha256, item.path, "input")
+        if diff is not None:
+            differences.append(Difference(diff.kind, diff.file, f"{item.role} file: {diff.detail}"))
+    for out in outputs:
+        diff = _check_file(folder / out.path, out.size_bytes, out.sha256, out.path, "output")
+        if diff is not None:
+            differences.append(diff)
+    listed = {o.path for o in outputs} | {MANIFEST_NAME}
+    log_path = _log_of(log, folder)
+    for path in sorted(folder.rglob("*")):
+        rel = path.relative_to(folder).as_posix()
+        if log_path is not None and path.resolve() == log_path.resolve():
+            continue
+        if path.is_file() and rel not in listed and not rel.startswith(".manifest-"):
+            differences.append(
+                Difference("output not in manifest", rel, "added after the run was recorded")
+            )
+    return differences
+
+
+def provenance_notes(
+    software: Mapping[str, str], log: str | None, manifest_path: Path
+) -> list[str]:
+    """Notes on the log entry of the manifest and on software that differs from the recorded."""
+    notes = _log_notes(log, manifest_path, _log_of(log, manifest_path.parent))
+    current = software_versions()
+    changed = _dict_changes(software, current)
+    if changed:
+        notes.append(
+            "software differs from the recorded run: "
+            + ", ".join(
+                f"{k} {software.get(k, 'absent')} -> {current.get(k, 'absent')}" for k in changed
+            )
+        )
+    return notes
 
 
 def verify(output_dir: Path, *, rerun: bool = True) -> VerifyResult:
@@ -270,7 +388,9 @@ def verify(output_dir: Path, *, rerun: bool = True) -> VerifyResult:
     Re-hashes every input and output file listed, reports files in the folder that the
     manifest does not list, and (with ``rerun``) assesses every recorded scene again from the
     recorded paths, writes its tables into a temporary folder and compares their SHA-256 with
-    the recorded outputs. Reports (HTML, PDF) hold the date: they are re-hashed, not rerun.
+    the recorded outputs; a table whose bytes differ matches when its values equal the
+    recorded file's to 1e-9 (:class:`RecordedOutputs`, named in a note). Reports (HTML, PDF)
+    hold the date: they are re-hashed, not rerun.
 
     Args:
         output_dir: the output folder (or its ``manifest.json``).
@@ -284,45 +404,13 @@ def verify(output_dir: Path, *, rerun: bool = True) -> VerifyResult:
     """
     manifest_path, manifest, _ = load_manifest(Path(output_dir))
     folder = manifest_path.parent
-    differences: list[Difference] = []
-    for item in manifest.inputs:
-        try:
-            path: Path | None = resolve_ref(item.path, folder)
-        except DraError:
-            path = None
-        diff = _check_file(path, item.size_bytes, item.sha256, item.path, "input")
-        if diff is not None:
-            differences.append(Difference(diff.kind, diff.file, f"{item.role} file: {diff.detail}"))
-    recorded = {o.path: o.sha256 for o in manifest.outputs}
-    for out in manifest.outputs:
-        diff = _check_file(folder / out.path, out.size_bytes, out.sha256, out.path, "output")
-        if diff is not None:
-            differences.append(diff)
-    listed = set(recorded) | {MANIFEST_NAME}
-    log_path = _log_of(manifest, folder)
-    for path in sorted(folder.rglob("*")):
-        rel = path.relative_to(folder).as_posix()
-        if log_path is not None and path.resolve() == log_path.resolve():
-            continue
-        if path.is_file() and rel not in listed and not rel.startswith(".manifest-"):
-            differences.append(
-                Difference("output not in manifest", rel, "added after the run was recorded")
-            )
+    differences = file_differences(manifest.inputs, manifest.outputs, folder, manifest.log)
+    recorded = RecordedOutputs(folder, {o.path: o.sha256 for o in manifest.outputs})
     compared = 0
     if rerun:
         rerun_diffs, compared = _rerun(manifest, folder, recorded)
         differences += rerun_diffs
-    notes = _log_notes(manifest, manifest_path, log_path)
-    current = software_versions()
-    changed = _dict_changes(manifest.software, current)
-    if changed:
-        notes.append(
-            "software differs from the recorded run: "
-            + ", ".join(
-                f"{k} {manifest.software.get(k, 'absent')} -> {current.get(k, 'absent')}"
-                for k in changed
-            )
-        )
+    notes = recorded.note() + provenance_notes(manifest.software, manifest.log, manifest_path)
     return VerifyResult(
         manifest_path=manifest_path,
         differences=tuple(differences),
