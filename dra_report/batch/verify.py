@@ -42,8 +42,7 @@ from dra_report.provenance.verify import (
     Difference,
     RecordedOutputs,
     VerifyResult,
-    file_differences,
-    provenance_notes,
+    verify_recorded,
 )
 
 __all__ = ["is_batch_folder", "verify_batch"]
@@ -241,20 +240,9 @@ def verify_batch(path: Path, *, rerun: bool = True) -> VerifyResult:
     """
     manifest_path, manifest = _load(Path(path))
     folder = manifest_path.parent
-    differences = file_differences(manifest.inputs, manifest.outputs, folder, manifest.log)
-    differences += _item_entries(manifest, folder)
-    compared = 0
-    recorded = RecordedOutputs(folder, {o.path: o.sha256 for o in manifest.outputs})
-    if rerun:
-        rerun_diffs, compared = _rerun(manifest, folder, recorded)
-        differences += rerun_diffs
-    return VerifyResult(
-        manifest_path=manifest_path,
-        differences=tuple(differences),
-        inputs_checked=len(manifest.inputs),
-        outputs_checked=len(manifest.outputs),
-        rerun_files_checked=compared,
-        notes=tuple(
-            recorded.note() + provenance_notes(manifest.software, manifest.log, manifest_path)
-        ),
-    )
+
+    def redo(recorded: RecordedOutputs) -> tuple[list[Difference], int]:
+        return _rerun(manifest, folder, recorded)
+
+    checks = _item_entries(manifest, folder)
+    return verify_recorded(manifest_path, manifest, redo if rerun else None, checks)

@@ -9,10 +9,10 @@ replayed scene and its assessment and compares them (docs/method.md section 9).
 from __future__ import annotations
 
 import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
-from typing import Any, Literal
+from typing import Any, Literal, Protocol
 
 from dra_report.errors import DraError
 from dra_report.provenance._json import json_safe
@@ -34,6 +34,7 @@ __all__ = [
     "file_differences",
     "provenance_notes",
     "verify",
+    "verify_recorded",
 ]
 
 DifferenceKind = Literal[
@@ -404,11 +405,48 @@ def verify(output_dir: Path, *, rerun: bool = True) -> VerifyResult:
     """
     manifest_path, manifest, _ = load_manifest(Path(output_dir))
     folder = manifest_path.parent
+
+    def redo(recorded: RecordedOutputs) -> tuple[list[Difference], int]:
+        return _rerun(manifest, folder, recorded)
+
+    return verify_recorded(manifest_path, manifest, redo if rerun else None)
+
+
+class RecordedRun(Protocol):
+    """What a run's and a batch's manifests both record (their pydantic models)."""
+
+    @property
+    def inputs(self) -> Sequence[InputEntry]: ...
+    @property
+    def outputs(self) -> Sequence[OutputEntry]: ...
+    @property
+    def software(self) -> Mapping[str, str]: ...
+    @property
+    def log(self) -> str | None: ...
+
+
+def verify_recorded(
+    manifest_path: Path,
+    manifest: RecordedRun,
+    rerun: Callable[[RecordedOutputs], tuple[list[Difference], int]] | None,
+    checks: Sequence[Difference] = (),
+) -> VerifyResult:
+    """The steps of every verification, around the rerun that depends on the folder's kind.
+
+    Args:
+        manifest_path: the manifest.
+        manifest: its content.
+        rerun: redoes the work and compares its files with the recorded outputs; returns the
+            differences and the number of files compared; ``None`` to only re-hash.
+        checks: differences found by checks of the folder's own kind.
+    """
+    folder = manifest_path.parent
     differences = file_differences(manifest.inputs, manifest.outputs, folder, manifest.log)
+    differences += checks
     recorded = RecordedOutputs(folder, {o.path: o.sha256 for o in manifest.outputs})
     compared = 0
-    if rerun:
-        rerun_diffs, compared = _rerun(manifest, folder, recorded)
+    if rerun is not None:
+        rerun_diffs, compared = rerun(recorded)
         differences += rerun_diffs
     notes = recorded.note() + provenance_notes(manifest.software, manifest.log, manifest_path)
     return VerifyResult(
