@@ -12,6 +12,7 @@ import yaml
 
 from dra_report.batch import PlanError, load_plan, run_batch
 from dra_report.cli import main
+from dra_report.provenance import software_versions
 from dra_report.runs import Output
 
 REPO = Path(__file__).resolve().parent.parent
@@ -170,7 +171,7 @@ def _files(folder: Path, table: str) -> dict[str, bytes]:
     }
 
 
-def test_faults_fail_their_items_only_and_a_rerun_resumes(inputs, tmp_path, capsys):
+def test_faults_fail_their_items_only_and_a_rerun_resumes(inputs, tmp_path, capsys, monkeypatch):
     plan = _plan(
         inputs,
         "p_faults.yaml",
@@ -228,6 +229,16 @@ def test_faults_fail_their_items_only_and_a_rerun_resumes(inputs, tmp_path, caps
     result = run_batch(plan, Output(out, report=False), workers=1)
     assert not result.items[0].resumed and result.items[0].status == "ok"
     assert "observed_s" in json.loads(item.read_text())["evidence"]["scene"]
+
+    # other software (a version or the dra_report code): never resumed, so items do not mix
+    assert json.loads(item.read_text())["software"] == software_versions()
+    import dra_report.batch.item as batch_item
+
+    other = {**software_versions(), "dra_report code": "0" * 64}
+    monkeypatch.setattr(batch_item, "software_versions", lambda: other)
+    result = run_batch(plan, Output(out, report=False), workers=1)
+    assert not result.items[0].resumed and result.items[0].status == "ok"
+    monkeypatch.undo()
 
     other = _plan(
         inputs, "p_other.yaml", {"cells": ["cells/a.yaml"], "scenes": ["scenes/handover_*"]}

@@ -28,7 +28,13 @@ from pydantic import ConfigDict, ValidationError
 
 from dra_report.batch.plan import Item
 from dra_report.errors import DraError
-from dra_report.provenance import FileRecord, file_record, resolve_ref, sha256_file
+from dra_report.provenance import (
+    FileRecord,
+    file_record,
+    resolve_ref,
+    sha256_file,
+    software_versions,
+)
 from dra_report.provenance.manifest import InputEntry, OutputEntry
 from dra_report.schema import StrictModel
 
@@ -153,6 +159,8 @@ class ItemManifest(_Strict):
             :class:`~dra_report.risk.SceneEvidence`, computed from every person's own values),
             the cell's declared ``collaboration`` and ``stopping_time_s``.
         figures: the key figures (None where not defined, e.g. no person seen).
+        software: the software that computed the item
+            (:func:`dra_report.provenance.software_versions`, with the code's fingerprint).
         inputs: the item's input files.
         outputs: the item's output files.
     """
@@ -167,6 +175,7 @@ class ItemManifest(_Strict):
     geometry: dict[str, Any]
     evidence: dict[str, Any]
     figures: dict[str, float | int | None]
+    software: dict[str, str]
     inputs: list[InputEntry]
     outputs: list[OutputEntry]
 
@@ -346,6 +355,7 @@ def _run(task: ItemTask, out: Path) -> ItemResult:
             "stopping_time_s": float(params.stopping_time_s),
         },
         figures=figures,
+        software=software_versions(),
         inputs=_item_inputs(loaded, result, out),
         outputs=[OutputEntry.of(p, out) for p in written],
     )
@@ -395,8 +405,9 @@ def _matches(ref: str, size: int, sha: str, base: Path) -> bool:
 def verified_item(task: ItemTask, *, expected_outputs: int | None = None) -> ItemResult | None:
     """The result of an item done by an earlier run, when its manifest still verifies.
 
-    It verifies when the manifest is valid and names this item, its risk evidence is one
-    this version reads (a manifest of an earlier version may lack a field), every input it
+    It verifies when the manifest is valid and names this item, it was computed by this
+    software (the same versions and the same dra_report code, so that a batch never mixes
+    items of two versions), its risk evidence is one this version reads, every input it
     records has its recorded SHA-256 (the cell, URDF, meshes, skeleton and scene files are
     unchanged) and every output it lists has its recorded SHA-256.
 
@@ -411,7 +422,7 @@ def verified_item(task: ItemTask, *, expected_outputs: int | None = None) -> Ite
     manifest = read_item_manifest(out, task.folder)
     if manifest is None or (manifest.cell, manifest.scene) != (task.cell, task.scene):
         return None
-    if not _evidence_readable(manifest.evidence):
+    if manifest.software != software_versions() or not _evidence_readable(manifest.evidence):
         return None
     if expected_outputs is not None and len(manifest.outputs) != expected_outputs:
         return None

@@ -2,19 +2,48 @@
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import importlib.metadata
 import platform
+from pathlib import Path
 
 from dra_report._version import __version__
 
-__all__ = ["software_versions"]
+__all__ = ["code_fingerprint", "software_versions"]
+
+#: The package's folder (its code files are fingerprinted).
+_PACKAGE = Path(__file__).resolve().parent.parent
+
+
+@functools.cache
+def code_fingerprint() -> str:
+    """SHA-256 over dra_report's own code: every ``.py`` file of the package, path and bytes.
+
+    The version number names a release; between releases (a checkout, a patched install)
+    the code behind the numbers can change under the same number. The fingerprint names the
+    exact code. The templates, the hazard catalog and the skeletons are inputs of every run
+    and recorded as such; the shipped data (``_data``) is not code.
+    """
+    digest = hashlib.sha256()
+    for path in sorted(_PACKAGE.rglob("*.py")):
+        rel = path.relative_to(_PACKAGE)
+        if rel.parts[0] == "_data" or "__pycache__" in rel.parts:
+            continue
+        digest.update(rel.as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
 
 
 def software_versions() -> dict[str, str]:
     """Versions of dra_report, Python and the libraries behind the numbers and the report."""
-    versions = {"dra_report": __version__, "Python": platform.python_version()}
+    versions = {
+        "dra_report": __version__,
+        "dra_report code": code_fingerprint(),
+        "Python": platform.python_version(),
+    }
     for dist in (
         "numpy",
+        "numba",
         "pandas",
         "pin",
         "coal",
