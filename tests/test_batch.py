@@ -389,4 +389,6 @@ def test_verify_rehashes_and_reruns_a_batch_folder(inputs, tmp_path, capsys):
     )
     assert main(["verify", str(out)]) == 3
     printed = capsys.readouterr().out
-    assert f"rerun differs: {b_items}: the rerun gives other parameters" in printed
+    line = next(x for x in printed.splitlines() if x.startswith(f"rerun differs: {b_items}"))
+    assert "the rerun gives other parameters (" in line and "stopping_time_s" in line, line
+    assert "; evidence (" in line and "; figures (" in line, line

@@ -478,3 +478,14 @@ def test_output_entries_list_every_file_but_the_manifest_and_the_excluded(tmp_pa
     assert [(e.path, e.size_bytes) for e in entries] == [("a.txt", 2), ("b/z.csv", 2)]
     assert entries[1] == OutputEntry.of(tmp_path / "b" / "z.csv", tmp_path)
     assert entries[0].sha256 == hashlib.sha256(b"ab").hexdigest()
+
+
+def test_records_are_compared_with_numbers_to_1e_9():
+    from dra_report.provenance.tables import value_changes
+
+    recorded = {"d_min_m": 0.45, "links": ["a", "b"], "nested": {"k": 1.0, "t": "x"}}
+    assert value_changes({**recorded, "d_min_m": 0.45 + 4e-16}, recorded) == []
+    now = {"d_min_m": 0.46, "links": ["a", "c"], "nested": {"k": 1.0, "t": "y"}, "new": 1}
+    assert value_changes(now, recorded) == ["d_min_m", "links[1]", "nested.t", "new"]
+    assert value_changes({"v": [1, 2]}, {"v": [1]}) == ["v"]
+    assert value_changes({"r": float("nan"), "s": "inf"}, {"r": float("nan"), "s": "inf"}) == []

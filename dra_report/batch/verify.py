@@ -38,6 +38,7 @@ from dra_report.batch.results import BATCH_FORMAT, BatchManifest, write_batch_ta
 from dra_report.errors import DraError, Problem
 from dra_report.provenance import MANIFEST_NAME, resolve_ref, sha256_file
 from dra_report.provenance.manifest import ManifestError
+from dra_report.provenance.tables import value_changes
 from dra_report.provenance.verify import (
     Difference,
     RecordedOutputs,
@@ -87,8 +88,21 @@ def _item_manifest(path: Path) -> ItemManifest | None:
         return None
 
 
-def _field_changes(recorded: ItemManifest, now: ItemManifest) -> list[str]:
-    return [f for f in _ITEM_FIELDS if getattr(recorded, f) != getattr(now, f)]
+def _field_changes(recorded: Path, now: Path) -> list[str] | None:
+    """The item manifest's fields that the rerun gives otherwise (numbers to 1e-9).
+
+    None when a file cannot be read as JSON (the outputs' check names a changed one).
+    """
+    try:
+        before = json.loads(recorded.read_text(encoding="utf-8"))
+        after = json.loads(now.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(before, dict) or not isinstance(after, dict):
+        return None
+    return value_changes(
+        {k: after.get(k) for k in _ITEM_FIELDS}, {k: before.get(k) for k in _ITEM_FIELDS}
+    )
 
 
 def _item_entries(manifest: BatchManifest, folder: Path) -> list[Difference]:
@@ -144,14 +158,19 @@ def _rerun_item(
         parent = path.parent.relative_to(out).as_posix()
         differences += recorded.compare([path], parent)
     ref = f"{ITEMS_DIR}/{task.folder}/{ITEM_MANIFEST}"
-    before = _item_manifest(folder / ref)
-    now = _item_manifest(out / ref)
-    if before is not None and now is not None:
-        changed = _field_changes(before, now)
-        if changed:
-            differences.append(
-                Difference("rerun differs", ref, f"the rerun gives other {', '.join(changed)}")
-            )
+    changed = _field_changes(folder / ref, out / ref)
+    if changed:
+        groups = []
+        for name in _ITEM_FIELDS:
+            keys = [c.removeprefix(name).lstrip(".") for c in changed if c.split(".")[0] == name]
+            if keys == [""]:
+                groups.append(name)
+            elif keys:
+                more = f" and {len(keys) - 3} more" if len(keys) > 3 else ""
+                groups.append(f"{name} ({', '.join(keys[:3])}{more})")
+        differences.append(
+            Difference("rerun differs", ref, f"the rerun gives other {'; '.join(groups)}")
+        )
     return result, differences, len(written) + 1
 
 

@@ -1,4 +1,4 @@
-"""Two versions of a table compared value by value: the project's equality across machines.
+"""Two versions of a table or a record compared value by value: equality across machines.
 
 The same inputs on the same machine give the same bytes; on another processor or with other
 numerical libraries the numbers may differ in their last bits (docs/architecture.md,
@@ -7,6 +7,8 @@ project's sense: the same columns and rows, text, category and boolean values ex
 to :data:`ATOL` absolute plus :data:`RTOL` relative (NaN equal to NaN, infinities equal only
 to themselves). ``dra-report verify`` uses it when a rerun table's bytes differ from the
 recorded file's, and the example-timeline test uses it against its recorded values.
+:func:`value_changes` applies the same rule to JSON records (derived parameters, evidence,
+key figures).
 """
 
 from __future__ import annotations
@@ -17,7 +19,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-__all__ = ["ATOL", "RTOL", "TableComparison", "compare_tables", "read_table_file"]
+__all__ = [
+    "ATOL",
+    "RTOL",
+    "TableComparison",
+    "compare_tables",
+    "read_table_file",
+    "value_changes",
+]
 
 #: Largest absolute difference of a number from its recorded value.
 ATOL = 1e-9
@@ -111,3 +120,46 @@ def read_table_file(path: Path) -> pd.DataFrame:
     if path.suffix == ".csv":
         return pd.read_csv(path, keep_default_na=True)
     raise ValueError(f"{path.name}: not a table file (.csv or .parquet)")
+
+
+def value_changes(now: object, recorded: object, where: str = "") -> list[str]:
+    """Where two JSON records differ, numbers compared to the tolerance.
+
+    Mappings are compared key by key, lists item by item, numbers to :data:`ATOL` and
+    :data:`RTOL`, anything else exactly.
+
+    Args:
+        now: the record as computed now.
+        recorded: the recorded one.
+        where: the dotted path of the records (for the sentences).
+
+    Returns:
+        The dotted paths that differ (``where`` itself when the records are of other kinds).
+    """
+    if isinstance(now, dict) and isinstance(recorded, dict):
+        changes = []
+        for key in sorted(set(now) | set(recorded), key=str):
+            here = f"{where}.{key}" if where else str(key)
+            if key not in now or key not in recorded:
+                changes.append(here)
+            else:
+                changes += value_changes(now[key], recorded[key], here)
+        return changes
+    if isinstance(now, list) and isinstance(recorded, list):
+        if len(now) != len(recorded):
+            return [where]
+        return [
+            c
+            for i, (a, b) in enumerate(zip(now, recorded, strict=True))
+            for c in value_changes(a, b, f"{where}[{i}]")
+        ]
+    numbers = (int, float)
+    if (
+        isinstance(now, numbers)
+        and isinstance(recorded, numbers)
+        and not isinstance(now, bool)
+        and not isinstance(recorded, bool)
+    ):
+        equal = np.isclose(float(now), float(recorded), rtol=RTOL, atol=ATOL, equal_nan=True)
+        return [] if bool(equal) else [where]
+    return [] if now == recorded else [where]

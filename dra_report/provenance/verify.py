@@ -26,6 +26,7 @@ from dra_report.provenance.manifest import (
     load_manifest,
 )
 from dra_report.provenance.software import software_versions
+from dra_report.provenance.tables import value_changes
 
 __all__ = [
     "Difference",
@@ -146,7 +147,8 @@ def _rerun(
             except DraError as exc:
                 differences.append(Difference("rerun failed", entry.path, str(exc)))
                 continue
-            changed = _dict_changes(entry.parameters, json_safe(params.to_dict()))
+            # numbers to 1e-9, as the tables (docs/architecture.md, "Numbers across machines")
+            changed = value_changes(json_safe(params.to_dict()), entry.parameters)
             if changed:
                 differences.append(
                     Difference(
