@@ -20,6 +20,7 @@ import dataclasses
 import json
 import tempfile
 from pathlib import Path
+from typing import Any
 
 from pydantic import ValidationError
 
@@ -27,7 +28,6 @@ from dra_report.batch.item import (
     ITEM_MANIFEST,
     ITEMS_DIR,
     TABLES,
-    ItemManifest,
     ItemResult,
     ItemTask,
     part_path,
@@ -81,11 +81,13 @@ def _load(path: Path) -> tuple[Path, BatchManifest]:
         raise ManifestError(manifest_path, [problem]) from None
 
 
-def _item_manifest(path: Path) -> ItemManifest | None:
+def _json_object(path: Path) -> dict[str, Any] | None:
+    """A JSON object file as plain data (an item manifest of any version); None if not one."""
     try:
-        return ItemManifest.model_validate(json.loads(path.read_text(encoding="utf-8")))
+        data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
+    return data if isinstance(data, dict) else None
 
 
 def _field_changes(recorded: Path, now: Path) -> list[str] | None:
@@ -93,12 +95,8 @@ def _field_changes(recorded: Path, now: Path) -> list[str] | None:
 
     None when a file cannot be read as JSON (the outputs' check names a changed one).
     """
-    try:
-        before = json.loads(recorded.read_text(encoding="utf-8"))
-        after = json.loads(now.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    if not isinstance(before, dict) or not isinstance(after, dict):
+    before, after = _json_object(recorded), _json_object(now)
+    if before is None or after is None:
         return None
     return value_changes(
         {k: after.get(k) for k in _ITEM_FIELDS}, {k: before.get(k) for k in _ITEM_FIELDS}
@@ -124,14 +122,14 @@ def _item_entries(manifest: BatchManifest, folder: Path) -> list[Difference]:
                     f"{entry.manifest_sha256[:12]}...",
                 )
             )
-        item = _item_manifest(path)
-        if item is not None and (item.cell, item.scene) != (entry.cell, entry.scene):
+        item = _json_object(path)
+        named = (item.get("cell"), item.get("scene")) if item is not None else None
+        if named is not None and named != (entry.cell, entry.scene):
             differences.append(
                 Difference(
                     "output changed",
                     entry.manifest,
-                    f"names item {item.cell} x {item.scene}, listed as {entry.cell} x "
-                    f"{entry.scene}",
+                    f"names item {named[0]} x {named[1]}, listed as {entry.cell} x {entry.scene}",
                 )
             )
     return differences
@@ -171,7 +169,7 @@ def _rerun_item(
         differences.append(
             Difference("rerun differs", ref, f"the rerun gives other {'; '.join(groups)}")
         )
-    return result, differences, len(written) + 1
+    return result, differences, len(written) + int(changed is not None)
 
 
 def _tasks(plan: Plan, manifest: BatchManifest, out: Path) -> tuple[list[ItemTask], list[str]]:
