@@ -135,22 +135,35 @@ def test_verify_reruns_the_register(registered, capsys, tmp_path):
 
 
 def test_verify_rerun_compares_the_register_table(registered, tmp_path):
-    """The rerun evaluates the recorded register again and compares its table's hash."""
+    """The rerun evaluates the recorded register again and compares its table."""
+    import hashlib
     import shutil
+
+    import pandas as pd
 
     from dra_report.provenance import verify
 
     out, _ = registered
     copy = tmp_path / "copy"
     shutil.copytree(out.parent, copy)
+    # as if another rule had written the table (and the manifest had recorded it so)
+    table_path = copy / "out" / "risk_register.csv"
+    table = pd.read_csv(table_path, keep_default_na=False)
+    table.loc[0, "verdict"] = (
+        "adequately reduced"
+        if table.loc[0, "verdict"] != "adequately reduced"
+        else "measures required"
+    )
+    table.to_csv(table_path, index=False, lineterminator="\n")
     manifest_path = copy / "out" / "manifest.json"
     manifest = json.loads(manifest_path.read_text())
     entry = next(o for o in manifest["outputs"] if o["path"] == "risk_register.csv")
-    entry["sha256"] = "0" * 64  # as if the table had been written by another rule
+    entry["sha256"] = hashlib.sha256(table_path.read_bytes()).hexdigest()
+    entry["size_bytes"] = table_path.stat().st_size
     manifest_path.write_text(json.dumps(manifest, sort_keys=True, indent=2) + "\n")
     result = verify(copy / "out", rerun=True)
-    kinds = {(d.kind, d.file) for d in result.differences}
-    assert ("rerun differs", "risk_register.csv") in kinds
+    (diff,) = [d for d in result.differences if d.file == "risk_register.csv"]
+    assert diff.kind == "rerun differs" and "verdict: row 0 is" in diff.detail, diff
 
 
 def test_report_with_register_has_summary_verdicts_and_sign_off(registered):
