@@ -333,20 +333,20 @@ def remove_batch_outputs(folder: Path) -> None:
         shutil.rmtree(folder / RISK_DIR)
 
 
-def write_batch_tables(folder: Path, plan: Plan, items: Sequence[ItemResult]) -> list[Path]:
+def write_batch_tables(
+    folder: Path, plan: Plan, items: Sequence[ItemResult]
+) -> tuple[list[Path], pd.DataFrame, pd.DataFrame]:
     """Write ``batch_summary.csv``, ``configurations.csv`` and the register per cell.
 
     The register is read from the item manifests in ``folder`` (``dra-report verify`` calls
     this on the items it reran into a folder of its own).
 
     Returns:
-        The files written.
+        The files written, the summary and the ranking.
     """
-    files = [
-        _write_csv(summary_table(items), folder / SUMMARY_NAME),
-        _write_csv(ranking_table(items), folder / RANKING_NAME),
-    ]
-    return files + _risk_by_cell(folder, plan, items)
+    summary, ranking = summary_table(items), ranking_table(items)
+    files = [_write_csv(summary, folder / SUMMARY_NAME), _write_csv(ranking, folder / RANKING_NAME)]
+    return files + _risk_by_cell(folder, plan, items), summary, ranking
 
 
 def write_batch_outputs(
@@ -357,8 +357,7 @@ def write_batch_outputs(
     Returns:
         The files written (the manifest excepted), the manifest's path and the report.
     """
-    files = write_batch_tables(folder, plan, items)
-    summary, ranking = summary_table(items), ranking_table(items)
+    files, summary, ranking = write_batch_tables(folder, plan, items)
     rendered = None
     if output.report:
         from dra_report.batch.report import write_batch_report

@@ -234,7 +234,7 @@ def _rerun(
             # the item manifest's SHA-256 depends on the folder it names its files from
             results.append(dataclasses.replace(result, manifest_sha256=entry.manifest_sha256))
         if not gone:
-            written = write_batch_tables(out, plan, results)
+            written, _, _ = write_batch_tables(out, plan, results)
             for path in written:
                 parent = path.parent.relative_to(out).as_posix()
                 differences += recorded.compare([path], parent)

@@ -35,7 +35,16 @@ def code_fingerprint() -> str:
 
 
 def software_versions() -> dict[str, str]:
-    """Versions of dra_report, Python and the libraries behind the numbers and the report."""
+    """Versions of dra_report, Python and the libraries behind the numbers and the report.
+
+    Read once per process (the installed packages do not change under a running process);
+    each call returns its own copy.
+    """
+    return dict(_versions())
+
+
+@functools.cache
+def _versions() -> tuple[tuple[str, str], ...]:
     versions = {
         "dra_report": __version__,
         "dra_report code": code_fingerprint(),
@@ -61,4 +70,4 @@ def software_versions() -> dict[str, str]:
             versions[dist] = importlib.metadata.version(dist)
         except importlib.metadata.PackageNotFoundError:
             versions[dist] = "not installed"
-    return versions
+    return tuple(versions.items())
