@@ -26,7 +26,7 @@ from dra_report.provenance.manifest import (
     load_manifest,
 )
 from dra_report.provenance.software import software_versions
-from dra_report.provenance.tables import value_changes
+from dra_report.provenance.tables import compare_tables, read_table_file, value_changes
 
 __all__ = [
     "Difference",
@@ -239,8 +239,6 @@ class RecordedOutputs:
 
     def _table_changes(self, path: Path, rel: str) -> list[str] | None:
         """The recorded table's changes in the rerun; None when they cannot be compared."""
-        from dra_report.provenance.tables import compare_tables, read_table_file
-
         if path.suffix not in (".csv", ".parquet") or not (self.folder / rel).is_file():
             return None
         try:
