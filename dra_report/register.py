@@ -1,16 +1,17 @@
-"""The risk register file: schema (version 1), loading, and every problem with its YAML path.
+"""The risk register file: schema (version 2), loading, and every problem with its YAML path.
 
 A register file is the integrator's part of the risk assessment of a cell (ISO 12100): the
 limits of the machinery (intended use, reasonably foreseeable misuse, limits of use, space and
 time, the persons and their training), the tasks of every life-cycle phase with the scenes
 that record them and the catalog hazards that apply, the risk-reduction measures of the
 three-step method, the safety functions with the performance level they achieve, optional hand
-estimates of S, F and P, the residual risks and the sign-off. The rules that turn it and the
+estimates of S, F and P, the residual risks, the results of the validation (the test protocol),
+the residual risks accepted by name and the sign-off. The rules that turn it and the
 recordings into a risk estimate and evaluation are in :mod:`dra_report.risk`
 (docs/method.md section 8).
 
 One module on purpose (about 800 lines): it is the single source of the register file format
-(docs/formats.md section 4), and the version-1 models and the checks between their sections
+(docs/formats.md section 4), and the version-2 models and the checks between their sections
 (ids, hazards, scenes, safety functions, sign-off) must change together.
 
 The file is read with the project's safe YAML reader only (duplicate keys refused) and
@@ -51,14 +52,18 @@ __all__ = [
     "MEASURE_KIND_TITLES",
     "PHASES",
     "PHASE_TITLES",
+    "PLAN_ITEM_PREFIX",
     "PL_LETTERS",
+    "RESULTS",
     "SAFETY_FUNCTION_KINDS",
     "SCHEMA_VERSION",
+    "AcceptedRisk",
     "Estimate",
     "HandValue",
     "LimitsOfUse",
     "Measure",
     "Person",
+    "ReducedByMeasures",
     "Register",
     "RegisterInfo",
     "RegisterSpec",
@@ -67,13 +72,26 @@ __all__ = [
     "SignOff",
     "Signature",
     "Task",
+    "TaskScene",
+    "ValidationResult",
     "check_register_against",
     "context_problems",
     "load_register",
     "parse_register",
 ]
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+
+#: What changed from schema version 1, said to a user whose register is still version 1.
+_SCHEMA_1_MESSAGE = (
+    "schema version 1 is no longer read; to move to version 2: set schema_version: 2; remove "
+    "'verified' from every measure and safety function and record each check instead in "
+    "validation_results: [{id: <measure or safety function id>, result: passed | failed, "
+    "date: YYYY-MM-DD, by: <who>, evidence: <test report>}] (a measure or safety function "
+    "without a passed result keeps its situations 'pending validation'); docs/formats.md "
+    "section 4 lists the new optional keys (tasks[].unrestricted_speed_mps, "
+    "tasks[].exposure_s, scenes as {scene, occurrences}, reduced_by_measures, accepted_risks)"
+)
 
 #: A life-cycle phase of ISO 12100:2010 5.4.
 Phase = Literal[
@@ -119,6 +137,8 @@ MEASURE_KIND_TITLES: dict[str, str] = {
 }
 #: Performance levels, lowest first.
 PL_LETTERS: tuple[str, ...] = get_args(PlLetter)
+#: The results a validation item can have.
+RESULTS: tuple[str, ...] = ("passed", "failed")
 #: Categories, lowest first.
 CATEGORIES: tuple[str, ...] = get_args(Category)
 #: The kinds of safety function.
@@ -218,6 +238,18 @@ class Person(StrictModel):
     _strip = field_validator("description", "training", mode="before")(_text)
 
 
+class TaskScene(StrictModel):
+    """One entry of ``tasks[].scenes``: a scene and how many occurrences of the task it records.
+
+    Attributes:
+        scene: the scene's name (``name`` of its ``scene.yaml``).
+        occurrences: occurrences of the task in the recording (at least 1).
+    """
+
+    scene: str = Field(min_length=1)
+    occurrences: int = Field(default=1, ge=1, strict=True)
+
+
 class Task(StrictModel):
     """``tasks[]``: a task of one life-cycle phase (ISO 12100:2010 5.4).
 
@@ -228,7 +260,13 @@ class Task(StrictModel):
         description: details (how, where, with which tools).
         persons: ids of the persons who do it.
         frequency_per_hour: how often the task recurs, per hour of operation of the cell.
-        scenes: names of the scenes that record the task (``name`` of the scene file); none
+        unrestricted_speed_mps: ``v_u``, the highest speed of the robot in the task when the
+            speed- and force-limiting safety functions fail (m/s); ``None``: the cell's
+            ``V_max`` (docs/method.md section 8).
+        exposure_s: time a person spends within the robot's reach while it moves, per
+            occurrence of the task (s); ``None``: measured from the scenes.
+        scene_entries: the scenes that record the task (``scenes:`` in the file: a scene name,
+            or ``{scene: NAME, occurrences: N}`` when one scene records N occurrences); none
             when no recording exists.
         hazards: ids of the catalog hazards that apply to the task.
     """
@@ -239,16 +277,43 @@ class Task(StrictModel):
     description: str = ""
     persons: tuple[str, ...] = Field(min_length=1)
     frequency_per_hour: float = Field(ge=0, allow_inf_nan=False, strict=True)
-    scenes: tuple[str, ...] = ()
+    unrestricted_speed_mps: float | None = Field(default=None, gt=0, strict=True)
+    exposure_s: float | None = Field(default=None, ge=0, strict=True)
+    scene_entries: tuple[TaskScene, ...] = Field(default=(), alias="scenes")
     hazards: tuple[str, ...] = ()
 
     _strip = field_validator("name", mode="before")(_text)
     _hazards = field_validator("hazards")(_known_hazards)
 
-    @field_validator("scenes", "persons")
+    @field_validator("persons")
     @classmethod
     def _unique(cls, value: tuple[str, ...]) -> tuple[str, ...]:
         return _no_repeats(value, "names")
+
+    @field_validator("scene_entries", mode="before")
+    @classmethod
+    def _scene_names(cls, value: Any) -> Any:
+        if isinstance(value, list | tuple):
+            return [{"scene": v} if isinstance(v, str) else v for v in value]
+        return value
+
+    @field_validator("scene_entries")
+    @classmethod
+    def _unique_scenes(cls, value: tuple[TaskScene, ...]) -> tuple[TaskScene, ...]:
+        _no_repeats(tuple(e.scene for e in value), "scene names")
+        return value
+
+    @property
+    def scenes(self) -> tuple[str, ...]:
+        """The names of the scenes that record the task, in file order."""
+        return tuple(e.scene for e in self.scene_entries)
+
+    def occurrences(self, scene: str) -> int:
+        """How many occurrences of the task the scene ``scene`` records (1 unless given)."""
+        for e in self.scene_entries:
+            if e.scene == scene:
+                return e.occurrences
+        raise KeyError(unknown_name_message("scene of the task", scene, self.scenes))
 
 
 class SafetyFunction(StrictModel):
@@ -263,7 +328,8 @@ class SafetyFunction(StrictModel):
             ``d`` are both accepted.
         category: ISO 13849-1 category (``B``, ``1`` to ``4``).
         evidence: where the PL comes from (certificate, SISTEMA file, validation report).
-        verified: whether the achieved PL has been verified for this cell.
+            Whether the function works as claimed on this cell is recorded in
+            ``validation_results`` under its id.
     """
 
     id: str = Field(min_length=1, pattern=_ID)
@@ -273,7 +339,6 @@ class SafetyFunction(StrictModel):
     pl_achieved: PlLetter
     category: Category
     evidence: str = Field(min_length=1)
-    verified: bool = Field(strict=True)
 
     _strip = field_validator("name", "evidence", mode="before")(_text)
 
@@ -310,8 +375,8 @@ class Measure(StrictModel):
         hazards: ids of the catalog hazards it reduces.
         tasks: ids of the tasks it applies to; all tasks with those hazards when empty.
         safety_function: id of the safety function it relies on, if any.
-        verified: whether the measure has been implemented and checked on the cell.
-        evidence: how it was verified (test report, drawing, checklist).
+        evidence: the documents that describe it (drawing, program, instructions); whether
+            it is implemented and works is recorded in ``validation_results`` under its id.
     """
 
     id: str = Field(min_length=1, pattern=_ID)
@@ -320,7 +385,6 @@ class Measure(StrictModel):
     hazards: tuple[str, ...] = Field(min_length=1)
     tasks: tuple[str, ...] = ()
     safety_function: str | None = None
-    verified: bool = Field(strict=True)
     evidence: str = ""
 
     _strip = field_validator("description", mode="before")(_text)
@@ -419,6 +483,79 @@ def _iso_date(value: Any) -> Any:
     raise ValueError(f"must be an ISO date (YYYY-MM-DD), got {value!r}")
 
 
+class ValidationResult(StrictModel):
+    """``validation_results[]``: the recorded result of one validation item (the test protocol).
+
+    Attributes:
+        id: what was validated: a measure id, a safety function id or the id of an item of
+            the validation plan (``VP-...``, :mod:`dra_report.risk.plan`).
+        result: ``passed`` or ``failed``.
+        date: when (ISO date).
+        by: who tested.
+        evidence: the test report or record.
+    """
+
+    id: str = Field(min_length=1, pattern=_ID)
+    result: Literal["passed", "failed"]
+    date: _dt.date
+    by: str = Field(min_length=1)
+    evidence: str = Field(min_length=1)
+
+    _strip = field_validator("by", "evidence", mode="before")(_text)
+    _date = field_validator("date", mode="before")(_iso_date)
+
+
+class _SituationRef(StrictModel):
+    """A reference to one hazardous situation (task, hazard)."""
+
+    task: str = Field(min_length=1)
+    hazard: str = Field(min_length=1)
+
+    @field_validator("hazard")
+    @classmethod
+    def _known_hazard(cls, value: str, info: ValidationInfo) -> str:
+        return _known_hazards((value,), info)[0]
+
+
+class ReducedByMeasures(_SituationRef):
+    """``reduced_by_measures[]``: a situation whose risk rests on measures, not safety functions.
+
+    Isolation and lockout (ISO 12100 6.3.5.4) or a fixed guard reduce a risk without a
+    safety function: PLr is then informative, and the verdict follows the validation of the
+    measures named here.
+
+    Attributes:
+        task: id of the task.
+        hazard: id of one of its hazards.
+        measures: ids of the measures the situation rests on (each must apply to it).
+        justification: why no safety function is needed (printed).
+    """
+
+    measures: tuple[str, ...] = Field(min_length=1)
+    justification: str = Field(min_length=1)
+
+    _strip = field_validator("justification", mode="before")(_text)
+
+
+class AcceptedRisk(_SituationRef):
+    """``accepted_risks[]``: the residual risk of a situation accepted by name, with a reason.
+
+    Attributes:
+        task: id of the task.
+        hazard: id of one of its hazards.
+        by: who accepts the residual risk.
+        date: when (ISO date).
+        justification: why the residual risk is acceptable (printed; required).
+    """
+
+    by: str = Field(min_length=1)
+    date: _dt.date
+    justification: str = Field(min_length=1)
+
+    _strip = field_validator("by", "justification", mode="before")(_text)
+    _date = field_validator("date", mode="before")(_iso_date)
+
+
 class Signature(StrictModel):
     """One line of the sign-off; empty names print as empty signature lines.
 
@@ -445,9 +582,9 @@ class SignOff(StrictModel):
 
 
 class RegisterSpec(StrictModel):
-    """The whole register file, schema version 1."""
+    """The whole register file, schema version 2."""
 
-    schema_version: Literal[1]
+    schema_version: Literal[2]
     info: RegisterInfo = Field(alias="register")
     limits: LimitsOfUse
     persons: tuple[Person, ...] = Field(min_length=1)
@@ -456,6 +593,9 @@ class RegisterSpec(StrictModel):
     measures: tuple[Measure, ...] = ()
     estimates: tuple[Estimate, ...] = ()
     residual_risks: tuple[ResidualRisk, ...] = ()
+    reduced_by_measures: tuple[ReducedByMeasures, ...] = ()
+    validation_results: tuple[ValidationResult, ...] = ()
+    accepted_risks: tuple[AcceptedRisk, ...] = ()
     sign_off: SignOff
 
 
@@ -515,6 +655,31 @@ class Register:
             for r in self.spec.residual_risks
             if r.hazard == hazard_id and (not r.tasks or task_id in r.tasks)
         )
+
+    def reduced_by_measures_for(self, task_id: str, hazard_id: str) -> ReducedByMeasures | None:
+        """The register's statement that the situation rests on measures only, or ``None``."""
+        for r in self.spec.reduced_by_measures:
+            if r.task == task_id and r.hazard == hazard_id:
+                return r
+        return None
+
+    def accepted_risk_for(self, task_id: str, hazard_id: str) -> AcceptedRisk | None:
+        """The acceptance of the situation's residual risk, or ``None``."""
+        for r in self.spec.accepted_risks:
+            if r.task == task_id and r.hazard == hazard_id:
+                return r
+        return None
+
+    def result_for(self, item_id: str) -> ValidationResult | None:
+        """The validation result that counts for ``item_id``: the latest by date, ``None``.
+
+        A test may be repeated (a failed test, then a passed one after a fix); the result with
+        the latest date counts, and of two on the same date the later one in the file.
+        """
+        found = [r for r in self.spec.validation_results if r.id == item_id]
+        if not found:
+            return None
+        return max(enumerate(found), key=lambda ir: (ir[1].date, ir[0]))[1]
 
     @property
     def scene_names(self) -> tuple[str, ...]:
@@ -624,7 +789,80 @@ def _cross_checks(spec: RegisterSpec) -> list[Problem]:
         else:
             seen[key] = i
 
+    problems += _situation_ref_checks(spec)
+    problems += _result_checks(spec)
     problems += _sign_off_checks(spec.sign_off)
+    return problems
+
+
+def _situation_ref_checks(spec: RegisterSpec) -> list[Problem]:
+    """``reduced_by_measures`` and ``accepted_risks`` name situations (and measures) that exist."""
+    problems: list[Problem] = []
+    task_ids = [t.id for t in spec.tasks]
+    hazards_of = {t.id: t.hazards for t in spec.tasks}
+    measure_ids = [m.id for m in spec.measures]
+    sections: list[tuple[str, Sequence[_SituationRef]]] = [
+        ("reduced_by_measures", spec.reduced_by_measures),
+        ("accepted_risks", spec.accepted_risks),
+    ]
+    for section, entries in sections:
+        seen: dict[tuple[str, str], int] = {}
+        for i, entry in enumerate(entries):
+            where = f"{section}[{i}]"
+            if entry.task not in task_ids:
+                msg = unknown_name_message("task", entry.task, task_ids)
+                problems.append(Problem(f"{where}.task", msg))
+                continue
+            if entry.hazard not in hazards_of[entry.task]:
+                what = f"hazard of task {entry.task}"
+                msg = unknown_name_message(what, entry.hazard, hazards_of[entry.task])
+                problems.append(Problem(f"{where}.hazard", msg))
+                continue
+            key = (entry.task, entry.hazard)
+            if key in seen:
+                problems.append(
+                    Problem(
+                        where,
+                        f"second entry for task {entry.task}, hazard {entry.hazard} "
+                        f"(also {section}[{seen[key]}])",
+                    )
+                )
+            seen.setdefault(key, i)
+            if not isinstance(entry, ReducedByMeasures):
+                continue
+            for j, measure_id in enumerate(entry.measures):
+                if measure_id not in measure_ids:
+                    msg = unknown_name_message("measure", measure_id, measure_ids)
+                    problems.append(Problem(f"{where}.measures[{j}]", msg))
+                    continue
+                m = next(x for x in spec.measures if x.id == measure_id)
+                if entry.hazard not in m.hazards or (m.tasks and entry.task not in m.tasks):
+                    problems.append(
+                        Problem(
+                            f"{where}.measures[{j}]",
+                            f"measure '{measure_id}' does not apply to task {entry.task}, "
+                            f"hazard {entry.hazard}; add them to the measure's tasks and "
+                            "hazards or name another measure",
+                        )
+                    )
+    return problems
+
+
+#: Validation results with an id of this form belong to an item of the validation plan; the
+#: plan of a run checks that the item exists (:func:`dra_report.risk.plan`).
+PLAN_ITEM_PREFIX = "VP-"
+
+
+def _result_checks(spec: RegisterSpec) -> list[Problem]:
+    """Every validation result names a measure, a safety function or a plan item (``VP-``)."""
+    problems: list[Problem] = []
+    known = [m.id for m in spec.measures] + [f.id for f in spec.safety_functions]
+    for i, r in enumerate(spec.validation_results):
+        if r.id not in known and not r.id.startswith(PLAN_ITEM_PREFIX):
+            msg = unknown_name_message(
+                "measure or safety function (or a validation-plan item VP-...)", r.id, known
+            )
+            problems.append(Problem(f"validation_results[{i}].id", msg))
     return problems
 
 
@@ -696,6 +934,8 @@ def parse_register(
 
     cat = catalog or load_catalog()
     version = data.get("schema_version")
+    if version == 1:
+        raise RegisterError(source, [Problem("schema_version", _SCHEMA_1_MESSAGE)])
     if version is not None and version != SCHEMA_VERSION:
         msg = f"unsupported version {version!r}; this dra_report reads version {SCHEMA_VERSION}"
         raise RegisterError(source, [Problem("schema_version", msg)])

@@ -1,12 +1,16 @@
 """The human-robot collaboration hazards (``hrc_hazards.yaml``) and when an exceedance applies.
 
 Each hazard lists the indicators and ISO/TS 15066 body regions that point to it
-(docs/method.md section 4).
+(docs/method.md section 4), its kind of body contact, which decides the severity of its
+initial risk (docs/method.md section 8), and the inherently-safe-design options that remove
+it when no safety function can reach its PLr.
 """
 
 from __future__ import annotations
 
-from pydantic import Field, field_validator
+from typing import Literal
+
+from pydantic import Field, field_validator, model_validator
 
 from dra_report.catalog.common import ANY_REGION, BODY_REGIONS, IndicatorName, Sourced
 from dra_report.errors import unknown_name_message
@@ -25,6 +29,14 @@ class Hazard(Sourced):
         body_regions: ISO/TS 15066 body regions it concerns, or ``("any",)``.
         consequences: possible harm.
         references: ids from ``references.yaml``.
+        contact: kind of body contact: ``transient`` (impact), ``quasi_static`` (clamping,
+            crushing) or ``none`` (no body contact of its own: separation, inattention, high
+            speed, dropped payload, unexpected start).
+        severity: ``S1`` or ``S2`` for a hazard of contact ``none``; ``None`` otherwise (the
+            severity then follows from the body model and the unrestricted speed).
+        severity_source: why that severity (required with ``severity``).
+        design_measures: inherently-safe-design options (ISO 12100 6.2) that remove or reduce
+            the hazard without a safety function; named when a design change is required.
     """
 
     id: str = Field(pattern=r"^HRC-[A-Z0-9]+(-[A-Z0-9]+)*$")
@@ -35,6 +47,21 @@ class Hazard(Sourced):
     body_regions: tuple[str, ...] = Field(min_length=1)
     consequences: tuple[str, ...] = Field(min_length=1)
     references: tuple[str, ...] = Field(min_length=1)
+    contact: Literal["transient", "quasi_static", "none"]
+    severity: Literal["S1", "S2"] | None = None
+    severity_source: str = ""
+    design_measures: tuple[str, ...] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _severity_with_source(self) -> Hazard:
+        if self.contact != "none" and self.severity is not None:
+            raise ValueError(
+                f"severity is given only for contact 'none' (contact is '{self.contact}': the "
+                "severity follows from the body model and the unrestricted speed)"
+            )
+        if self.severity is not None and not self.severity_source.strip():
+            raise ValueError("severity_source is required with severity")
+        return self
 
     @field_validator("indicators")
     @classmethod

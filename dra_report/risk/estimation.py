@@ -1,8 +1,20 @@
-"""Risk estimation: S, F and P of a situation from its scenes' evidence, and PLr (method 8).
+"""The initial risk of a situation: S, F, P and PLr, before the safety function (method 8).
 
-The rules of docs/method.md section 8 for severity, frequency and duration of exposure and
-possibility of avoidance, each returning the value with the sentence of numbers behind it, and
-the ISO 13849-1 risk graph as the hazard catalog holds it.
+ISO 13849-1 Annex A sizes PLr for the situation *before* the safety function is provided, so
+these rules never read a speed the safety functions limited (docs/method.md section 8):
+
+- the **unrestricted speed** ``v_u`` of the task: the register's ``unrestricted_speed_mps``,
+  else the cell's ``V_max`` (:func:`unrestricted_speed`);
+- **S** by the hazard's kind of contact (:func:`severity`): a region without permitted
+  transient contact is S2; an impact is S2 when ``v_u`` exceeds ``v_PFL`` of one of the
+  hazard's regions, a clamping when it exceeds ``v_QS``; a hazard without body contact takes
+  the catalog's severity;
+- **F** from the exposure share ``frequency_per_hour x exposure_s / 3600``
+  (:func:`frequency`), with ``exposure_s`` per occurrence from the register or measured;
+- **P** from ``v_u`` and the person's attention in the recordings (:func:`avoidance`).
+
+Each returns the value with the sentence of numbers behind it and its source; the risk graph
+is the hazard catalog's.
 """
 
 from __future__ import annotations
@@ -11,37 +23,48 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
+from dra_report import iso15066
 from dra_report.catalog import ANY_REGION, BODY_REGIONS, Catalog, Hazard, load_catalog
-from dra_report.register import PL_LETTERS
-from dra_report.risk._text import listed, secs, val
+from dra_report.indicators import V_MIN_ISO10218_MPS
+from dra_report.register import PL_LETTERS, Task
+from dra_report.risk._text import listed, secs
 from dra_report.risk.evidence import SceneEvidence
 
 __all__ = [
     "EXPOSURE_FRACTION",
     "RECURRENCE_PER_HOUR",
     "RISK_GRAPH_FACT",
+    "ROBOT_STANDARD_PL",
     "Parameter",
     "ParameterEstimate",
+    "RegionSpeedLimits",
     "Source",
-    "avoidance_from_recordings",
-    "frequency_from_recordings",
+    "UnrestrictedSpeed",
+    "avoidance",
+    "exposure",
+    "frequency",
     "hazard_regions",
     "pl_at_least",
+    "region_speed_limits",
     "required_pl",
-    "severity_from_recordings",
+    "severity",
+    "unrestricted_speed",
 ]
 
 #: F2 above this recurrence (ISO 13849-1:2023: F1 at most once per 15 min).
 RECURRENCE_PER_HOUR = 4.0
-#: F2 above this share of the task's recorded time within d_reach of the moving robot
-#: (ISO 13849-1:2023: F1 at most 1/20 of the operating time).
+#: F2 above this share of the operating time (ISO 13849-1:2023: F1 at most 1/20).
 EXPOSURE_FRACTION = 1.0 / 20.0
 
 #: The risk graph's fact in the hazard catalog (the one source of the PLr table).
 RISK_GRAPH_FACT = "ISO13849-1-RISK-GRAPH"
 
+#: The robot standard's default for safety functions, printed beside PLr as a reference.
+ROBOT_STANDARD_PL = "PL d, category 3 (ISO 10218-1 default for the robot's safety functions)"
+
 Parameter = Literal["S", "F", "P"]
-Source = Literal["recordings", "hand", "none"]
+#: Where a value of S, F or P comes from.
+Source = Literal["hand", "body model", "catalog", "register", "recordings", "unrestricted speed", "none"]
 
 
 @dataclass(frozen=True)
@@ -50,9 +73,9 @@ class ParameterEstimate:
 
     Attributes:
         parameter: ``S``, ``F`` or ``P``.
-        value: ``S1``/``S2``, ``F1``/``F2``, ``P1``/``P2``; ``None`` when neither the
-            recordings nor the register give it.
-        source: ``recordings``, ``hand`` (the register's estimate) or ``none``.
+        value: ``S1``/``S2``, ``F1``/``F2``, ``P1``/``P2``; ``None`` when it cannot be
+            determined from the register, the catalog and the task's scenes.
+        source: one of :data:`Source`.
         evidence: a sentence with the numbers behind the value, or the hand justification.
     """
 
@@ -60,6 +83,57 @@ class ParameterEstimate:
     value: str | None
     source: Source
     evidence: str
+
+
+@dataclass(frozen=True)
+class UnrestrictedSpeed:
+    """The unrestricted speed ``v_u`` of a task (m/s) and where it comes from.
+
+    Attributes:
+        speed_mps: ``v_u`` (m/s).
+        source: ``register`` (``tasks[].unrestricted_speed_mps``) or ``cell`` (``V_max``).
+        text: the value with its source, as the report prints it.
+    """
+
+    speed_mps: float
+    source: Literal["register", "cell"]
+    text: str
+
+
+@dataclass(frozen=True)
+class RegionSpeedLimits:
+    """The permissible contact speeds of one body region for the cell's robot.
+
+    Attributes:
+        region: the body region.
+        transient: ``v_PFL`` with its terms (impact; 0 where transient contact is not
+            permitted).
+        quasi_static: ``v_QS`` with its terms (clamping).
+    """
+
+    region: str
+    transient: iso15066.PflLimit
+    quasi_static: iso15066.PflLimit
+
+
+def region_speed_limits(
+    regions: Sequence[str],
+    robot_effective_mass_kg: float,
+    contact_area_cm2: float | None,
+    catalog: Catalog,
+) -> tuple[RegionSpeedLimits, ...]:
+    """``v_PFL`` and ``v_QS`` of each region (docs/method.md section 7), from the catalog."""
+    model = {r.name: r for r in iso15066.body_model(catalog.folder)}
+    return tuple(
+        RegionSpeedLimits(
+            region=r,
+            transient=iso15066.pfl_limit(model[r], robot_effective_mass_kg, contact_area_cm2),
+            quasi_static=iso15066.pfl_limit(
+                model[r], robot_effective_mass_kg, contact_area_cm2, transient=False
+            ),
+        )
+        for r in regions
+    )
 
 
 def hazard_regions(hazard: Hazard) -> tuple[str, ...]:
@@ -73,123 +147,194 @@ def _regions_text(regions: Sequence[str]) -> str:
     return "any body region" if tuple(regions) == BODY_REGIONS else listed(regions)
 
 
-def _observed_text(evidence: Sequence[SceneEvidence]) -> str:
-    """How long a person was in view in the scenes: what the recordings' evidence covers."""
-    return f"a person observed in {secs(sum(s.observed_s for s in evidence))}"
+def unrestricted_speed(task: Task, v_max_mps: float) -> UnrestrictedSpeed:
+    """``v_u`` of the task: the register's value, else the cell's ``V_max``.
 
-
-def severity_from_recordings(
-    regions: Sequence[str], evidence: Sequence[SceneEvidence], catalog: Catalog
-) -> ParameterEstimate:
-    """S from the task's scenes: S2 on a PFL violation or a no-transient region within S_p.
-
-    Args:
-        regions: the hazard's body regions (:func:`hazard_regions`).
-        evidence: the evidence of the task's scenes (at least one).
-        catalog: the catalog (which regions permit transient contact).
+    A recorded speed never stands in: the recordings show the speed the safety functions
+    allowed, not the speed without them.
     """
-    no_transient = {r for r in regions if not catalog.body_region(r).transient_allowed}
-    found: list[str] = []
-    for scene in evidence:
-        for r in regions:
-            ev = scene.region(r)
-            if ev.pfl_violation_frames:
-                found.append(
-                    f"PFL violation on {r} in {scene.name} for {secs(ev.pfl_violation_s)} "
-                    f"(rho up to {val(ev.pfl_ratio_max)})"
-                )
-            if r in no_transient and ev.inside_sp_moving_s > 0:
-                found.append(
-                    f"{r} (no transient contact permitted) within S_p of the moving robot in "
-                    f"{scene.name} for {secs(ev.inside_sp_moving_s)}"
-                )
-    if found:
-        return ParameterEstimate("S", "S2", "recordings", "; ".join(found))
-    total = sum(s.duration_s for s in evidence)
-    text = f"no PFL violation on {_regions_text(regions)}"
-    if no_transient:
-        text += (
-            f" and {listed(r for r in regions if r in no_transient)} never within S_p of the "
-            "moving robot"
+    if task.unrestricted_speed_mps is not None:
+        v = float(task.unrestricted_speed_mps)
+        return UnrestrictedSpeed(
+            v, "register", f"v_u = {v:g} m/s (register, tasks[{task.id}].unrestricted_speed_mps)"
         )
-    text += (
-        f" in {listed(s.name for s in evidence)} ({secs(total)} recorded, "
-        f"{_observed_text(evidence)})"
+    return UnrestrictedSpeed(
+        float(v_max_mps), "cell", f"v_u = {v_max_mps:g} m/s (the cell's V_max; the register gives "
+        "no unrestricted_speed_mps for the task)"
     )
-    return ParameterEstimate("S", "S1", "recordings", text)
 
 
-def frequency_from_recordings(
-    frequency_per_hour: float, evidence: Sequence[SceneEvidence]
+def _limit_text(limit: iso15066.PflLimit, symbol: str) -> str:
+    r = limit.region
+    force = f"F = {limit.force_n:g} N"
+    if limit.governed_by == "pressure" and limit.pressure_force_n is not None:
+        force = f"p A = {limit.pressure_force_n:g} N"
+    return (
+        f"{symbol}({r.name}) = {limit.speed_mps:.3f} m/s ({force}, k = "
+        f"{r.spring_constant_n_per_m / 1000:g} N/mm, mu = {limit.reduced_mass_kg:.3f} kg)"
+    )
+
+
+def severity(
+    hazard: Hazard, v_u: UnrestrictedSpeed, limits: Sequence[RegionSpeedLimits]
 ) -> ParameterEstimate:
-    """F from the task's recurrence and the exposure its scenes show.
+    """S of the initial risk, by the hazard's kind of contact (docs/method.md section 8).
 
     Args:
-        frequency_per_hour: how often the task recurs per hour.
-        evidence: the evidence of the task's scenes (at least one).
+        hazard: the catalog hazard.
+        v_u: the task's unrestricted speed.
+        limits: ``v_PFL`` and ``v_QS`` of the hazard's regions (:func:`region_speed_limits`).
     """
-    total_s = sum(s.duration_s for s in evidence)
-    within_s = sum(s.within_reach_moving_s for s in evidence)
-    share = within_s / total_s if total_s > 0 else 0.0
-    frequent = frequency_per_hour > RECURRENCE_PER_HOUR
-    exposed = share > EXPOSURE_FRACTION
-    recur = (
-        f"the task recurs {frequency_per_hour:g} times per hour "
-        f"({'more than' if frequent else 'at most'} {RECURRENCE_PER_HOUR:g})"
+    if hazard.contact == "none":
+        if hazard.severity is not None:
+            return ParameterEstimate(
+                "S", hazard.severity, "catalog", f"{hazard.severity_source} (hazard catalog)"
+            )
+        return ParameterEstimate(
+            "S", "S2", "catalog", "the hazard catalog gives no severity for this hazard: S2"
+        )
+    no_transient = [lim.region for lim in limits if not lim.transient.region.transient_allowed]
+    if no_transient:
+        return ParameterEstimate(
+            "S",
+            "S2",
+            "body model",
+            f"transient contact is not permitted on {listed(no_transient)} (ISO/TS 15066 Annex "
+            "A): S2 whatever the speed",
+        )
+    quasi = hazard.contact == "quasi_static"
+    symbol = "v_QS" if quasi else "v_PFL"
+    kind = "clamping (quasi-static limit F_s)" if quasi else "impact (transient limit 2 F_s)"
+    pairs = [(lim.quasi_static if quasi else lim.transient) for lim in limits]
+    above = [p for p in pairs if v_u.speed_mps > p.speed_mps]
+    if above:
+        texts = "; ".join(_limit_text(p, symbol) for p in above)
+        return ParameterEstimate(
+            "S", "S2", "body model", f"{kind}: {v_u.text} exceeds {texts}: S2"
+        )
+    lowest = min(pairs, key=lambda p: p.speed_mps)
+    return ParameterEstimate(
+        "S",
+        "S1",
+        "body model",
+        f"{kind}: {v_u.text} stays at or below {symbol} of every region of the hazard, the "
+        f"lowest {_limit_text(lowest, symbol)}: S1",
     )
-    exposure = (
-        f"a person within d_reach of the moving robot for {secs(within_s)} of {secs(total_s)} "
-        f"recorded in {listed(s.name for s in evidence)} ({100 * share:.1f} %, "
-        f"{'more than' if exposed else 'at most'} 1/20; {_observed_text(evidence)})"
+
+
+def exposure(task: Task, evidence: Sequence[SceneEvidence]) -> tuple[float | None, str]:
+    """``exposure_s`` per occurrence of the task (s), and where it comes from.
+
+    The register's value, else measured: the time a person is within ``d_reach`` of the
+    moving robot in one occurrence, the largest over the task's scenes (a scene records one
+    occurrence unless the register gives ``occurrences``). ``None`` without either.
+    """
+    if task.exposure_s is not None:
+        return float(task.exposure_s), f"{task.exposure_s:g} s per occurrence (register)"
+    measured = [
+        (s.within_reach_moving_s / task.occurrences(s.name), s)
+        for s in evidence
+        if s.observed_s > 0
+    ]
+    if not measured:
+        return None, "no exposure_s in the register and no scene with a person"
+    value, scene = max(measured, key=lambda m: m[0])
+    n = task.occurrences(scene.name)
+    per = f" / {n} occurrences" if n > 1 else ""
+    return value, (
+        f"{secs(value)} per occurrence, measured: a person within d_reach = "
+        f"{scene.d_reach_m:g} m of the moving robot for {secs(scene.within_reach_moving_s)}"
+        f"{per} in {scene.name}, the largest of {listed(s.name for _, s in measured)}"
+    )
+
+
+def frequency(task: Task, evidence: Sequence[SceneEvidence]) -> tuple[ParameterEstimate, float | None, float | None]:
+    """F from the share of the operating time a person is exposed (docs/method.md section 8).
+
+    ``share = frequency_per_hour x exposure_s / 3600``; F2 if the task recurs more than 4
+    times an hour or ``share > 1/20``; else F1. A recording's length is never the denominator.
+
+    Returns:
+        The estimate, ``exposure_s`` per occurrence and the share (``None`` when unknown).
+    """
+    f = task.frequency_per_hour
+    frequent = f > RECURRENCE_PER_HOUR
+    recur = (
+        f"the task recurs {f:g} times per hour ({'more than' if frequent else 'at most'} "
+        f"{RECURRENCE_PER_HOUR:g})"
+    )
+    exposure_s, source_text = exposure(task, evidence)
+    if exposure_s is None:
+        if frequent:
+            return ParameterEstimate("F", "F2", "register", f"{recur}: F2"), None, None
+        return (
+            ParameterEstimate("F", None, "none", f"{recur}; exposure unknown: {source_text}"),
+            None,
+            None,
+        )
+    share = f * exposure_s / 3600.0
+    exposed = share > EXPOSURE_FRACTION
+    text = (
+        f"{recur}; exposure {source_text}; share of the operating time {f:g}/h x "
+        f"{exposure_s:.3g} s / 3600 s = {100 * share:.2f} % ({'more than' if exposed else 'at most'}"
+        f" 1/20)"
     )
     value = "F2" if frequent or exposed else "F1"
-    return ParameterEstimate("F", value, "recordings", f"{recur}; {exposure}")
+    source: Source = "register" if task.exposure_s is not None else "recordings"
+    return ParameterEstimate("F", value, source, f"{text}: {value}"), exposure_s, share
 
 
-def avoidance_from_recordings(evidence: Sequence[SceneEvidence]) -> ParameterEstimate:
-    """P from the frames with ``d_H < S_p``: P1 only if the robot was slow and watched in all.
+def avoidance(
+    v_u: UnrestrictedSpeed, regions: Sequence[str], evidence: Sequence[SceneEvidence]
+) -> ParameterEstimate:
+    """P: P1 only if ``v_u <= 0.25 m/s`` and the person was attentive whenever it mattered.
 
-    Args:
-        evidence: the evidence of the task's scenes (at least one).
+    Attentive: ``r_PHH`` below its warning threshold in every frame of the task's scenes in
+    which one of the hazard's regions was within ``S_p`` of the moving robot (that region's
+    own closest pair, docs/method.md section 8).
     """
-    failing = [s for s in evidence if not s.avoidance_possible]
-    if failing:
-        texts = []
-        for s in failing:
-            worst = []
-            if s.max_speed_inside_sp_mps is not None:
-                worst.append(f"robot point speed up to {s.max_speed_inside_sp_mps:.2f} m/s")
-            if s.max_r_phh_inside_sp is not None:
-                worst.append(f"r_PHH up to {val(s.max_r_phh_inside_sp)}")
-            texts.append(
-                f"{s.name}: {secs(s.avoidance_failed_s)} of {secs(s.inside_sp_s)} with d_H < S_p "
-                f"had a robot point at {s.avoidance_speed_mps:g} m/s or faster or r_PHH at or "
-                f"above the warning threshold {s.phh_warning:g}, or either unknown"
-                + (f" ({', '.join(worst)})" if worst else "")
-            )
-        return ParameterEstimate("P", "P2", "recordings", "; ".join(texts))
-    scenes = listed(s.name for s in evidence)
-    inside = [s for s in evidence if s.inside_sp_frames]
-    if not inside:
-        total = sum(s.duration_s for s in evidence)
+    limit = V_MIN_ISO10218_MPS
+    if v_u.speed_mps > limit:
         return ParameterEstimate(
             "P",
-            "P1",
-            "recordings",
-            f"no frame with d_H < S_p in {scenes} ({secs(total)} recorded, "
-            f"{_observed_text(evidence)})",
+            "P2",
+            "unrestricted speed",
+            f"{v_u.text} above {limit:g} m/s (ISO 10218-1 reduced speed): avoidance scarcely "
+            "possible: P2",
         )
-    speed = max(s.max_speed_inside_sp_mps or 0.0 for s in inside)
-    phh = max(s.max_r_phh_inside_sp or 0.0 for s in inside)
-    v_avoid = min(s.avoidance_speed_mps for s in inside)
-    warning = min(s.phh_warning for s in inside)
+    observed = [s for s in evidence if s.observed_s > 0]
+    if not observed:
+        return ParameterEstimate(
+            "P",
+            None,
+            "none",
+            f"{v_u.text} at most {limit:g} m/s, but no scene with a person shows the attention",
+        )
+    failing = []
+    inside_s = 0.0
+    for s in observed:
+        for r in regions:
+            ev = s.region(r)
+            inside_s += ev.inside_sp_moving_s
+            if ev.inattentive_inside_sp_frames:
+                failing.append(
+                    f"{r} in {s.name}: {secs(ev.inattentive_inside_sp_s)} of "
+                    f"{secs(ev.inside_sp_moving_s)} within S_p of the moving robot with r_PHH at "
+                    f"or above {s.phh_warning:g} or unknown"
+                )
+    scenes = listed(s.name for s in observed)
+    if failing:
+        return ParameterEstimate(
+            "P", "P2", "recordings", f"{v_u.text}, but the person was not attentive: "
+            f"{'; '.join(failing)}: P2"
+        )
     return ParameterEstimate(
         "P",
         "P1",
         "recordings",
-        f"in all {secs(sum(s.inside_sp_s for s in inside))} with d_H < S_p in {scenes} the robot "
-        f"point moved slower than {v_avoid:g} m/s (at most {speed:.2f} m/s) and r_PHH stayed "
-        f"below the warning threshold {warning:g} (at most {val(phh)})",
+        f"{v_u.text} at most {limit:g} m/s, and r_PHH stayed below the warning threshold in "
+        f"every frame in which {_regions_text(regions)} was within S_p of the moving robot in "
+        f"{scenes} ({secs(inside_s)} in all): P1",
     )
 
 
@@ -228,3 +373,4 @@ def required_pl(
 def pl_at_least(achieved: str, required: str) -> bool:
     """Whether performance level ``achieved`` is at least ``required`` (``a`` < ... < ``e``)."""
     return PL_LETTERS.index(achieved) >= PL_LETTERS.index(required)
+

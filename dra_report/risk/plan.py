@@ -1,43 +1,208 @@
-"""The validation plan: what the recordings cannot show and must be measured on the real cell.
+"""The validation plan: a test protocol of everything a verdict waits for (method section 8).
 
-Generated from the assessed situations (docs/method.md section 8): force and pressure at each
-contact point the recordings found, the stopping time and distance, the tests of the
-separation monitoring and of the other safety functions, and the tasks without a recording.
+One item per measure and per safety function the situations rely on (their own ids), and per
+thing the recordings cannot show and must be measured on the real cell (ids ``VP-...``):
+force and pressure at each body region the recordings bring into unavoidable contact, the
+stopping time the analysis rests on, the tasks without a recording. Each item says what to
+test, the method, the acceptance criterion with its number, the situations it closes and the
+result the register records for it (``validation_results``); the verdicts read those results
+(:func:`dra_report.risk.verdict.decide`).
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from dra_report.catalog import BODY_REGIONS, Catalog
-from dra_report.register import PHASE_TITLES, Register
+from dra_report.register import PHASE_TITLES, PLAN_ITEM_PREFIX, Register, ValidationResult
 from dra_report.risk._text import listed, secs, val
 from dra_report.risk.evidence import SceneEvidence
 from dra_report.risk.verdict import Situation
 
-__all__ = ["ValidationItem", "validation_plan"]
+__all__ = ["PLAN_COLUMNS", "ValidationItem", "validation_plan"]
+
+#: Columns of the validation_plan table, in order.
+PLAN_COLUMNS: tuple[str, ...] = (
+    "id",
+    "topic",
+    "subject",
+    "test",
+    "method",
+    "acceptance",
+    "situations",
+    "result",
+    "date",
+    "by",
+    "evidence",
+)
 
 
 @dataclass(frozen=True)
 class ValidationItem:
-    """What the recordings cannot show and must be measured or tested on the real cell.
+    """One item of the test protocol.
 
     Attributes:
-        topic: the kind of test (``force and pressure``, ``stopping time and distance``,
-            ``separation monitoring``, ``safety function``, ``task without recording``).
-        subject: what is tested (a body region, a safety function, a task).
-        what: what to measure or test, with the numbers the recordings give.
-        situations: labels of the situations whose evaluation depends on it.
+        id: stable id: the measure's or safety function's own id, else ``VP-...``.
+        topic: ``measure``, ``safety function``, ``separation monitoring``, ``force and
+            pressure``, ``stopping time and distance`` or ``task without recording``.
+        subject: what is tested (a measure, a safety function, a body region, a task).
+        test: what to test, with the numbers the recordings give.
+        method: how.
+        acceptance: the acceptance criterion, with its number where there is one.
+        situations: labels of the situations it closes.
+        result: the result the register records (``None`` while none is recorded).
     """
 
+    id: str
     topic: str
     subject: str
-    what: str
+    test: str
+    method: str
+    acceptance: str
     situations: tuple[str, ...]
+    result: ValidationResult | None = None
+
+    @property
+    def status(self) -> str:
+        """``passed``, ``failed`` or ``open``."""
+        return self.result.result if self.result is not None else "open"
+
+    def row(self) -> dict[str, str]:
+        """The item as a row of the validation_plan table (:data:`PLAN_COLUMNS`)."""
+        r = self.result
+        return {
+            "id": self.id,
+            "topic": self.topic,
+            "subject": self.subject,
+            "test": self.test,
+            "method": self.method,
+            "acceptance": self.acceptance,
+            "situations": "; ".join(self.situations),
+            "result": self.status,
+            "date": r.date.isoformat() if r is not None else "",
+            "by": r.by if r is not None else "",
+            "evidence": r.evidence if r is not None else "",
+        }
+
+
+def _slug(text: str) -> str:
+    """An id part from a name: ``hands and fingers`` -> ``HANDS-AND-FINGERS``."""
+    return re.sub(r"[^A-Za-z0-9]+", "-", text).strip("-").upper()
 
 
 _STOPPING_KINDS = ("separation_monitoring", "protective_stop", "safety_rated_monitored_stop")
+
+_MEASURE_METHODS = {
+    "inherently_safe_design": "inspection of the cell against the design documents",
+    "safeguarding": "inspection and functional test on the cell",
+    "information_for_use": "review of the instructions and markings, and of the training record",
+}
+
+
+def _force_items(
+    situations: Sequence[Situation], evidence: Mapping[str, SceneEvidence], catalog: Catalog
+) -> list[ValidationItem]:
+    """Force and pressure per body region the recordings bring into unavoidable contact."""
+    items = []
+    for region in BODY_REGIONS:
+        labels: list[str] = []
+        scenes: list[str] = []
+        links: set[str] = set()
+        duration_s, ratio, qs_ratio = 0.0, 0.0, 0.0
+        clamping = impact = False
+        for s in situations:
+            if region not in s.regions or s.contact == "none":
+                continue
+            hit = False
+            for name in s.scenes:
+                ev = evidence[name].region(region)
+                if ev.contact_possible_s > 0:
+                    hit = True
+                    if name not in scenes:
+                        scenes.append(name)
+                        duration_s += ev.contact_possible_s
+                        ratio = max(ratio, ev.contact_ratio_max)
+                        qs_ratio = max(qs_ratio, ev.contact_qs_ratio_max)
+                        links.update(ev.contact_links)
+            if hit:
+                labels.append(s.label)
+                clamping |= s.contact == "quasi_static"
+                impact |= s.contact == "transient"
+        if not labels:
+            continue
+        body = catalog.body_region(region)
+        if body.transient_allowed:
+            criteria = []
+            if clamping:
+                criteria.append(
+                    f"clamping: F <= {body.max_force_n:g} N and p <= "
+                    f"{body.max_pressure_n_per_cm2:g} N/cm^2 (quasi-static)"
+                )
+            if impact:
+                criteria.append(
+                    f"impact: F <= {body.transient_max_force_n:g} N and p <= "
+                    f"{2 * body.max_pressure_n_per_cm2:g} N/cm^2 (transient)"
+                )
+            acceptance = "; ".join(criteria) + " (ISO/TS 15066 Annex A, Table A.2)"
+        else:
+            acceptance = (
+                "no contact: transient contact is not permitted (ISO/TS 15066 Annex A); show "
+                f"that the design prevents it (quasi-static limit {body.max_force_n:g} N)"
+            )
+        at = f" against {listed(sorted(links))}" if links else ""
+        items.append(
+            ValidationItem(
+                id=f"{PLAN_ITEM_PREFIX}FORCE-{_slug(region)}",
+                topic="force and pressure",
+                subject=region,
+                test=(
+                    f"contact force and pressure on {region}{at} at the speeds, payload and "
+                    f"poses of {listed(scenes)}; the recordings show {secs(duration_s)} where "
+                    f"contact could not be avoided by stopping (rho up to {val(ratio)} "
+                    f"transient, {val(qs_ratio)} quasi-static)"
+                ),
+                method=(
+                    "force-pressure measuring device with the region's spring constant "
+                    "(ISO/TS 15066 Annex A), three measurements per contact point"
+                ),
+                acceptance=acceptance,
+                situations=tuple(labels),
+            )
+        )
+    return items
+
+
+def _function_item(register: Register, function_id: str, relying: tuple[str, ...]) -> ValidationItem:
+    f = register.safety_function(function_id)
+    pl = f"PL {f.pl_achieved}, category {f.category}"
+    if f.kind == "separation_monitoring":
+        return ValidationItem(
+            id=f.id,
+            topic="separation monitoring",
+            subject=f.name,
+            test=(
+                f"{f.name}: detection of a test piece at the border of every field in every "
+                "approach direction of the recordings, response time, the resulting separation "
+                "against the S_p and the zone sizes used, behaviour when the sensor is blinded "
+                "or faulty"
+            ),
+            method="test piece and stopwatch or timing measurement on the cell; SISTEMA "
+            "verification of the PL (ISO 13849-2)",
+            acceptance=f"every field detects the test piece; {pl} verified ({f.evidence})",
+            situations=relying,
+        )
+    stop = " and the stopping time it gives" if f.kind in _STOPPING_KINDS else ""
+    return ValidationItem(
+        id=f.id,
+        topic="safety function",
+        subject=f.name,
+        test=f"functional test of {f.name}{stop} on the cell: {f.description or f.name}",
+        method="functional test on the cell and verification of the PL (ISO 13849-2)",
+        acceptance=f"the function acts as described; {pl} verified ({f.evidence})",
+        situations=relying,
+    )
 
 
 def validation_plan(
@@ -48,137 +213,87 @@ def validation_plan(
     *,
     stopping_time_s: float | None = None,
 ) -> tuple[ValidationItem, ...]:
-    """What the recordings cannot show and must be measured or tested on the real cell.
-
-    - **force and pressure**: per body region where the recordings bring the moving robot
-      within ``S_s + Z_d + Z_r`` (contact possible): measure force and pressure at those
-      contact points (robot links) against the ISO/TS 15066 limits;
-    - **stopping time and distance**: the protective separation distance and the PFL contact
-      condition rest on the stopping time used for the recordings;
-    - **separation monitoring**: per SSM safety function, the sensor tests;
-    - **safety function**: per other safety function that situations rely on, its test and
-      the verification of its PL;
-    - **task without recording**: per task without scenes, or whose scenes show no person in
-      any frame, record or observe it.
+    """The test protocol of the register's situations, with the register's results.
 
     Args:
         register: the register.
-        situations: the assessed situations (:func:`assess_register`).
+        situations: the estimated situations (:func:`~dra_report.risk.verdict.estimate_situation`).
         evidence_by_scene: the scenes' evidence, by scene name.
         catalog: the catalog (body model limits).
-        stopping_time_s: the stopping time the recordings were assessed with (s), printed.
+        stopping_time_s: the stopping time the recordings were assessed with (s).
 
     Returns:
-        The items, each naming the situations that depend on it.
+        The items in order: measures, safety functions, force and pressure, stopping time,
+        tasks without recording.
     """
     items: list[ValidationItem] = []
-    recorded = [s for s in situations if s.scenes]
-    for region in BODY_REGIONS:
-        labels: list[str] = []
-        scenes: list[str] = []
-        links: set[str] = set()
-        duration_s, ratio = 0.0, 0.0
-        for s in recorded:
-            if region not in s.regions:
-                continue
-            hit = False
-            for name in s.scenes:
-                ev = evidence_by_scene[name].region(region)
-                if ev.contact_possible_s > 0 or ev.pfl_violation_frames:
-                    hit = True
-                    if name not in scenes:
-                        scenes.append(name)
-                        duration_s += ev.contact_possible_s
-                        ratio = max(ratio, ev.contact_ratio_max, ev.pfl_ratio_max)
-                        links.update(ev.contact_links)
-            if hit:
-                labels.append(s.label)
-        if not labels:
+    for m in register.spec.measures:
+        relying = tuple(s.label for s in situations if any(x.id == m.id for x in s.measures))
+        if not relying:
             continue
-        body = catalog.body_region(region)
-        if body.transient_allowed:
-            limit = (
-                f"limits quasi-static {body.max_force_n:g} N and {body.max_pressure_n_per_cm2:g} "
-                f"N/cm^2, transient {body.transient_max_force_n:g} N (ISO/TS 15066 Annex A)"
-            )
-        else:
-            limit = (
-                "transient contact is not permitted (ISO/TS 15066 Annex A): show that the "
-                f"design prevents it; quasi-static limit {body.max_force_n:g} N"
-            )
-        at = f" against {listed(sorted(links))}" if links else ""
+        docs = f" (documents: {m.evidence})" if m.evidence else ""
         items.append(
             ValidationItem(
-                topic="force and pressure",
-                subject=region,
-                what=(
-                    f"measure the contact force and pressure on {region}{at} with a "
-                    f"force-pressure measurement device at the speeds, payload and poses of "
-                    f"{listed(scenes)}; {limit}. The recordings show {secs(duration_s)} where "
-                    f"contact could not be avoided by stopping (rho up to {val(ratio)})"
-                ),
-                situations=tuple(labels),
-            )
-        )
-    if recorded:
-        used = f" ({stopping_time_s:g} s used)" if stopping_time_s is not None else ""
-        items.append(
-            ValidationItem(
-                topic="stopping time and distance",
-                subject="robot",
-                what=(
-                    "measure the stopping time and distance of the robot for the stop the "
-                    "protective devices trigger, at the speeds, payload and poses of the "
-                    f"recordings: S_p and the PFL contact condition rest on the stopping "
-                    f"time{used}; a longer measured time invalidates the results from the "
-                    "recordings"
-                ),
-                situations=tuple(s.label for s in recorded),
+                id=m.id,
+                topic="measure",
+                subject=m.kind.replace("_", " "),
+                test=f"the measure is implemented and effective: {m.description}",
+                method=_MEASURE_METHODS[m.kind],
+                acceptance=f"implemented as described{docs}",
+                situations=relying,
             )
         )
     for f in register.spec.safety_functions:
         relying = tuple(
             s.label for s in situations if any(g.id == f.id for g in s.safety_functions)
         )
-        if not relying:
-            continue
-        pl = f"PL {f.pl_achieved}, category {f.category}"
-        if f.kind == "separation_monitoring":
-            what = (
-                f"test {f.name}: detection of a test piece at the boundary of the protective "
-                "field in every approach direction of the recordings, response time and "
-                "resulting protective separation distance against the S_p used for the "
-                f"recordings, behaviour when the sensor is blinded or faulty; verify {pl}"
+        if relying:
+            items.append(_function_item(register, f.id, relying))
+    items += _force_items(situations, evidence_by_scene, catalog)
+    recorded = tuple(s.label for s in situations if s.scenes)
+    if recorded:
+        used = stopping_time_s if stopping_time_s is not None else float("nan")
+        items.append(
+            ValidationItem(
+                id=f"{PLAN_ITEM_PREFIX}STOPPING",
+                topic="stopping time and distance",
+                subject="robot",
+                test=(
+                    "stopping time and distance of the robot for the stop the protective devices "
+                    "trigger, at the speeds, payload and poses of the recordings: S_p, the zone "
+                    "sizes and the PFL contact condition rest on the stopping time used"
+                ),
+                method="stopping-time measurement on the cell (category 0/1/2 stop as wired), "
+                "worst-case pose and payload",
+                acceptance=f"measured stopping time <= {used:g} s (the value the analysis used)",
+                situations=recorded,
             )
-            topic = "separation monitoring"
-        else:
-            stop = " and the stopping time it gives" if f.kind in _STOPPING_KINDS else ""
-            what = f"functional test of {f.name}{stop} on the cell; verify {pl}"
-            if f.evidence:
-                what += f" (evidence: {f.evidence})"
-            topic = "safety function"
-        items.append(ValidationItem(topic=topic, subject=f.id, what=what, situations=relying))
+        )
     for task in register.spec.tasks:
         if any(evidence_by_scene[name].observed_s > 0 for name in task.scenes):
             continue
         concerned = tuple(s.label for s in situations if s.task_id == task.id)
         if not concerned:
             continue
-        record = f"record '{task.name}' ({PHASE_TITLES[task.phase]}) on the cell"
+        record = f"'{task.name}' ({PHASE_TITLES[task.phase]}) observed on the cell"
         if task.scenes:
             record = (
-                f"no person is observed in any frame of {listed(task.scenes)}: check the "
-                f"sensor's field of view and the scenes' time offsets, {record} again"
+                f"no person is observed in any frame of {listed(task.scenes)}: {record} again"
             )
         items.append(
             ValidationItem(
+                id=f"{PLAN_ITEM_PREFIX}RECORD-{_slug(task.id)}",
                 topic="task without recording",
                 subject=task.id,
-                what=(
-                    f"{record} and assess it, or estimate S, F and P by hand in the register "
-                    "and confirm the estimates by observing the task"
+                test=(
+                    f"{record}: the task's S, F and P (hand estimates or register values) "
+                    "confirmed, or the task recorded and assessed"
                 ),
+                method="observation of the task on the cell, or a recording with the person "
+                "sensor",
+                acceptance="the observed exposure, speed and attention are no worse than the "
+                "estimate's",
                 situations=concerned,
             )
         )
-    return tuple(items)
+    return tuple(replace(item, result=register.result_for(item.id)) for item in items)

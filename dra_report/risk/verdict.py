@@ -1,22 +1,27 @@
-"""Risk evaluation of one hazardous situation (task, hazard): its estimate and its verdict.
+"""One hazardous situation (task, hazard): its initial risk, residual risk and verdict.
 
-:func:`assess_situation` takes S, F and P from the register's hand estimate or the recordings
-(:mod:`dra_report.risk.estimation`), PLr from the risk graph, the measures and safety
-functions the register lists for the situation, and decides one of :data:`VERDICTS`
-(docs/method.md section 8).
+:func:`estimate_situation` sets the initial risk (S, F, P and PLr from the unrestricted speed,
+the body model, the exposure and the attention; :mod:`dra_report.risk.estimation`) and reads
+the residual risk from the recordings: the violations in the hazard's own regions and the
+conformance of the safety functions. :func:`decide` then gives one of :data:`VERDICTS` from
+PLr against the listed safety functions, the violations and the recorded validation results
+of every item of the validation plan that closes the situation (docs/method.md section 8).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
 
 from dra_report.catalog import Catalog, Hazard
 from dra_report.iso15066 import Analysis
 from dra_report.register import (
     MEASURE_KINDS,
     PHASE_TITLES,
+    PL_LETTERS,
+    AcceptedRisk,
     Measure,
+    ReducedByMeasures,
     Register,
     ResidualRisk,
     SafetyFunction,
@@ -24,23 +29,76 @@ from dra_report.register import (
 )
 from dra_report.risk import estimation
 from dra_report.risk._text import listed, secs, val
-from dra_report.risk.estimation import Parameter, ParameterEstimate
+from dra_report.risk.estimation import ParameterEstimate, RegionSpeedLimits, UnrestrictedSpeed
 from dra_report.risk.evidence import SceneEvidence
 
 __all__ = [
     "ADEQUATELY_REDUCED",
     "MEASURES_REQUIRED",
     "NOT_ASSESSABLE",
+    "NOT_CHECKABLE",
+    "PENDING_VALIDATION",
     "VERDICTS",
+    "FunctionConformance",
+    "RiskContext",
     "Situation",
-    "assess_situation",
+    "decide",
+    "estimate_situation",
 ]
 
-NOT_ASSESSABLE = "not assessable from recordings"
+NOT_ASSESSABLE = "not assessable"
 MEASURES_REQUIRED = "measures required"
+PENDING_VALIDATION = "pending validation"
 ADEQUATELY_REDUCED = "adequately reduced"
-#: The three verdicts, worst first.
-VERDICTS: tuple[str, ...] = (NOT_ASSESSABLE, MEASURES_REQUIRED, ADEQUATELY_REDUCED)
+#: The four verdicts, worst first.
+VERDICTS: tuple[str, ...] = (
+    NOT_ASSESSABLE,
+    MEASURES_REQUIRED,
+    PENDING_VALIDATION,
+    ADEQUATELY_REDUCED,
+)
+
+#: The conformance of a safety function that no recording can show.
+NOT_CHECKABLE = "not checkable from recordings"
+
+
+@dataclass(frozen=True)
+class RiskContext:
+    """What the rules need of the cell the recordings were assessed with.
+
+    Attributes:
+        v_max_mps: the cell's ``V_max``, the default unrestricted speed (m/s).
+        robot_effective_mass_kg: ``m_R`` (kg), for ``v_PFL`` and ``v_QS``.
+        contact_area_cm2: the cell's contact area of the pressure limit, or ``None``.
+        decides: the analysis whose violations count (``pfl``, ``ssm`` or ``None``), from
+            the cell's declared collaborative operation.
+        stopping_time_s: the stopping time used (s), for the validation plan; ``None``
+            without recordings.
+        checkable_ids: ids of the zones and limits of the cell's safety configuration, the
+            only things a recording can show the conformance of.
+    """
+
+    v_max_mps: float
+    robot_effective_mass_kg: float
+    contact_area_cm2: float | None = None
+    decides: Analysis | None = "pfl"
+    stopping_time_s: float | None = None
+    checkable_ids: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class FunctionConformance:
+    """A listed safety function against the recordings (docs/method.md section 10).
+
+    Attributes:
+        function_id: the safety function.
+        status: ``held``, ``violated``, ``not exercised`` or :data:`NOT_CHECKABLE`.
+        text: per scene what was seen, or why it cannot be seen.
+    """
+
+    function_id: str
+    status: str
+    text: str
 
 
 @dataclass(frozen=True)
@@ -55,21 +113,36 @@ class Situation:
         hazard_title: its title.
         regions: the body regions it concerns.
         hazardous_event: what happens (the catalog's description of the hazard).
+        contact: the hazard's kind of contact (``transient``, ``quasi_static``, ``none``).
         scenes: the scenes that record the task.
-        severity: S with its source and evidence.
-        frequency: F with its source and evidence.
-        avoidance: P with its source and evidence.
-        plr: required performance level ``a``-``e``, or ``None`` when S, F or P is unknown.
+        origins: the origin of each of those scenes (``recorded``, ``synthetic``, ...).
+        unrestricted: the task's unrestricted speed ``v_u`` with its source.
+        limits: ``v_PFL`` and ``v_QS`` of the hazard's regions.
+        exposure_s: exposure per occurrence (s), ``None`` when unknown.
+        exposure_share: share of the operating time exposed, ``None`` when unknown.
+        severity: S of the initial risk, with its source and evidence.
+        frequency: F.
+        avoidance: P.
+        plr: required performance level ``a``-``e``, ``None`` when S, F or P is unknown.
         measures: the measures that apply, in file order.
         safety_functions: the safety functions those measures rely on, in order of mention.
-        decides: the analysis whose violations count (``pfl``, ``ssm`` or ``None`` when
-            neither does), from the cell's declared collaborative operation
-            (:func:`dra_report.iso15066.deciding_analysis`).
-        violations: sentences naming each PFL or SSM violation in the hazard's regions; those
-            of the other analysis end in ``(informative: ... decides)``.
-        verdict: one of :data:`VERDICTS`.
-        reason: why.
+        reduced_by: the register's statement that the situation rests on measures that are
+            not safety functions (PLr then informative), or ``None``.
+        decides: the analysis whose violations count (``pfl``, ``ssm`` or ``None``).
+        violations: sentences naming each violation in the recordings that counts (PFL or
+            SSM in the hazard's regions, by the deciding analysis; a region without
+            permitted transient contact within ``S_p`` of the moving robot always counts).
+        informative: violations of the analysis that does not decide, named only.
+        conformance: the listed safety functions against the recordings.
+        residual_risk: the residual-risk statement (evidence, measures, information).
         residual_risks: the register's residual risks of the situation.
+        design_change_required: no listed safety function reaches PLr and none of the
+            register's can (ISO 12100 6.2: change the design).
+        design_measures: the catalog's inherently-safe-design options for the hazard.
+        accepted: the acceptance of its residual risk in the register, or ``None``.
+        validation_ids: ids of the validation-plan items that close the situation.
+        verdict: one of :data:`VERDICTS` (empty until :func:`decide`).
+        reason: why.
     """
 
     task_id: str
@@ -79,18 +152,32 @@ class Situation:
     hazard_title: str
     regions: tuple[str, ...]
     hazardous_event: str
+    contact: str
     scenes: tuple[str, ...]
+    origins: tuple[str, ...]
+    unrestricted: UnrestrictedSpeed
+    limits: tuple[RegionSpeedLimits, ...]
+    exposure_s: float | None
+    exposure_share: float | None
     severity: ParameterEstimate
     frequency: ParameterEstimate
     avoidance: ParameterEstimate
     plr: str | None
     measures: tuple[Measure, ...]
     safety_functions: tuple[SafetyFunction, ...]
+    reduced_by: ReducedByMeasures | None
     decides: Analysis | None
     violations: tuple[str, ...]
-    verdict: str
-    reason: str
+    informative: tuple[str, ...]
+    conformance: tuple[FunctionConformance, ...]
+    residual_risk: str
     residual_risks: tuple[ResidualRisk, ...]
+    design_change_required: bool
+    design_measures: tuple[str, ...]
+    accepted: AcceptedRisk | None
+    validation_ids: tuple[str, ...] = ()
+    verdict: str = ""
+    reason: str = ""
 
     @property
     def label(self) -> str:
@@ -112,159 +199,168 @@ class Situation:
         """The measures per step of the three-step method, in the method's order."""
         return {k: tuple(m for m in self.measures if m.kind == k) for k in MEASURE_KINDS}
 
-
-#: The risk-graph parameters in the order of a situation's estimates.
-_PARAMETERS: tuple[Parameter, Parameter, Parameter] = ("S", "F", "P")
-
-
-def _no_evidence(evidence: Sequence[SceneEvidence]) -> str | None:
-    """Why the task's recordings give no evidence; None when they do.
-
-    They give none when no scene records the task, or when no person is observed in any
-    frame of its scenes: frames without a person show nothing about the person's risk.
-    """
-    if not evidence:
-        return "no scene records this task"
-    if not any(s.observed_s > 0 for s in evidence):
-        return (
-            "no person is observed in any frame of the task's scenes "
-            f"({listed(s.name for s in evidence)})"
-        )
-    return None
+    @property
+    def synthetic_only(self) -> bool:
+        """Whether the situation's recordings are all synthetic (none recorded on a cell)."""
+        return bool(self.origins) and all(o == "synthetic" for o in self.origins)
 
 
 def _hand_or(
-    parameter: Parameter,
+    parameter: estimation.Parameter,
     register: Register,
     task: Task,
     hazard_id: str,
-    from_recordings: ParameterEstimate | None,
-    no_evidence: str | None,
+    derived: ParameterEstimate,
 ) -> ParameterEstimate:
     estimate = register.estimate_for(task.id, hazard_id)
     hand = estimate.value_of(parameter) if estimate is not None else None
     if hand is not None:
         return ParameterEstimate(parameter, hand.value, "hand", hand.justification)
-    if from_recordings is not None:
-        return from_recordings
-    return ParameterEstimate(
-        parameter, None, "none", f"{no_evidence} and no estimate in the register"
-    )
+    return derived
 
 
-def _informative(decides: Analysis | None) -> str:
-    """The note on a violation of an analysis that does not decide."""
-    if decides is None:
-        return " (informative: neither analysis decides)"
-    return f" (informative: {decides.upper()} decides)"
-
-
-def _violations(
-    regions: Sequence[str], evidence: Sequence[SceneEvidence], decides: Analysis | None
+def _region_violations(
+    hazard: Hazard,
+    regions: Sequence[str],
+    evidence: Sequence[SceneEvidence],
+    ctx: RiskContext,
+    catalog: Catalog,
 ) -> tuple[list[str], list[str]]:
-    """The PFL and SSM violations in the hazard's regions: (deciding, informative) sentences.
+    """The violations in the hazard's own regions: (counting, informative) sentences.
 
-    Only the violations of the analysis the declared collaborative operation makes decisive
-    (docs/method.md sections 7 and 8) make the verdict "measures required"; the others are
-    named as informative.
+    PFL violations count when the hazard lists ``pfl`` and PFL decides, judged against
+    ``v_QS`` for a clamping hazard and ``v_PFL`` otherwise; SSM violations when it lists
+    ``ssm`` and SSM decides. A region without permitted transient contact within ``S_p`` of
+    the moving robot always counts: only the separation can keep such a contact from
+    happening.
     """
-    deciding: list[str] = []
+    counting: list[str] = []
     informative: list[str] = []
+    quasi = hazard.contact == "quasi_static"
+    note = (
+        " (informative: neither analysis decides)"
+        if ctx.decides is None
+        else f" (informative: {ctx.decides.upper()} decides)"
+    )
     for scene in evidence:
         for r in regions:
             ev = scene.region(r)
-            if ev.pfl_violation_frames:
+            frames, time_s, ratio = (
+                (ev.qs_violation_frames, ev.qs_violation_s, ev.qs_ratio_max)
+                if quasi
+                else (ev.pfl_violation_frames, ev.pfl_violation_s, ev.pfl_ratio_max)
+            )
+            if "pfl" in hazard.indicators and frames:
+                limit = "v_QS, clamping" if quasi else "v_PFL, impact"
                 text = (
-                    f"PFL violation on {r} in {scene.name} ({secs(ev.pfl_violation_s)}, rho up to "
-                    f"{val(ev.pfl_ratio_max)})"
+                    f"PFL violation ({limit}) on {r} in {scene.name}: {secs(time_s)}, rho up to "
+                    f"{val(ratio)}"
                 )
-                if decides == "pfl":
-                    deciding.append(text)
-                else:
-                    informative.append(text + _informative(decides))
-            if ev.ssm_violation_frames:
+                (counting if ctx.decides == "pfl" else informative).append(
+                    text if ctx.decides == "pfl" else text + note
+                )
+            if "ssm" in hazard.indicators and ev.ssm_violation_frames:
                 margin = (
                     f", margin down to {ev.ssm_margin_min_m:.2f} m"
                     if ev.ssm_margin_min_m is not None
                     else ""
                 )
-                text = f"SSM violation on {r} in {scene.name} ({secs(ev.ssm_violation_s)}{margin})"
-                if decides == "ssm":
-                    deciding.append(text)
+                text = f"SSM violation on {r} in {scene.name}: {secs(ev.ssm_violation_s)}{margin}"
+                if ctx.decides == "ssm":
+                    counting.append(text)
+                elif not catalog.body_region(r).transient_allowed:
+                    counting.append(
+                        f"{r} (no transient contact permitted) within S_p of the moving robot in "
+                        f"{scene.name}: {secs(ev.ssm_violation_s)}{margin}"
+                    )
                 else:
-                    informative.append(text + _informative(decides))
-    return deciding, informative
+                    informative.append(text + note)
+    return counting, informative
 
 
-def _verdict(
-    *,
-    no_evidence: str | None,
-    estimates: Sequence[ParameterEstimate],
-    plr: str | None,
-    measures: Sequence[Measure],
-    functions: Sequence[SafetyFunction],
+def _conformance(
+    functions: Sequence[SafetyFunction], evidence: Sequence[SceneEvidence], ctx: RiskContext
+) -> tuple[FunctionConformance, ...]:
+    """Each listed safety function against the recordings (docs/method.md section 10)."""
+    out = []
+    for f in functions:
+        implements = tuple(getattr(f, "implements", ()) or ())
+        checkable = [i for i in implements if i in ctx.checkable_ids]
+        if not checkable:
+            why = (
+                "force, pressure, momentum and power limits need measurement on the cell"
+                if f.kind == "power_and_force_limiting"
+                else "it implements no zone or speed limit of the cell's safety configuration"
+            )
+            out.append(FunctionConformance(f.id, NOT_CHECKABLE, why))
+            continue
+        texts, violated, exercised = [], False, False
+        for s in evidence:
+            for item in checkable:
+                c = s.conformance_of(item)
+                if c is None:
+                    continue
+                violated |= c.status == "violated"
+                exercised |= c.exercised
+                texts.append(f"{item} {c.status} in {s.name}" + (f" ({c.text})" if c.text else ""))
+        status = "violated" if violated else ("held" if exercised else "not exercised")
+        out.append(FunctionConformance(f.id, status, "; ".join(texts) or "no scene"))
+    return tuple(out)
+
+
+def _residual_statement(
+    regions: Sequence[str],
+    evidence: Sequence[SceneEvidence],
     violations: Sequence[str],
-    informative: Sequence[str] = (),
-    decides: Analysis | None = "pfl",
-) -> tuple[str, str]:
-    """The verdict and its reason (docs/method.md section 8).
-
-    ``no_evidence`` says why the task's recordings give no evidence (:func:`_no_evidence`),
-    ``None`` when they do. ``violations`` are those of the deciding analysis ``decides``;
-    ``informative`` those of the other one, named in the reason without changing the verdict.
-    """
-    has_scenes = no_evidence is None
-    if not has_scenes and not all(e.source == "hand" for e in estimates):
-        missing = [e.parameter for e in estimates if e.source != "hand"]
-        return NOT_ASSESSABLE, (
-            f"{no_evidence} and {', '.join(missing)} "
-            f"{'is' if len(missing) == 1 else 'are'} not estimated by hand in the register"
+    conformance: Sequence[FunctionConformance],
+    measures: Sequence[Measure],
+    residual_risks: Sequence[ResidualRisk],
+) -> str:
+    """The residual-risk statement: what the recordings show, the measures, the information."""
+    parts: list[str] = []
+    observed = [s for s in evidence if s.observed_s > 0]
+    if observed:
+        recorded = sum(s.duration_s for s in observed)
+        seen = sum(s.observed_s for s in observed)
+        closest = [
+            (s.region(r).closest_moving_m, r)
+            for s in observed
+            for r in regions
+            if s.region(r).closest_moving_m is not None
+        ]
+        near = ""
+        if closest:
+            d, r = min(closest, key=lambda x: x[0] or 0.0)
+            near = f"; closest approach of the moving robot {d:.2f} m ({r})"
+        unknown = sum(s.region(r).unknown_s for s in observed for r in regions)
+        unk = f"; region keypoints unknown for {secs(unknown)}" if unknown > 0 else ""
+        what = "; ".join(violations) if violations else "no violation in the hazard's regions"
+        parts.append(
+            f"Recordings ({listed(s.name for s in observed)}, {secs(recorded)} recorded, a "
+            f"person observed {secs(seen)}): {what}{near}{unk}"
         )
-    assert plr is not None  # every estimate has a value here
-    reasons = []
-    if not functions:
-        reasons.append(f"no safety function is listed for this situation (PLr {plr})")
-    elif not any(estimation.pl_at_least(f.pl_achieved, plr) for f in functions):
-        achieved = listed(f"{f.id} PL {f.pl_achieved}" for f in functions)
-        reasons.append(f"no listed safety function achieves PLr {plr} ({achieved})")
-    open_measures = [m.id for m in measures if not m.verified]
-    if open_measures:
-        reasons.append(f"measure(s) not verified: {listed(open_measures)}")
-    open_functions = [f.id for f in functions if not f.verified]
-    if open_functions:
-        reasons.append(f"safety function(s) not verified: {listed(open_functions)}")
-    reasons += violations
-    if reasons:
-        return MEASURES_REQUIRED, "; ".join([*reasons, *informative])
-    meeting = listed(
-        f"{f.id} PL {f.pl_achieved}"
-        for f in functions
-        if estimation.pl_at_least(f.pl_achieved, plr)
-    )
-    text = (
-        f"PLr {plr} met by {meeting}; {len(measures)} measure(s) and {len(functions)} safety "
-        "function(s), all verified"
-    )
-    if has_scenes and decides is not None:
-        text += (
-            f"; no {decides.upper()} violation (the deciding analysis) in the hazard's regions "
-            "in the task's scenes"
+    else:
+        parts.append("No recording with a person shows the residual risk")
+    if conformance:
+        parts.append(
+            "Safety functions: " + "; ".join(f"{c.function_id} {c.status}" for c in conformance)
         )
-    elif has_scenes:
-        text += "; neither PFL nor SSM decides under the declared collaborative operation"
-    return ADEQUATELY_REDUCED, "; ".join([text, *informative])
+    if measures:
+        parts.append("Measures: " + listed(m.id for m in measures))
+    for r in residual_risks:
+        parts.append(f"Remaining: {r.description} Information for use: {r.information_for_use}")
+    return ". ".join(parts)
 
 
-def assess_situation(
+def estimate_situation(
     register: Register,
     task: Task,
     hazard: Hazard,
     evidence: Sequence[SceneEvidence],
     catalog: Catalog,
-    *,
-    decides: Analysis | None = "pfl",
+    ctx: RiskContext,
 ) -> Situation:
-    """Estimate and evaluate one situation.
+    """The initial and the residual risk of one situation (its verdict comes from :func:`decide`).
 
     Args:
         register: the register.
@@ -272,46 +368,43 @@ def assess_situation(
         hazard: one of the task's hazards.
         evidence: the evidence of the task's scenes, in the task's order (empty when the task
             has no scene).
-        catalog: the catalog (body regions and the risk graph).
-        decides: the analysis whose violations make the verdict "measures required"
-            (:func:`dra_report.iso15066.deciding_analysis` of the cell's declared
-            collaborative operation; ``pfl`` for the default, PFL and SSM both declared).
+        catalog: the catalog (body model and the risk graph).
+        ctx: what the rules need of the cell.
     """
     regions = estimation.hazard_regions(hazard)
-    no_evidence = _no_evidence(evidence)
-    recorded = (
-        (
-            estimation.severity_from_recordings(regions, evidence, catalog),
-            estimation.frequency_from_recordings(task.frequency_per_hour, evidence),
-            estimation.avoidance_from_recordings(evidence),
+    v_u = estimation.unrestricted_speed(task, ctx.v_max_mps)
+    limits = (
+        estimation.region_speed_limits(
+            regions, ctx.robot_effective_mass_kg, ctx.contact_area_cm2, catalog
         )
-        if no_evidence is None
-        else (None, None, None)
+        if hazard.contact != "none"
+        else ()
     )
-    estimates = tuple(
-        _hand_or(parameter, register, task, hazard.id, from_recordings, no_evidence)
-        for parameter, from_recordings in zip(_PARAMETERS, recorded, strict=True)
+    frequency, exposure_s, share = estimation.frequency(task, evidence)
+    severity, frequency, avoidance = (
+        _hand_or("S", register, task, hazard.id, estimation.severity(hazard, v_u, limits)),
+        _hand_or("F", register, task, hazard.id, frequency),
+        _hand_or("P", register, task, hazard.id, estimation.avoidance(v_u, regions, evidence)),
     )
-    severity, frequency, avoidance = estimates
     plr = None
-    if all(e.value is not None for e in estimates):
+    if all(e.value is not None for e in (severity, frequency, avoidance)):
         plr = estimation.required_pl(
             str(severity.value), str(frequency.value), str(avoidance.value), catalog
         )
     measures = register.measures_for(task.id, hazard.id)
     function_ids = dict.fromkeys(m.safety_function for m in measures if m.safety_function)
     functions = tuple(register.safety_function(f) for f in function_ids if f is not None)
-    violations, informative = _violations(regions, evidence, decides)
-    verdict, reason = _verdict(
-        no_evidence=no_evidence,
-        estimates=estimates,
-        plr=plr,
-        measures=measures,
-        functions=functions,
-        violations=violations,
-        informative=informative,
-        decides=decides,
-    )
+    reduced_by = register.reduced_by_measures_for(task.id, hazard.id)
+    observed = [s for s in evidence if s.observed_s > 0]
+    violations, informative = _region_violations(hazard, regions, observed, ctx, catalog)
+    conformance = _conformance(functions, observed, ctx)
+    residual_risks = register.residual_risks_for(task.id, hazard.id)
+    design_change = False
+    if plr is not None and reduced_by is None:
+        reaches = any(estimation.pl_at_least(f.pl_achieved, plr) for f in functions)
+        claimed = [f.pl_achieved for f in register.spec.safety_functions]
+        best = max(claimed, key=PL_LETTERS.index) if claimed else None
+        design_change = not reaches and (best is None or not estimation.pl_at_least(best, plr))
     return Situation(
         task_id=task.id,
         task_name=task.name,
@@ -320,16 +413,106 @@ def assess_situation(
         hazard_title=hazard.title,
         regions=regions,
         hazardous_event=hazard.description,
+        contact=hazard.contact,
         scenes=tuple(task.scenes),
+        origins=tuple(s.origin for s in evidence),
+        unrestricted=v_u,
+        limits=limits,
+        exposure_s=exposure_s,
+        exposure_share=share,
         severity=severity,
         frequency=frequency,
         avoidance=avoidance,
         plr=plr,
         measures=measures,
         safety_functions=functions,
-        decides=decides,
-        violations=(*violations, *informative),
-        verdict=verdict,
-        reason=reason,
-        residual_risks=register.residual_risks_for(task.id, hazard.id),
+        reduced_by=reduced_by,
+        decides=ctx.decides,
+        violations=tuple(violations),
+        informative=tuple(informative),
+        conformance=conformance,
+        residual_risk=_residual_statement(
+            regions, evidence, violations, conformance, measures, residual_risks
+        ),
+        residual_risks=residual_risks,
+        design_change_required=design_change,
+        design_measures=tuple(hazard.design_measures),
+        accepted=register.accepted_risk_for(task.id, hazard.id),
+    )
+
+
+def decide(
+    situation: Situation, register: Register, closing: Mapping[str, Sequence[str]]
+) -> Situation:
+    """The situation with its verdict and reason (docs/method.md section 8).
+
+    Args:
+        situation: from :func:`estimate_situation`.
+        register: the register (its validation results).
+        closing: per situation label, the ids of the validation-plan items that close it.
+    """
+    s = situation
+    items = tuple(closing.get(s.label, ()))
+    s = replace(s, validation_ids=items)
+    unknown = [e for e in s.estimates if e.value is None]
+    if unknown or s.plr is None:
+        return replace(
+            s,
+            verdict=NOT_ASSESSABLE,
+            reason="; ".join(f"{e.parameter} unknown: {e.evidence}" for e in unknown)
+            + "; set it by hand in the register's estimates (with a justification) or record "
+            "the task",
+        )
+    plr = s.plr
+    reasons: list[str] = []
+    if s.reduced_by is None:
+        if not s.safety_functions:
+            reasons.append(f"no safety function is listed for this situation (PLr {plr})")
+        elif not any(estimation.pl_at_least(f.pl_achieved, plr) for f in s.safety_functions):
+            achieved = listed(f"{f.id} PL {f.pl_achieved}" for f in s.safety_functions)
+            reasons.append(f"no listed safety function achieves PLr {plr} ({achieved})")
+        if s.design_change_required:
+            reasons.append(
+                f"design change required: no safety function of the register claims PL {plr} "
+                f"(ISO 12100 6.2); options: {'; '.join(s.design_measures)}"
+            )
+    reasons += s.violations
+    reasons += [
+        f"{c.function_id} violated in the recordings ({c.text})"
+        for c in s.conformance
+        if c.status == "violated"
+    ]
+    results = {i: register.result_for(i) for i in items}
+    failed = [i for i, r in results.items() if r is not None and r.result == "failed"]
+    if failed:
+        reasons.append(f"validation failed: {listed(failed)}")
+    if reasons:
+        return replace(s, verdict=MEASURES_REQUIRED, reason="; ".join([*reasons, *s.informative]))
+    pending = [i for i, r in results.items() if r is None]
+    basis = (
+        f"rests on measures {listed(s.reduced_by.measures)} (PLr {plr} informative: "
+        f"{s.reduced_by.justification})"
+        if s.reduced_by is not None
+        else "PLr {} met by {}".format(
+            plr,
+            listed(
+                f"{f.id} PL {f.pl_achieved}"
+                for f in s.safety_functions
+                if estimation.pl_at_least(f.pl_achieved, plr)
+            ),
+        )
+    )
+    evidence = "no violation in the hazard's regions in the recordings" if s.scenes else (
+        "no recording"
+    )
+    if pending:
+        return replace(
+            s,
+            verdict=PENDING_VALIDATION,
+            reason=f"{basis}; {evidence}; no passed result yet for {listed(pending)}",
+        )
+    return replace(
+        s,
+        verdict=ADEQUATELY_REDUCED,
+        reason=f"{basis}; {evidence}; every validation item passed ({listed(items)})",
     )
