@@ -326,7 +326,7 @@ def run_item(task: ItemTask) -> ItemResult:
 def _run(task: ItemTask, out: Path) -> ItemResult:
     from dra_report import assessment
     from dra_report.provenance._json import json_safe
-    from dra_report.risk import evidence_of
+    from dra_report.risk import evidence_of, risk_context, safety_ids
     from dra_report.scene import load_scene
 
     loaded = _cell(task.cell_path)
@@ -351,8 +351,7 @@ def _run(task: ItemTask, out: Path) -> ItemResult:
         geometry=json_safe(result.geometry),
         evidence={
             "scene": evidence_of(result).to_dict(),
-            "collaboration": list(params.collaboration),
-            "stopping_time_s": float(params.stopping_time_s),
+            "context": risk_context(params, safety_ids(result)).to_dict(),
         },
         figures=figures,
         software=software_versions(),
@@ -385,10 +384,11 @@ def read_item_manifest(out: Path, folder: str) -> ItemManifest | None:
 
 def _evidence_readable(evidence: dict[str, Any]) -> bool:
     """Whether an item manifest's ``evidence`` has every field :class:`SceneEvidence` needs."""
-    from dra_report.risk import SceneEvidence
+    from dra_report.risk import RiskContext, SceneEvidence
 
     try:
         SceneEvidence.from_dict(evidence["scene"])
+        RiskContext.from_dict(evidence["context"])
     except (KeyError, TypeError, ValueError):
         return False
     return True

@@ -181,7 +181,7 @@ def _risk_by_cell(folder: Path, plan: Plan, items: Sequence[ItemResult]) -> list
         return []
     from dra_report.batch.item import read_item_manifest
     from dra_report.register import load_register
-    from dra_report.risk import SceneEvidence, assess_register
+    from dra_report.risk import RiskContext, SceneEvidence, assess_register
 
     register = load_register(plan.register)
     written = []
@@ -190,8 +190,7 @@ def _risk_by_cell(folder: Path, plan: Plan, items: Sequence[ItemResult]) -> list
         if not mine or any(r.status != "ok" for r in mine):
             continue
         evidence = {}
-        stopping_s = None
-        collaboration: tuple[str, ...] = ()
+        context = None
         for r in mine:
             where = item_folder(r.cell, r.scene)
             manifest = read_item_manifest(folder, where)
@@ -199,11 +198,9 @@ def _risk_by_cell(folder: Path, plan: Plan, items: Sequence[ItemResult]) -> list
                 raise FileNotFoundError(f"{ITEMS_DIR}/{where}: item manifest missing")
             scene = SceneEvidence.from_dict(manifest.evidence["scene"])
             evidence[scene.name] = scene
-            stopping_s = manifest.evidence["stopping_time_s"]
-            collaboration = tuple(manifest.evidence["collaboration"])
-        risk = assess_register(
-            register, evidence, stopping_time_s=stopping_s, collaboration=collaboration
-        )
+            context = RiskContext.from_dict(manifest.evidence["context"])
+        assert context is not None  # mine is not empty
+        risk = assess_register(register, evidence, context)
         path = folder / RISK_DIR / f"cell={cell}" / "part-0.parquet"
         path.parent.mkdir(parents=True, exist_ok=True)
         risk.to_frame().to_parquet(path, index=False)

@@ -206,15 +206,12 @@ def _rerun(
 
 def _rerun_register(ref: str, folder: Path, results: list[Any], target: Path) -> list[Path]:
     """Evaluate the recorded risk register over the rerun's assessments; the files written."""
-    from dra_report.outputs import write_table
     from dra_report.register import check_register_against, load_register
-    from dra_report.risk import assess_risk
-    from dra_report.runs import RISK_REGISTER_STEM
+    from dra_report.runs.steps import write_risk
 
     register = load_register(resolve_ref(ref, folder))
     check_register_against(register, [a.scene.meta.name for a in results])
-    target.mkdir(parents=True, exist_ok=True)
-    return write_table(assess_risk(register, results).to_frame(), target / RISK_REGISTER_STEM)
+    return write_risk(register, results, target)[1]
 
 
 @dataclass

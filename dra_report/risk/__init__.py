@@ -1,36 +1,23 @@
 """Risk estimation and evaluation of the register's situations (docs/method.md section 8).
 
-Pure functions, no I/O, one module per concept: per-scene evidence from a hazard timeline
-(:func:`scene_evidence`), the rules that turn the evidence of a task's scenes into S, F and
-P, the ISO 13849-1 risk graph (:func:`required_pl`), the verdict of each hazardous situation
-(task, hazard), and the assessment of a whole register (:func:`assess_register`) with the
-required-against-achieved performance level per safety function, the open items, the
-information for use and the plan of what must be measured on the real cell
-(:func:`validation_plan`).
+Pure functions, no I/O, one module per concept. Each hazardous situation (task, hazard) gets
+two estimates:
 
-The rules (docs/method.md section 8):
+- the **initial risk** (:mod:`.estimation`), which sets PLr: the task's unrestricted speed
+  ``v_u`` (register, else ``V_max``); S by the hazard's kind of contact against ``v_PFL`` or
+  ``v_QS`` of its body regions (a region without permitted transient contact is S2); F from
+  the exposure share ``frequency_per_hour x exposure_s / 3600``; P from ``v_u`` and the
+  person's attention while a region of the hazard was within ``S_p``; PLr from the risk graph.
+  A speed the safety functions limited is never read for it.
+- the **residual risk** (:mod:`.verdict`), which the recordings show: PFL violations
+  (clamping against ``v_QS``, impacts against ``v_PFL``) and SSM violations in the hazard's
+  own regions, from each region's own closest pair (:mod:`.evidence`), and the conformance of
+  the safety functions with the cell's zones and limits.
 
-- **S2** if the task's scenes hold a PFL violation in one of the hazard's body regions, or
-  bring one of the hazard's regions without permitted transient contact (skull and forehead,
-  face) within ``S_p`` of the moving robot; else **S1**. A hazard of body region ``any``
-  concerns every region.
-- **F2** if the task recurs more than 4 times an hour, or a person is within ``d_reach`` of
-  the moving robot for more than 1/20 of the task's recorded time; else **F1**.
-- **P1** if in every frame of the task's scenes with ``d_H < S_p`` the robot point moves
-  slower than 0.25 m/s and ``r_PHH`` is below its warning threshold; else **P2**.
-- Each may be set by hand in the register, with a justification; the source is printed.
-- The verdict is ``not assessable from recordings`` when the task has no scene and S, F, P
-  are not all set by hand; ``measures required`` when no listed safety function achieves
-  PLr, a listed measure or safety function is not verified, or the task's scenes hold a
-  violation, in the hazard's regions, of the analysis the cell's declared collaborative
-  operation makes decisive (PFL when ``pfl`` is declared, SSM when only ``ssm`` is, neither
-  otherwise: :func:`dra_report.iso15066.deciding_analysis`, docs/method.md section 7; the
-  other analysis' violations are named as informative); ``adequately reduced`` otherwise.
-
-Modules: :mod:`.evidence` (per-scene evidence from a timeline), :mod:`.estimation` (S, F, P
-and the risk graph), :mod:`.verdict` (one situation's verdict), :mod:`.plan` (the validation
-plan), :mod:`.evaluation` (the whole register) and :mod:`.scenes` (the register over a
-run's assessments).
+One of four verdicts follows (:data:`VERDICTS`) from PLr against the listed safety functions,
+the violations and the results the register records for each item of the validation plan
+(:mod:`.plan`, a test protocol); :mod:`.evaluation` evaluates a whole register with its
+conclusion and open items, :mod:`.scenes` over a run's assessments.
 """
 
 from __future__ import annotations
@@ -39,16 +26,23 @@ from dra_report.risk.estimation import (
     EXPOSURE_FRACTION,
     RECURRENCE_PER_HOUR,
     RISK_GRAPH_FACT,
+    ROBOT_STANDARD_PL,
     ParameterEstimate,
-    avoidance_from_recordings,
-    frequency_from_recordings,
+    RegionSpeedLimits,
+    UnrestrictedSpeed,
+    avoidance,
+    exposure,
+    frequency,
     hazard_regions,
     pl_at_least,
+    region_speed_limits,
     required_pl,
-    severity_from_recordings,
+    severity,
+    unrestricted_speed,
 )
 from dra_report.risk.evaluation import (
     REGISTER_COLUMNS,
+    Conclusion,
     InformationItem,
     OpenItem,
     RiskAssessment,
@@ -56,20 +50,27 @@ from dra_report.risk.evaluation import (
     assess_register,
 )
 from dra_report.risk.evidence import (
+    REGION_COLUMNS,
     TIMELINE_COLUMNS,
+    ConformanceEvidence,
     RegionEvidence,
     SceneEvidence,
     scene_evidence,
 )
-from dra_report.risk.plan import ValidationItem, validation_plan
-from dra_report.risk.scenes import assess_risk, evidence_of
+from dra_report.risk.plan import PLAN_COLUMNS, ValidationItem, validation_plan
+from dra_report.risk.scenes import assess_risk, evidence_of, risk_context, safety_ids
 from dra_report.risk.verdict import (
     ADEQUATELY_REDUCED,
     MEASURES_REQUIRED,
     NOT_ASSESSABLE,
+    NOT_CHECKABLE,
+    PENDING_VALIDATION,
     VERDICTS,
+    FunctionConformance,
+    RiskContext,
     Situation,
-    assess_situation,
+    decide,
+    estimate_situation,
 )
 
 __all__ = [
@@ -77,30 +78,47 @@ __all__ = [
     "EXPOSURE_FRACTION",
     "MEASURES_REQUIRED",
     "NOT_ASSESSABLE",
+    "NOT_CHECKABLE",
+    "PENDING_VALIDATION",
+    "PLAN_COLUMNS",
     "RECURRENCE_PER_HOUR",
+    "REGION_COLUMNS",
     "REGISTER_COLUMNS",
     "RISK_GRAPH_FACT",
+    "ROBOT_STANDARD_PL",
     "TIMELINE_COLUMNS",
     "VERDICTS",
+    "Conclusion",
+    "ConformanceEvidence",
+    "FunctionConformance",
     "InformationItem",
     "OpenItem",
     "ParameterEstimate",
     "RegionEvidence",
+    "RegionSpeedLimits",
     "RiskAssessment",
+    "RiskContext",
     "SafetyFunctionCheck",
     "SceneEvidence",
     "Situation",
+    "UnrestrictedSpeed",
     "ValidationItem",
     "assess_register",
     "assess_risk",
-    "assess_situation",
-    "avoidance_from_recordings",
+    "avoidance",
+    "decide",
+    "estimate_situation",
     "evidence_of",
-    "frequency_from_recordings",
+    "exposure",
+    "frequency",
     "hazard_regions",
     "pl_at_least",
+    "region_speed_limits",
     "required_pl",
+    "risk_context",
+    "safety_ids",
     "scene_evidence",
-    "severity_from_recordings",
+    "severity",
+    "unrestricted_speed",
     "validation_plan",
 ]

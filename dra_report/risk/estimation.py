@@ -64,7 +64,9 @@ ROBOT_STANDARD_PL = "PL d, category 3 (ISO 10218-1 default for the robot's safet
 
 Parameter = Literal["S", "F", "P"]
 #: Where a value of S, F or P comes from.
-Source = Literal["hand", "body model", "catalog", "register", "recordings", "unrestricted speed", "none"]
+Source = Literal[
+    "hand", "body model", "catalog", "register", "recordings", "unrestricted speed", "none"
+]
 
 
 @dataclass(frozen=True)
@@ -159,8 +161,10 @@ def unrestricted_speed(task: Task, v_max_mps: float) -> UnrestrictedSpeed:
             v, "register", f"v_u = {v:g} m/s (register, tasks[{task.id}].unrestricted_speed_mps)"
         )
     return UnrestrictedSpeed(
-        float(v_max_mps), "cell", f"v_u = {v_max_mps:g} m/s (the cell's V_max; the register gives "
-        "no unrestricted_speed_mps for the task)"
+        float(v_max_mps),
+        "cell",
+        f"v_u = {v_max_mps:g} m/s (the cell's V_max; the register gives "
+        "no unrestricted_speed_mps for the task)",
     )
 
 
@@ -209,9 +213,7 @@ def severity(
     above = [p for p in pairs if v_u.speed_mps > p.speed_mps]
     if above:
         texts = "; ".join(_limit_text(p, symbol) for p in above)
-        return ParameterEstimate(
-            "S", "S2", "body model", f"{kind}: {v_u.text} exceeds {texts}: S2"
-        )
+        return ParameterEstimate("S", "S2", "body model", f"{kind}: {v_u.text} exceeds {texts}: S2")
     lowest = min(pairs, key=lambda p: p.speed_mps)
     return ParameterEstimate(
         "S",
@@ -248,7 +250,9 @@ def exposure(task: Task, evidence: Sequence[SceneEvidence]) -> tuple[float | Non
     )
 
 
-def frequency(task: Task, evidence: Sequence[SceneEvidence]) -> tuple[ParameterEstimate, float | None, float | None]:
+def frequency(
+    task: Task, evidence: Sequence[SceneEvidence]
+) -> tuple[ParameterEstimate, float | None, float | None]:
     """F from the share of the operating time a person is exposed (docs/method.md section 8).
 
     ``share = frequency_per_hour x exposure_s / 3600``; F2 if the task recurs more than 4
@@ -276,8 +280,8 @@ def frequency(task: Task, evidence: Sequence[SceneEvidence]) -> tuple[ParameterE
     exposed = share > EXPOSURE_FRACTION
     text = (
         f"{recur}; exposure {source_text}; share of the operating time {f:g}/h x "
-        f"{exposure_s:.3g} s / 3600 s = {100 * share:.2f} % ({'more than' if exposed else 'at most'}"
-        f" 1/20)"
+        f"{exposure_s:.3g} s / 3600 s = {100 * share:.2f} % "
+        f"({'more than' if exposed else 'at most'} 1/20)"
     )
     value = "F2" if frequent or exposed else "F1"
     source: Source = "register" if task.exposure_s is not None else "recordings"
@@ -325,8 +329,10 @@ def avoidance(
     scenes = listed(s.name for s in observed)
     if failing:
         return ParameterEstimate(
-            "P", "P2", "recordings", f"{v_u.text}, but the person was not attentive: "
-            f"{'; '.join(failing)}: P2"
+            "P",
+            "P2",
+            "recordings",
+            f"{v_u.text}, but the person was not attentive: {'; '.join(failing)}: P2",
         )
     return ParameterEstimate(
         "P",
@@ -373,4 +379,3 @@ def required_pl(
 def pl_at_least(achieved: str, required: str) -> bool:
     """Whether performance level ``achieved`` is at least ``required`` (``a`` < ... < ``e``)."""
     return PL_LETTERS.index(achieved) >= PL_LETTERS.index(required)
-

@@ -326,7 +326,10 @@ def scene_evidence(
         ValueError: a column is missing, or the tables' rows are not the timeline's frames.
     """
     needed = ("t",) if per_person is not None else TIMELINE_COLUMNS
-    for table, columns, what in ((timeline, needed, "timeline"), (regions, REGION_COLUMNS, "regions table")):
+    for table, columns, what in (
+        (timeline, needed, "timeline"),
+        (regions, REGION_COLUMNS, "regions table"),
+    ):
         missing = [c for c in columns if c not in table.columns]
         if missing:
             raise ValueError(f"{what} of scene '{name}' lacks the column(s) {missing}")

@@ -174,7 +174,9 @@ def _force_items(
     return items
 
 
-def _function_item(register: Register, function_id: str, relying: tuple[str, ...]) -> ValidationItem:
+def _function_item(
+    register: Register, function_id: str, relying: tuple[str, ...]
+) -> ValidationItem:
     f = register.safety_function(function_id)
     pl = f"PL {f.pl_achieved}, category {f.category}"
     if f.kind == "separation_monitoring":
@@ -277,9 +279,7 @@ def validation_plan(
             continue
         record = f"'{task.name}' ({PHASE_TITLES[task.phase]}) observed on the cell"
         if task.scenes:
-            record = (
-                f"no person is observed in any frame of {listed(task.scenes)}: {record} again"
-            )
+            record = f"no person is observed in any frame of {listed(task.scenes)}: {record} again"
         items.append(
             ValidationItem(
                 id=f"{PLAN_ITEM_PREFIX}RECORD-{_slug(task.id)}",
@@ -289,8 +289,7 @@ def validation_plan(
                     f"{record}: the task's S, F and P (hand estimates or register values) "
                     "confirmed, or the task recorded and assessed"
                 ),
-                method="observation of the task on the cell, or a recording with the person "
-                "sensor",
+                method="observation of the task on the cell, or a recording with the person sensor",
                 acceptance="the observed exposure, speed and attention are no worse than the "
                 "estimate's",
                 situations=concerned,

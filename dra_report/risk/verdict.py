@@ -11,7 +11,8 @@ of every item of the validation plan that closes the situation (docs/method.md s
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
+from typing import Any
 
 from dra_report.catalog import Catalog, Hazard
 from dra_report.iso15066 import Analysis
@@ -76,6 +77,8 @@ class RiskContext:
             without recordings.
         checkable_ids: ids of the zones and limits of the cell's safety configuration, the
             only things a recording can show the conformance of.
+        defaulted_terms: one sentence per term of ``S_p`` the cell leaves at its default of
+            0 (``T_r``, ``C``, ``Z_d``, ``Z_r``): each is an open item until it is stated.
     """
 
     v_max_mps: float
@@ -84,6 +87,23 @@ class RiskContext:
     decides: Analysis | None = "pfl"
     stopping_time_s: float | None = None
     checkable_ids: tuple[str, ...] = ()
+    defaulted_terms: tuple[str, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data (JSON), for a batch item's manifest."""
+        return {
+            f.name: (list(v) if isinstance(v, tuple) else v)
+            for f in fields(self)
+            for v in [getattr(self, f.name)]
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> RiskContext:
+        """The context from :meth:`to_dict`'s data (``KeyError``/``TypeError`` when incomplete)."""
+        kwargs = {f.name: data[f.name] for f in fields(cls)}
+        for name in ("checkable_ids", "defaulted_terms"):
+            kwargs[name] = tuple(str(x) for x in kwargs[name])
+        return cls(**kwargs)
 
 
 @dataclass(frozen=True)
@@ -502,8 +522,8 @@ def decide(
             ),
         )
     )
-    evidence = "no violation in the hazard's regions in the recordings" if s.scenes else (
-        "no recording"
+    evidence = (
+        "no violation in the hazard's regions in the recordings" if s.scenes else ("no recording")
     )
     if pending:
         return replace(

@@ -28,6 +28,7 @@ from dra_report.runs.assess_run import assess, demo, demo_inputs
 from dra_report.runs.compare_run import compare
 from dra_report.runs.output import RISK_REGISTER_STEM as RISK_REGISTER_STEM
 from dra_report.runs.output import TRADEOFF_STEM as TRADEOFF_STEM
+from dra_report.runs.output import VALIDATION_PLAN_STEM as VALIDATION_PLAN_STEM
 from dra_report.runs.output import Output, RunResult
 from dra_report.runs.output import Progress as Progress
 from dra_report.runs.sweep_run import sweep

@@ -25,6 +25,8 @@ Progress = Callable[[str, int, int], None]
 
 #: Stem of the risk register table (``.csv`` and ``.parquet``) in an output folder.
 RISK_REGISTER_STEM = "risk_register"
+#: Stem of the validation-plan table (the test protocol) written beside the register.
+VALIDATION_PLAN_STEM = "validation_plan"
 #: Stem of the trade-off table of ``compare`` with a replay (docs/method.md section 9).
 TRADEOFF_STEM = "tradeoff"
 

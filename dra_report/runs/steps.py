@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from dra_report.runs.output import RISK_REGISTER_STEM, Output, RunResult
+from dra_report.runs.output import RISK_REGISTER_STEM, VALIDATION_PLAN_STEM, Output, RunResult
 
 if TYPE_CHECKING:
     from dra_report.assessment import Assessment
@@ -59,7 +59,12 @@ def load_checked_register(
 def write_risk(
     register: Register | None, assessments: Sequence[Assessment], folder: Path
 ) -> tuple[RiskAssessment | None, list[Path]]:
-    """Evaluate the register over one cell's assessments and write ``risk_register`` there."""
+    """Evaluate the register over one cell's assessments; write its tables there.
+
+    ``risk_register`` and ``validation_plan`` (CSV and Parquet each). The register is
+    evaluated before anything is written: a register refused by the evaluation (an approved sign-off with open situations, a result for an unknown plan
+    item) leaves the folder without a partial table.
+    """
     if register is None:
         return None, []
     from dra_report.outputs import write_table
@@ -67,7 +72,10 @@ def write_risk(
 
     risk = assess_risk(register, assessments)
     folder.mkdir(parents=True, exist_ok=True)
-    return risk, write_table(risk.to_frame(), folder / RISK_REGISTER_STEM)
+    return risk, [
+        *write_table(risk.to_frame(), folder / RISK_REGISTER_STEM),
+        *write_table(risk.plan_frame(), folder / VALIDATION_PLAN_STEM),
+    ]
 
 
 def write_rows(
