@@ -62,8 +62,9 @@ def write_risk(
     """Evaluate the register over one cell's assessments; write its tables there.
 
     ``risk_register`` and ``validation_plan`` (CSV and Parquet each). The register is
-    evaluated before anything is written: a register refused by the evaluation (an approved sign-off with open situations, a result for an unknown plan
-    item) leaves the folder without a partial table.
+    evaluated before anything is written: a register refused by the evaluation (an
+    approved sign-off with open situations, a result for an unknown plan item) leaves the
+    folder without a partial table.
     """
     if register is None:
         return None, []
