@@ -277,8 +277,10 @@ class Task(StrictModel):
     description: str = ""
     persons: tuple[str, ...] = Field(min_length=1)
     frequency_per_hour: float = Field(ge=0, allow_inf_nan=False, strict=True)
-    unrestricted_speed_mps: float | None = Field(default=None, gt=0, strict=True)
-    exposure_s: float | None = Field(default=None, ge=0, strict=True)
+    unrestricted_speed_mps: float | None = Field(
+        default=None, ge=0, allow_inf_nan=False, strict=True
+    )
+    exposure_s: float | None = Field(default=None, ge=0, allow_inf_nan=False, strict=True)
     scene_entries: tuple[TaskScene, ...] = Field(default=(), alias="scenes")
     hazards: tuple[str, ...] = ()
 

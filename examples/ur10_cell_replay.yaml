@@ -35,7 +35,7 @@ robot:
 
 limits:
   # V_min of the paper's Eq. 5: 250 mm/s at the TCP, the manual-mode (teaching) reduced
-  # speed of ISO 10218-1:2011 5.6.4 (ISO 10218-2:2011 5.4.6.2; current editions
+  # speed of ISO 10218-1:2011 (ISO 10218-2:2011 5.4.6.2; current editions
   # ISO 10218-1/-2:2025). The paper takes it as the speed below which the velocity hazard
   # is nil; it is not a collaborative speed limit.
   v_min_mps: 0.25

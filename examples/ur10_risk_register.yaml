@@ -1,13 +1,18 @@
-# dra_report risk register, schema version 1: the risk assessment (ISO 12100) of the UR10
-# handover cell of ur10_cell.yaml. The recordings (examples/scenes) give S, F and P of the tasks
-# they record (docs/method.md section 8); the other tasks need the hand estimates below or
-# stay "not assessable from recordings".
+# dra_report risk register, schema version 2: the risk assessment (ISO 12100) of the UR10
+# handover cell of ur10_cell.yaml (docs/formats.md section 4, docs/method.md section 8).
+#
+# Each situation (task, hazard) gets an initial risk, which sets PLr: S from the hazard's kind
+# of contact at the task's unrestricted speed (unrestricted_speed_mps, else the cell's V_max of
+# 1.0 m/s), F from frequency_per_hour x exposure_s (given below for the tasks without a
+# recording, measured from the scenes for the others), P from the unrestricted speed and the
+# attention in the recordings. The recordings (examples/scenes, all synthetic) show the
+# residual risk. Verdicts wait for the validation results recorded at the end of the file.
 #
 # Hazards are ids of the hazard catalog (hazard_catalog/hrc_hazards.yaml). That catalog holds
 # the hazards of human-robot collaboration only: electrical, pneumatic, noise and lifting
 # hazards of the cell are assessed in the integrator's general machine risk assessment
 # (document RA-CELL-UR10-A-GEN), not here.
-schema_version: 1
+schema_version: 2
 
 register:
   id: RA-UR10-A
@@ -85,6 +90,8 @@ tasks:
     description: Arm in its transport packaging, lifted with the hall crane and a sling at the designated points; joints braked, never released during transport.
     persons: [integrator]
     frequency_per_hour: 0
+    unrestricted_speed_mps: 0       # the arm is unpowered, moved by the crane
+    exposure_s: 3600
     scenes: []
     hazards: [HRC-CLAMP-HAND]
   - id: T-INSTALL
@@ -92,6 +99,7 @@ tasks:
     phase: installation_and_commissioning
     persons: [integrator]
     frequency_per_hour: 0
+    exposure_s: 14400         # about 4 h of commissioning near the moving robot
     scenes: []
     hazards: [HRC-CLAMP-HAND, HRC-UNEXPECTED-START, HRC-HIGH-SPEED]
   - id: T-TEACH
@@ -100,6 +108,7 @@ tasks:
     description: Freedrive and jogging from the teach pendant in reduced mode, the setter standing next to the gripper.
     persons: [setter]
     frequency_per_hour: 0.025
+    exposure_s: 900           # a quarter of an hour of jogging and freedrive per new part
     scenes: []
     hazards: [HRC-CLAMP-HAND, HRC-IMPACT-HEAD, HRC-UNEXPECTED-START]
   - id: T-HANDOVER
@@ -158,6 +167,7 @@ tasks:
     description: Once per shift, with the robot in a safeguard stop at its home position; brush and vacuum cleaner, no compressed air.
     persons: [setter, operator]
     frequency_per_hour: 0.125
+    exposure_s: 300
     scenes: []
     hazards: [HRC-CLAMP-HAND, HRC-UNEXPECTED-START]
   - id: T-MAINT
@@ -166,6 +176,7 @@ tasks:
     description: Every 500 h of operation (jaws) and every 6 months (inspection per the UR service manual), with the cell locked out.
     persons: [setter]
     frequency_per_hour: 0.002
+    exposure_s: 3600
     scenes: []
     hazards: [HRC-UNEXPECTED-START, HRC-CLAMP-HAND]
   - id: T-FAULT
@@ -174,6 +185,7 @@ tasks:
     description: About every 2 hours; the setter opens the gripper with its manual release while holding the part, then moves the robot home in freedrive.
     persons: [setter]
     frequency_per_hour: 0.5
+    exposure_s: 180
     scenes: []
     hazards: [HRC-UNEXPECTED-START, HRC-CLAMP-HAND, HRC-DROPPED-PAYLOAD]
   - id: T-DECOMMISSION
@@ -181,6 +193,8 @@ tasks:
     phase: decommissioning
     persons: [integrator]
     frequency_per_hour: 0
+    unrestricted_speed_mps: 0       # the arm is unpowered, moved by the crane
+    exposure_s: 3600
     scenes: []
     hazards: [HRC-CLAMP-HAND]
 
@@ -195,7 +209,6 @@ safety_functions:
     pl_achieved: d
     category: 3
     evidence: UR CB3 safety system, EN ISO 13849-1 PL d category 3 (TÜV certificate of the robot); safety configuration checksum recorded in the commissioning log.
-    verified: true
   - id: SF-SPEED
     name: TCP speed limit (UR safety system)
     kind: speed_limit
@@ -203,7 +216,6 @@ safety_functions:
     pl_achieved: d
     category: 3
     evidence: UR CB3 safety system, EN ISO 13849-1 PL d category 3 (TÜV certificate of the robot); safety configuration checksum recorded in the commissioning log.
-    verified: true
   - id: SF-MOMENTUM
     name: Momentum and power limits (UR safety system)
     kind: power_and_force_limiting
@@ -211,7 +223,6 @@ safety_functions:
     pl_achieved: d
     category: 3
     evidence: UR CB3 safety system, EN ISO 13849-1 PL d category 3 (TÜV certificate of the robot); safety configuration checksum recorded in the commissioning log.
-    verified: true
   - id: SF-SSM
     name: Speed reduction and safeguard stop by the safety laser scanner
     kind: separation_monitoring
@@ -223,7 +234,6 @@ safety_functions:
     pl_achieved: d
     category: 3
     evidence: SISTEMA project ur10_handover_cell.ssm (scanner PL d per the manufacturer's data, UR safeguard-stop and reduced-mode inputs PL d category 3); field configuration report pending.
-    verified: false
   - id: SF-RESTART
     name: Restart interlock after a safeguard stop
     kind: restart_interlock
@@ -231,7 +241,6 @@ safety_functions:
     pl_achieved: d
     category: 3
     evidence: SISTEMA project ur10_handover_cell.ssm; wiring per drawing E-101 sheet 4.
-    verified: false
   - id: SF-ESTOP
     name: Emergency stop
     kind: emergency_stop
@@ -239,7 +248,6 @@ safety_functions:
     pl_achieved: d
     category: 3
     evidence: UR CB3 certificate (pendant button and controller input); external button wired dual-channel per drawing E-101 sheet 3, wiring test pending.
-    verified: false
 
 # ISO 12100:2010 6.1: the three-step method. `tasks` restricts a measure to some tasks.
 measures:
@@ -251,28 +259,24 @@ measures:
       robot approaches it from above and from the side, never towards the operator's head.
     hazards: [HRC-CLAMP-HAND, HRC-IMPACT-HEAD]
     tasks: [T-HANDOVER]
-    verified: true
     evidence: Layout drawing L-001 rev. B; robot program handover_v3 reviewed.
   - id: M-02
     kind: inherently_safe_design
     description: Gripper jaws with rounded edges (radius at least 5 mm) and padded outer faces; gripping force limited to 80 N by the gripper's pressure regulator.
     hazards: [HRC-IMPACT-HAND, HRC-CLAMP-HAND, HRC-IMPACT-ARM]
     tasks: [T-HANDOVER, T-FIXTURE, T-TEACH, T-FAULT]
-    verified: true
     evidence: Gripper data sheet; jaws and regulator setting inspected at commissioning.
   - id: M-03
     kind: inherently_safe_design
     description: Programmed TCP speed at most 0.25 m/s in the last 0.5 m before the handover and the fixture positions.
     hazards: [HRC-IMPACT-HAND, HRC-IMPACT-ARM, HRC-HIGH-SPEED]
     tasks: [T-HANDOVER, T-FIXTURE]
-    verified: false
     evidence: Program review pending; the recordings show higher speeds near the operator.
   - id: M-04
     kind: inherently_safe_design
     description: The gripper keeps the part on loss of air (pilot-operated check valves); the manual release opens the jaws only while its button is held.
     hazards: [HRC-DROPPED-PAYLOAD]
     tasks: [T-HANDOVER, T-FAULT]
-    verified: true
     evidence: Pneumatic diagram P-002; tested at commissioning by venting the supply with a part gripped.
   - id: M-05
     kind: safeguarding
@@ -280,7 +284,6 @@ measures:
     safety_function: SF-FORCE
     hazards: [HRC-IMPACT-HAND, HRC-CLAMP-HAND, HRC-IMPACT-ARM, HRC-CLAMP-ARM, HRC-IMPACT-TRUNK]
     tasks: [T-HANDOVER, T-FIXTURE, T-BENCH]
-    verified: true
     evidence: Safety configuration report, checksum in the commissioning log.
   - id: M-06
     kind: safeguarding
@@ -288,7 +291,6 @@ measures:
     safety_function: SF-MOMENTUM
     hazards: [HRC-IMPACT-HAND, HRC-IMPACT-ARM, HRC-IMPACT-TRUNK]
     tasks: [T-HANDOVER, T-FIXTURE, T-BENCH]
-    verified: true
     evidence: Safety configuration report, checksum in the commissioning log.
   - id: M-07
     kind: safeguarding
@@ -296,7 +298,6 @@ measures:
     safety_function: SF-SPEED
     hazards: [HRC-HIGH-SPEED, HRC-IMPACT-HAND, HRC-IMPACT-ARM, HRC-IMPACT-TRUNK, HRC-DROPPED-PAYLOAD]
     tasks: [T-HANDOVER, T-FIXTURE, T-BENCH]
-    verified: true
     evidence: Safety configuration report, checksum in the commissioning log.
   - id: M-08
     kind: safeguarding
@@ -304,7 +305,6 @@ measures:
     safety_function: SF-SSM
     hazards: [HRC-SEPARATION, HRC-HIGH-SPEED, HRC-IMPACT-HEAD, HRC-IMPACT-TRUNK, HRC-INATTENTION]
     tasks: [T-HANDOVER, T-FIXTURE, T-BENCH]
-    verified: false
     evidence: Field configuration file ur10_cell_fields; validation on the cell pending.
   - id: M-09
     kind: safeguarding
@@ -312,7 +312,6 @@ measures:
     safety_function: SF-FORCE
     hazards: [HRC-CLAMP-HAND, HRC-IMPACT-HEAD]
     tasks: [T-TEACH]
-    verified: true
     evidence: Commissioning checklist item 12 (reduced-mode limits active with the key switch).
   - id: M-10
     kind: safeguarding
@@ -320,20 +319,17 @@ measures:
     safety_function: SF-RESTART
     hazards: [HRC-UNEXPECTED-START]
     tasks: [T-CLEAN, T-FAULT]
-    verified: false
   - id: M-11
     kind: safeguarding
     description: Emergency stop buttons on the teach pendant and at the operator station (complementary protective measure).
     safety_function: SF-ESTOP
     hazards: [HRC-UNEXPECTED-START]
     tasks: [T-INSTALL, T-TEACH, T-CLEAN, T-FAULT]
-    verified: false
   - id: M-12
     kind: safeguarding
     description: Lockable main switch of the controller and lockable exhaust valve of the gripper's air supply; every person working in the cell puts their own padlock on both.
     hazards: [HRC-UNEXPECTED-START, HRC-CLAMP-HAND]
     tasks: [T-MAINT]
-    verified: false
     evidence: Main switch and valve fitted; lockout procedure LO-UR10-A to be written and trained.
   - id: M-13
     kind: information_for_use
@@ -344,26 +340,22 @@ measures:
       or lean over the fixture while the robot places.
     hazards: [HRC-IMPACT-HAND, HRC-CLAMP-HAND, HRC-INATTENTION, HRC-IMPACT-HEAD]
     tasks: [T-HANDOVER, T-FIXTURE]
-    verified: false
     evidence: Operating instructions BA-UR10-A draft; instruction of the operators to be recorded.
   - id: M-14
     kind: information_for_use
     description: Walkway outside the robot's reach marked on the floor; sign at the bench "do not enter the marked robot area while the robot runs".
     hazards: [HRC-SEPARATION, HRC-IMPACT-TRUNK]
     tasks: [T-BENCH]
-    verified: false
   - id: M-15
     kind: information_for_use
     description: Maintenance, cleaning and fault-finding instructions (lockout procedure, freedrive only with the pendant in hand, manual brake release only with the arm supported, hold the part before the manual release of the gripper).
     hazards: [HRC-UNEXPECTED-START, HRC-CLAMP-HAND, HRC-DROPPED-PAYLOAD]
     tasks: [T-MAINT, T-FAULT, T-CLEAN]
-    verified: false
   - id: M-16
     kind: information_for_use
     description: Transport, mounting and dismounting per the UR hardware installation manual (arm lifted with a hoist and sling at the designated points, never by hand; two persons; brakes not released).
     hazards: [HRC-CLAMP-HAND]
     tasks: [T-TRANSPORT, T-INSTALL, T-DECOMMISSION]
-    verified: false
   - id: M-17
     kind: information_for_use
     description: >-
@@ -372,36 +364,51 @@ measures:
       the first automatic cycle.
     hazards: [HRC-HIGH-SPEED, HRC-UNEXPECTED-START]
     tasks: [T-INSTALL]
-    verified: false
 
-# Hand estimates of S, F and P for situations the recordings do not cover, each with its
-# justification (printed in the report as the source of the value).
+# Hand estimates of S, F or P where the rules cannot give one, each with its justification
+# (printed in the report as the source of the value). With the arm unpowered (v_u = 0) P
+# would need a recording of the person's attention.
 estimates:
-  - task: T-TEACH
+  - task: T-TRANSPORT
     hazard: HRC-CLAMP-HAND
-    severity:
-      value: S1
-      justification: >-
-        In reduced mode the clamping force is limited to 120 N by SF-FORCE, below the 140 N
-        quasi-static limit of the hands (ISO/TS 15066 Annex A); in freedrive the robot moves
-        only as the setter guides it.
-    frequency:
-      value: F1
-      justification: About once per new part (0.025 per hour), a few minutes each time, far below 1/20 of the operating time.
     avoidance:
       value: P1
-      justification: The setter guides or jogs the robot at no more than 0.25 m/s with the pendant in hand and sees the gripper throughout.
+      justification: >-
+        The arm is unpowered and braked; it moves only as the crane lifts it, slowly and in
+        full view of the two persons, who keep their hands off the sling points while it moves.
+  - task: T-DECOMMISSION
+    hazard: HRC-CLAMP-HAND
+    avoidance:
+      value: P1
+      justification: >-
+        The arm is unpowered and braked once disconnected; it moves only as the crane lifts it,
+        slowly and in full view of the two persons.
+
+# Situations whose risk rests on measures that are not safety functions (ISO 12100 6.3.5.4
+# isolation and lockout; transport by crane with the arm unpowered): PLr is informative, the
+# verdict follows the validation of these measures.
+reduced_by_measures:
   - task: T-MAINT
     hazard: HRC-UNEXPECTED-START
-    severity:
-      value: S2
-      justification: A restart at normal-mode speed with the technician's head or hands at the gripper can cause serious injury.
-    frequency:
-      value: F1
-      justification: Every 500 h of operation and every 6 months, under one hour each time.
-    avoidance:
-      value: P2
-      justification: The technician's attention is on the gripper; a restart cannot be seen coming.
+    measures: [M-12, M-15]
+    justification: >-
+      The cell is isolated and locked out (main switch and air exhaust valve, a personal
+      padlock per person) before any work: no energy can start the robot, so no safety
+      function of the control system is relied on.
+  - task: T-MAINT
+    hazard: HRC-CLAMP-HAND
+    measures: [M-12, M-15]
+    justification: >-
+      With the cell locked out the robot cannot move and the gripper has no air: the jaws are
+      changed by hand with the arm braked.
+  - task: T-TRANSPORT
+    hazard: HRC-CLAMP-HAND
+    measures: [M-16]
+    justification: The arm is unpowered and braked during transport; lifting by crane per the UR installation manual.
+  - task: T-DECOMMISSION
+    hazard: HRC-CLAMP-HAND
+    measures: [M-16]
+    justification: The arm is disconnected and braked before it is dismounted; lifting by crane per the UR installation manual.
 
 residual_risks:
   - hazard: HRC-IMPACT-HAND
@@ -434,6 +441,70 @@ residual_risks:
     tasks: [T-MAINT, T-FAULT, T-CLEAN]
     description: A restart by a second person remains possible when the lockout procedure or the reset rule is not followed.
     information_for_use: Maintenance instructions - personal padlock on the main switch and on the air exhaust valve before any work at the gripper; the person who resets checks that the cell is empty.
+
+# The test protocol's results (the validation plan of the report, section 7, lists every
+# item with its id): a measure, a safety function or a plan item (VP-...). The latest result
+# of an id counts. What has no result here is still open.
+validation_results:
+  - id: SF-FORCE
+    result: passed
+    date: 2026-12-10
+    by: A. Example
+    evidence: UR CB3 safety system certificate (PL d, cat. 3); force limits in the safety configuration report, checksum in the commissioning log.
+  - id: SF-SPEED
+    result: passed
+    date: 2026-12-10
+    by: A. Example
+    evidence: UR CB3 safety system certificate (PL d, cat. 3); speed limits in the safety configuration report, checksum in the commissioning log.
+  - id: SF-MOMENTUM
+    result: passed
+    date: 2026-12-10
+    by: A. Example
+    evidence: UR CB3 safety system certificate (PL d, cat. 3); momentum and power limits in the safety configuration report.
+  - id: M-01
+    result: passed
+    date: 2026-12-10
+    by: A. Example
+    evidence: Layout drawing L-001 rev. B; robot program handover_v3 reviewed.
+  - id: M-02
+    result: passed
+    date: 2026-12-10
+    by: A. Example
+    evidence: Gripper data sheet; jaws and regulator setting inspected at commissioning.
+  - id: M-04
+    result: passed
+    date: 2026-12-10
+    by: A. Example
+    evidence: Pneumatic diagram P-002; tested at commissioning by venting the supply with a part gripped.
+  - id: M-05
+    result: passed
+    date: 2026-12-10
+    by: A. Example
+    evidence: Safety configuration report, checksum in the commissioning log.
+  - id: M-06
+    result: passed
+    date: 2026-12-10
+    by: A. Example
+    evidence: Safety configuration report, checksum in the commissioning log.
+  - id: M-07
+    result: passed
+    date: 2026-12-10
+    by: A. Example
+    evidence: Safety configuration report, checksum in the commissioning log.
+  - id: M-09
+    result: passed
+    date: 2026-12-10
+    by: A. Example
+    evidence: Commissioning checklist item 12 (reduced-mode limits active with the key switch).
+  - id: M-16
+    result: passed
+    date: 2026-12-08
+    by: A. Example
+    evidence: Transport and mounting per the UR hardware installation manual, recorded in the installation log.
+
+# Residual risks accepted by name, date and justification (none yet): an approved sign-off
+# needs every situation adequately reduced or listed here.
+accepted_risks: []
 
 sign_off:
   status: draft

@@ -21,6 +21,7 @@ from dra_report.risk import (
     ADEQUATELY_REDUCED,
     MEASURES_REQUIRED,
     NOT_ASSESSABLE,
+    PENDING_VALIDATION,
     VERDICTS,
 )
 
@@ -32,6 +33,7 @@ if TYPE_CHECKING:
 VERDICT_MARKS: dict[str, dict[str, str]] = {
     ADEQUATELY_REDUCED: {"letter": "A", "symbol": "\u2713", "css": "verdict-ok"},
     MEASURES_REQUIRED: {"letter": "M", "symbol": "\u2717", "css": "verdict-measures"},
+    PENDING_VALIDATION: {"letter": "V", "symbol": "\u25cb", "css": "verdict-pending"},
     NOT_ASSESSABLE: {"letter": "N", "symbol": "?", "css": "verdict-open"},
 }
 
@@ -43,10 +45,17 @@ SIGN_OFF_LINES = (
 )
 
 SOURCE_TITLES = {
+    "body model": "body model (ISO/TS 15066) at v_u",
+    "catalog": "hazard catalog",
+    "register": "risk register",
     "recordings": "from the recordings",
+    "unrestricted speed": "unrestricted speed v_u",
     "hand": "estimated by hand",
     "none": "not given",
 }
+
+#: How a validation item's status is printed, with the CSS class that colours it.
+STATUS_CSS = {"passed": "verdict-ok", "failed": "verdict-measures", "open": "verdict-pending"}
 
 
 def slug(text: str) -> str:
@@ -70,7 +79,8 @@ def register_context(risk: RiskAssessment | None, scene_anchors: dict[str, str])
         return {"risk": None}
     register = risk.register
     spec = register.spec
-    situations = [_situation(s, scene_anchors) for s in risk.situations]
+    statuses = {v.id: v.status for v in risk.validation_plan}
+    situations = [_situation(s, scene_anchors, statuses) for s in risk.situations]
     return {
         "risk": {
             "info": {
@@ -87,11 +97,14 @@ def register_context(risk: RiskAssessment | None, scene_anchors: dict[str, str])
             "matrix": verdict_matrix(risk),
             "marks": [{"verdict": v, **VERDICT_MARKS[v]} for v in VERDICTS],
             "counts": risk.verdict_counts(),
+            "conclusion": conclusion_context(risk),
             "situations": situations,
-            "checks": [_check(c) for c in risk.safety_function_checks],
+            "checks": [_check(risk, c) for c in risk.safety_function_checks],
             "open_items": open_items_context(risk),
             "information_for_use": list(risk.information_for_use),
-            "validation_plan": list(risk.validation_plan),
+            "validation_plan": [_plan_item(v) for v in risk.validation_plan],
+            "accepted_risks": list(spec.accepted_risks),
+            "robot_standard_pl": risk.robot_standard_pl,
             "sign_off": sign_off_context(risk),
         }
     }
@@ -129,6 +142,30 @@ def verdict_matrix(risk: RiskAssessment) -> dict[str, Any]:
     return {"hazards": columns, "rows": rows}
 
 
+def conclusion_context(risk: RiskAssessment) -> dict[str, Any]:
+    """The conclusion for the cell: statement, blocking situations, design changes."""
+    c = risk.conclusion
+    by = {s.label: s for s in risk.situations}
+
+    def link(label: str) -> dict[str, str]:
+        s = by[label]
+        return {"label": label, "anchor": situation_anchor(s.task_id, s.hazard_id)}
+
+    return {
+        "statement": c.statement,
+        "ready": c.ready_for_approval,
+        "blocking": [
+            {**link(label), "verdict": verdict, "reason": reason, **VERDICT_MARKS[verdict]}
+            for label, verdict, reason in c.blocking
+        ],
+        "design_changes": [
+            {**link(label), "options": list(options)} for label, options in c.design_changes
+        ],
+        "accepted": [link(label) for label in c.accepted],
+        "synthetic_only": [link(label) for label in c.synthetic_only],
+    }
+
+
 def open_items_context(risk: RiskAssessment) -> list[dict[str, Any]]:
     """The open items for the summary: situations grouped by verdict, then every other item.
 
@@ -142,9 +179,11 @@ def open_items_context(risk: RiskAssessment) -> list[dict[str, Any]]:
         "in the register with a justification (validation plan, section 7)",
         MEASURES_REQUIRED: "reduce the risk further or complete the evidence; the reason for each "
         "is given in section 6",
+        PENDING_VALIDATION: "carry out the validation items of section 7 that close them and "
+        "record the results in the register's validation_results",
     }
-    for verdict in (NOT_ASSESSABLE, MEASURES_REQUIRED):
-        concerned = [s for s in risk.situations if s.verdict == verdict]
+    for verdict in (NOT_ASSESSABLE, MEASURES_REQUIRED, PENDING_VALIDATION):
+        concerned = [s for s in risk.situations if s.verdict == verdict and s.accepted is None]
         if concerned:
             rows.append(
                 {
@@ -186,7 +225,9 @@ def _regions_text(regions: Sequence[str]) -> str:
     return "any body region" if tuple(regions) == BODY_REGIONS else ", ".join(regions)
 
 
-def _situation(s: Situation, scene_anchors: dict[str, str]) -> dict[str, Any]:
+def _situation(
+    s: Situation, scene_anchors: dict[str, str], statuses: Mapping[str, str]
+) -> dict[str, Any]:
     return {
         "label": s.label,
         "anchor": situation_anchor(s.task_id, s.hazard_id),
@@ -209,9 +250,33 @@ def _situation(s: Situation, scene_anchors: dict[str, str]) -> dict[str, Any]:
             for e in s.estimates
         ],
         "plr": s.plr,
+        "contact": s.contact.replace("_", "-"),
+        "unrestricted": s.unrestricted.text,
+        "limits": [
+            {
+                "region": lim.region,
+                "v_pfl": lim.transient.speed_mps,
+                "v_qs": lim.quasi_static.speed_mps,
+            }
+            for lim in s.limits
+        ],
+        "exposure_s": s.exposure_s,
+        "exposure_share_pct": None if s.exposure_share is None else 100 * s.exposure_share,
+        "reduced_by": s.reduced_by,
         "verdict": s.verdict,
         **VERDICT_MARKS[s.verdict],
         "reason": s.reason,
+        "residual_risk": s.residual_risk,
+        "informative": list(s.informative),
+        "conformance": list(s.conformance),
+        "design_change_required": s.design_change_required,
+        "design_measures": list(s.design_measures),
+        "accepted": s.accepted,
+        "validation": [
+            {"id": i, "status": statuses[i], "css": STATUS_CSS[statuses[i]]}
+            for i in s.validation_ids
+        ],
+        "synthetic_only": s.synthetic_only,
         "measures_by_kind": [
             {"kind": MEASURE_KIND_TITLES[k], "measures": list(ms)}
             for k, ms in s.measures_by_kind.items()
@@ -246,8 +311,14 @@ def _tasks(
     return rows
 
 
-def _check(c: Any) -> dict[str, Any]:
+def _plan_item(v: Any) -> dict[str, Any]:
+    return {**v.row(), "situations": list(v.situations), "css": STATUS_CSS[v.status]}
+
+
+def _check(risk: RiskAssessment, c: Any) -> dict[str, Any]:
     f = c.function
+    result = risk.register.result_for(f.id)
+    status = result.result if result is not None else "open"
     return {
         "id": f.id,
         "name": f.name,
@@ -256,8 +327,9 @@ def _check(c: Any) -> dict[str, Any]:
         "category": f.category,
         "required": c.required,
         "met": c.met,
-        "verified": f.verified,
-        "evidence": f.evidence,
+        "validation": status,
+        "validation_css": STATUS_CSS[status],
+        "evidence": result.evidence if result is not None else f.evidence,
         "situations": list(c.situations),
     }
 
