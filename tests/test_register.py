@@ -208,8 +208,8 @@ def test_category(write_register, written, ok):
         ("tasks", "frequency_per_hour", True, "must be a number, got True"),
         ("tasks", "frequency_per_hour", ".inf", "must be a number"),
         ("tasks", "frequency_per_hour", -1, "must be >= 0"),
-        ("safety_functions", "verified", "yes", "must be true or false, got 'yes'"),
-        ("measures", "verified", 1, "must be true or false, got 1"),
+        ("tasks", "unrestricted_speed_mps", "fast", "must be a number, got 'fast'"),
+        ("tasks", "exposure_s", True, "must be a number, got True"),
         ("tasks", "hazards", {"a": 1}, "must be a list, got a mapping"),
     ],
 )
@@ -234,12 +234,12 @@ def test_unknown_safety_function_reference(write_register):
 def test_hand_estimate_needs_a_justification(write_register, justification):
     def change(d):
         if justification is None:
-            del d["estimates"][0]["severity"]["justification"]
+            del d["estimates"][0]["avoidance"]["justification"]
         else:
-            d["estimates"][0]["severity"]["justification"] = justification
+            d["estimates"][0]["avoidance"]["justification"] = justification
 
     problems = problems_of(write_register(change))
-    where = "estimates[0].severity.justification"
+    where = "estimates[0].avoidance.justification"
     assert where in problems
     expected = "required key is missing" if justification is None else "must not be empty"
     assert problems[where] == expected
@@ -247,9 +247,9 @@ def test_hand_estimate_needs_a_justification(write_register, justification):
 
 def test_hand_estimate_value_must_fit_its_parameter(write_register):
     def change(d):
-        d["estimates"][0]["frequency"]["value"] = "S2"
+        d["estimates"][0]["avoidance"]["value"] = "S2"
 
-    assert "estimates[0].frequency.value" in problems_of(write_register(change))
+    assert "estimates[0].avoidance.value" in problems_of(write_register(change))
 
 
 def test_estimate_for_a_hazard_the_task_does_not_list(write_register):
@@ -257,7 +257,7 @@ def test_estimate_for_a_hazard_the_task_does_not_list(write_register):
         d["estimates"][0]["hazard"] = "HRC-IMPACT-LEG"
 
     message = problems_of(write_register(change))["estimates[0].hazard"]
-    assert "hazard of task T-TEACH 'HRC-IMPACT-LEG'" in message
+    assert "hazard of task T-TRANSPORT 'HRC-IMPACT-LEG'" in message
 
 
 def test_estimate_setting_nothing_and_twice(write_register):
@@ -367,7 +367,7 @@ def test_parse_register_without_a_file(example_data):
 
 def _fuzz_case(tmp_path: Path, text: str, rng, i: int) -> None:
     """Load a mutated example register; if it loads, check it and assess it."""
-    from dra_report.risk import SceneEvidence, assess_register
+    from dra_report.risk import RiskContext, SceneEvidence, assess_register
 
     path = tmp_path / f"register_{i}.yaml"
     path.write_bytes(mutations(text, rng))
@@ -381,17 +381,12 @@ def _fuzz_case(tmp_path: Path, text: str, rng, i: int) -> None:
             observed_s=1.0,
             d_reach_m=1.3,
             within_reach_moving_s=0.0,
-            inside_sp_s=0.0,
-            inside_sp_frames=0,
-            avoidance_failed_s=0.0,
-            avoidance_failed_frames=0,
-            max_speed_inside_sp_mps=None,
-            max_r_phh_inside_sp=None,
             phh_warning=0.5,
         )
         for name in names
     }
-    assess_register(register, empty).to_frame()
+    ctx = RiskContext(v_max_mps=1.0, robot_effective_mass_kg=10.0, stopping_time_s=0.45)
+    assess_register(register, empty, ctx).to_frame()
 
 
 @pytest.mark.parametrize(
