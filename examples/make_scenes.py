@@ -507,6 +507,7 @@ def scene_of(take: Take, ctx: Context) -> Scene:
             f"{NOISE_SD_M * 1000:g} mm per axis; floor at z = {FLOOR_Z} m; head direction from "
             "the keypoints (nose minus the midpoint of the ears)"
         ),
+        origin="synthetic",
     )
     return Scene(meta=meta, robot=take.robot, human=human)
 

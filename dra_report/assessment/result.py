@@ -240,6 +240,11 @@ class Assessment:
         """Time (s) in which the gate hid an ungated total at or above the warning level."""
         return float(self._frame_durations_s()[self._gated_at_warning()].sum())
 
+    @property
+    def origin(self) -> str:
+        """Where the scene comes from: ``scene.yaml`` ``origin`` (:data:`~dra_report.scene.ORIGINS`)."""
+        return self.scene.meta.origin
+
     def gated_runs(self) -> pd.DataFrame:
         """Maximal runs of frames in which the gate hid a total at or above the warning level.
 

@@ -140,5 +140,6 @@ def build_scene(
         time_offset_s=TimeOffsets(float(robot_offset_s), human_total),
         source=source,
         source_time_origin_ns=robot.time_origin_ns,
+        origin="recorded",
     )
     return Scene(meta=meta, robot=robot.robot, human=human, head=people.head), notes

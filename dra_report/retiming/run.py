@@ -129,6 +129,7 @@ def _replayed_scene(
             f"{ASSUMPTION}."
         ),
         source=f"dra_report {__version__} replay of scene '{meta.name}' ({settings}){recorded}",
+        origin="replayed",
     )
     people_warnings = tuple(w for w in scene.warnings if not Path(w.file).name.startswith("robot"))
     return dataclasses.replace(

@@ -25,6 +25,7 @@ from dra_report.scene.align import (
 )
 from dra_report.scene.model import (
     CONDITIONS,
+    ORIGINS,
     SCENARIOS,
     SCHEMA_VERSION,
     RobotStream,
@@ -40,6 +41,7 @@ from dra_report.scene.write import save_scene
 
 __all__ = [
     "CONDITIONS",
+    "ORIGINS",
     "SCENARIOS",
     "SCHEMA_VERSION",
     "AlignedHumans",

@@ -24,6 +24,7 @@ __all__ = [
     "HUMAN_OPTIONAL",
     "HUMAN_REQUIRED",
     "MAX_TIME_ORIGIN_NS",
+    "ORIGINS",
     "SCENARIOS",
     "SCHEMA_VERSION",
     "STREAM_FILES",
@@ -41,6 +42,9 @@ __all__ = [
 SCHEMA_VERSION: Literal[1] = 1
 SCENARIOS: tuple[str, ...] = ("collaboration", "handover", "coexistence", "other")
 CONDITIONS: tuple[str, ...] = ("dangerous", "non_dangerous", "unknown")
+#: Where a scene comes from (``scene.yaml`` ``origin``; docs/formats.md section 1): measured on
+#: a real cell (the importers write it), generated, or a what-if replay of another scene.
+ORIGINS: tuple[str, ...] = ("recorded", "synthetic", "replayed", "unknown")
 
 #: Columns of ``human.csv`` every file has, and the optional ones.
 HUMAN_REQUIRED: tuple[str, ...] = ("t", "person", "keypoint", "x", "y", "z")
@@ -106,6 +110,8 @@ class SceneMeta:
             since the Unix epoch) that ``t = 0`` of ``robot.csv`` stands for, in integer
             nanoseconds; analysis time ``t`` is ``source_time_origin_ns + t`` on that clock.
             None when the source clock is not known (docs/formats.md section 1).
+        origin: one of :data:`ORIGINS`; ``unknown`` when ``scene.yaml`` does not say. A
+            verdict that rests on synthetic scenes only is marked as such.
     """
 
     name: str
@@ -118,6 +124,7 @@ class SceneMeta:
     source: str = ""
     schema_version: int = SCHEMA_VERSION
     source_time_origin_ns: int | None = None
+    origin: str = "unknown"
 
 
 @dataclass(frozen=True, eq=False)
@@ -197,6 +204,7 @@ class SceneFile(StrictModel):
     description: str = ""
     scenario: str = "other"
     condition: str = "unknown"
+    origin: str = "unknown"
     skeleton: str
     frame: str = "robot_base"
     time_offset_s: TimeOffsetFile = TimeOffsetFile()

@@ -74,7 +74,7 @@ def read_meta(path: Path) -> SceneMeta:
         data = SceneFile.model_validate(raw)
     except ValidationError as exc:
         raise SceneError(path, pydantic_problems(exc, SceneFile)) from None
-    problems = meta_problems(data.scenario, data.condition)
+    problems = meta_problems(data.scenario, data.condition, data.origin)
     if problems:
         raise SceneError(path, problems)
     return SceneMeta(
@@ -88,6 +88,7 @@ def read_meta(path: Path) -> SceneMeta:
         source=data.source,
         schema_version=data.schema_version,
         source_time_origin_ns=data.source_time_origin_ns,
+        origin=data.origin,
     )
 
 

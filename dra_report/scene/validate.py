@@ -27,6 +27,7 @@ from dra_report.scene.model import (
     HEAD_COLUMNS,
     HUMAN_OPTIONAL,
     HUMAN_REQUIRED,
+    ORIGINS,
     SCENARIOS,
     VELOCITY_SUFFIX,
     RobotStream,
@@ -65,9 +66,12 @@ QUATERNION_NORM_ERROR = 0.1
 QUATERNION_NORM_WARNING = 1e-3
 
 
-def meta_problems(scenario: str, condition: str) -> list[Problem]:
-    """An unknown ``scenario`` or ``condition`` of ``scene.yaml``, with the allowed values."""
+def meta_problems(scenario: str, condition: str, origin: str = "unknown") -> list[Problem]:
+    """An unknown ``scenario``, ``condition`` or ``origin`` of ``scene.yaml``, with the allowed
+    values."""
     problems = []
+    if origin not in ORIGINS:
+        problems.append(Problem("origin", unknown_name_message("origin", origin, ORIGINS)))
     if scenario not in SCENARIOS:
         problems.append(Problem("scenario", unknown_name_message("scenario", scenario, SCENARIOS)))
     if condition not in CONDITIONS:

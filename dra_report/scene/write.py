@@ -143,6 +143,7 @@ def save_scene(
         ),
         source_time_origin_ns=meta.source_time_origin_ns,
         source=meta.source,
+        origin=meta.origin,
     ).model_dump()
     if document["source_time_origin_ns"] is None:  # unknown: the key is left out
         del document["source_time_origin_ns"]

@@ -5,6 +5,7 @@ description: UR10 sorts parts between two bins at full speed. The operator works
   at a phone, to a second bench.
 scenario: coexistence
 condition: dangerous
+origin: synthetic
 skeleton: azure_kinect_32
 frame: robot_base
 time_offset_s:

@@ -6,6 +6,7 @@ description: UR10 sorts parts between two bins at moderate speed. The operator w
   tolerance).
 scenario: coexistence
 condition: non_dangerous
+origin: synthetic
 skeleton: azure_kinect_32
 frame: robot_base
 time_offset_s:

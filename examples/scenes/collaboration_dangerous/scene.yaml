@@ -6,6 +6,7 @@ description: UR10 brings a part at full speed and places it in a shared fixture 
   and pulls the hands out only when the robot is back at the fixture.
 scenario: collaboration
 condition: dangerous
+origin: synthetic
 skeleton: azure_kinect_32
 frame: robot_base
 time_offset_s:

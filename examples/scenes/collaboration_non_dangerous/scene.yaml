@@ -6,6 +6,7 @@ description: UR10 brings a part and places it slowly in a shared fixture in fron
   parked, and steps back before it returns.
 scenario: collaboration
 condition: non_dangerous
+origin: synthetic
 skeleton: azure_kinect_32
 frame: robot_base
 time_offset_s:

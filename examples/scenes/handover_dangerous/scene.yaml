@@ -7,6 +7,7 @@ description: UR10 picks a part on the left of the table, brings it to the operat
   a hand on it.
 scenario: handover
 condition: dangerous
+origin: synthetic
 skeleton: azure_kinect_32
 frame: robot_base
 time_offset_s:

@@ -6,6 +6,7 @@ description: UR10 picks a part on the left of the table, brings it to the operat
   back with the part.
 scenario: handover
 condition: non_dangerous
+origin: synthetic
 skeleton: azure_kinect_32
 frame: robot_base
 time_offset_s:
