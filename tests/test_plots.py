@@ -69,6 +69,33 @@ def test_method_figures(method_figs):
     assert "c = 41.94 deg" in method_figs[2].caption
 
 
+def test_stated_threshold_values_reach_their_levels(method_figs, example_cell):
+    """Each speed, distance and angle a caption states reaches the level it is stated for."""
+    import re
+
+    from dra_report import indicators as ind
+    from dra_report.parameters import derive_parameters
+
+    p = derive_parameters(example_cell)
+    th = example_cell.spec.thresholds
+    cases = [
+        (0, th.distance, r"\(([\d.]+)\) for d_H <= ([\d.]+) m",
+         lambda d: ind.distance_hazard(d, d_min=p.d_min_m, d_reach=p.d_reach_m,
+                                       alpha=p.alpha_per_m)),
+        (1, th.velocity, r"\(([\d.]+)\) from v = ([\d.]+) m/s",
+         lambda v: ind.velocity_hazard(v, 1.0, v_min=p.v_min_mps, v_max=p.v_max_mps,
+                                       beta=p.beta)),
+        (2, th.phh, r"\(([\d.]+)\) from PHH = ([\d.]+) deg",
+         lambda a: ind.phh_hazard(a, c_deg=p.c_deg, saturation_deg=p.saturation_deg)),
+    ]  # fmt: skip
+    for k, levels, pattern, curve in cases:
+        found = re.findall(pattern, method_figs[k].caption)
+        assert len(found) == 2, method_figs[k].caption
+        for (level, value), expected in zip(found, (levels.warning, levels.critical), strict=True):
+            assert float(level) == expected
+            assert float(curve(np.array([float(value)]))[0]) >= expected, (k, level, value)
+
+
 def test_method_figures_without_thresholds(example_cell):
     from dra_report.parameters import derive_parameters
 

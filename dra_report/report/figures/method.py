@@ -70,10 +70,20 @@ def _nan_at(
     return np.insert(x, k, np.nan), np.insert(y, k, np.nan)
 
 
-def _crossing(x: style.FloatArray, y: style.FloatArray, level: float) -> float:
-    """First ``x`` (in the given order) at which the sampled curve ``y`` reaches ``level``."""
+def _crossing(x: style.FloatArray, y: style.FloatArray, level: float, decimals: int) -> float:
+    """First ``x`` (in the given order) at which the sampled curve ``y`` reaches ``level``.
+
+    Rounded to ``decimals`` in the direction the curve is followed (up for increasing ``x``,
+    down for decreasing), so that the printed value itself reaches the level: the curves are
+    monotone along ``x`` beyond the crossing, and rounding to the nearest value could state a
+    speed at which the hazard is still below the level (r_V(0.89 m/s) = 0.796 < 0.8).
+    """
     hit = np.flatnonzero(y >= level)
-    return float(x[hit[0]]) if hit.size else math.nan
+    if not hit.size:
+        return math.nan
+    value, scale = float(x[hit[0]]), 10.0**decimals
+    forward = len(x) < 2 or x[-1] >= x[0]
+    return (math.ceil(value * scale) if forward else math.floor(value * scale)) / scale
 
 
 def _levels_reached(
@@ -90,13 +100,15 @@ def _levels_reached(
         r: the hazard value at each.
         levels: the cell's (warning, critical) levels.
         where: how a crossing reads, ``{}`` standing for its value (``"from v = {} m/s"``).
-        decimals: decimals of the crossing values.
+        decimals: decimals of the crossing values (:func:`_crossing` rounds them so that the
+            stated value reaches the level).
 
     Returns:
         ``"warning (<w>) <where> and critical (<c>) <where>"``.
     """
     warning, critical = (
-        f"{name} ({given(level)}) " + where.format(in_text(_crossing(x, r, level), decimals))
+        f"{name} ({given(level)}) "
+        + where.format(in_text(_crossing(x, r, level, decimals), decimals))
         for name, level in zip(("warning", "critical"), levels, strict=True)
     )
     return f"{warning} and {critical}"
