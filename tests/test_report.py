@@ -285,3 +285,28 @@ def test_report_includes_every_section_partial():
     main = (folder / "report.html.j2").read_text(encoding="utf-8")
     for partial in sorted((folder / "report").glob("[!_]*.html.j2")):
         assert f'{{% include "report/{partial.name}" %}}' in main
+
+
+def test_summary_worst_distance_is_taken_while_the_robot_moved():
+    """A thumb on the standing gripper (d_H = 0.001 m) is not the worst separation distance."""
+    from types import SimpleNamespace
+
+    import pandas as pd
+
+    from dra_report.report.context.summary import worst_values
+
+    timeline = pd.DataFrame(
+        {
+            "t": [0.0, 0.1, 0.2],
+            "distance_m": [0.001, 0.30, 0.50],
+            "approach_speed_mps": [0.0, 0.4, 0.9],
+            "robot_moving": [False, True, False],
+        }
+    )
+    scene = SimpleNamespace(meta=SimpleNamespace(name="s"))
+    a = SimpleNamespace(timeline=timeline, scene=scene, summary=lambda: pd.DataFrame())
+    rows = {r["what"]: r for r in worst_values([a])}
+    d = rows["Smallest separation distance d_H while the robot moved"]
+    assert (d["value"], d["t"]) == ("0.300 m", "0.10 s")
+    v = rows["Largest approach speed v_app of the closest robot point while the robot moved"]
+    assert v["value"] == "0.400 m/s"

@@ -54,8 +54,10 @@ def worst_values(assessments: Sequence[Assessment]) -> list[dict[str, Any]]:
     """The worst recorded values over every scene, each with its scene, time and anchor.
 
     Rows: highest total hazard, smallest separation distance, largest approach speed of the
-    closest robot point, smallest SSM margin while the robot moved, largest PFL ratio in a PFL
-    violation, and the longest time at or above the critical total.
+    closest robot point and smallest SSM margin, each while the robot moved (``robot_moving``:
+    a hand resting on the standing gripper is no hazard and would otherwise be the smallest
+    d_H), largest PFL ratio in a PFL violation, and the longest time at or above the critical
+    total.
     """
     rows: list[dict[str, Any]] = []
 
@@ -77,13 +79,13 @@ def worst_values(assessments: Sequence[Assessment]) -> list[dict[str, Any]]:
     total = _extreme(assessments, "r_total", largest=True)
     add("Highest total hazard R_total", total, "{v:.3f}")
     add(
-        "Smallest separation distance d_H",
-        _extreme(assessments, "distance_m", largest=False),
+        "Smallest separation distance d_H while the robot moved",
+        _extreme(assessments, "distance_m", largest=False, where="robot_moving"),
         "{v:.3f} m",
     )
     add(
-        "Largest approach speed v_app of the closest robot point",
-        _extreme(assessments, "approach_speed_mps", largest=True),
+        "Largest approach speed v_app of the closest robot point while the robot moved",
+        _extreme(assessments, "approach_speed_mps", largest=True, where="robot_moving"),
         "{v:.3f} m/s",
     )
     add(
