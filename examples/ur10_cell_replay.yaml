@@ -20,6 +20,9 @@ cell:
   assessor: Example Integrator GmbH
   revision: "1"
   status: draft
+  # Collaborative operation (ISO/TS 15066): power and force limiting with speed and separation
+  # monitoring; it decides which analysis fails a scene (PFL here, SSM informative).
+  collaboration: [pfl, ssm]
 
 robot:
   # The UR10 model shipped by the example-robot-data package; a path relative to this file

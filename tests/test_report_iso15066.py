@@ -132,3 +132,16 @@ def test_infinite_ratio_has_no_delta(face_run):
     table = iso15066_table(["a", "b"], [[face_run], [face_run]])
     assert math.isinf(table.pfl_ratio_max[0]) and np.isnan(table.delta_pfl_ratio_max).all()
     assert (table.delta_ssm_violation_s == 0).all()
+
+
+def test_collaboration_says_default_when_the_cell_does_not_declare_it(example_cell):
+    import dataclasses
+
+    from dra_report.parameters import derive_parameters
+    from dra_report.report.context.iso15066 import collaboration_context
+
+    params = derive_parameters(example_cell)
+    assert params.collaboration_declared
+    assert collaboration_context(params)["source"] == ""
+    undeclared = dataclasses.replace(params, collaboration_declared=False)
+    assert "default" in collaboration_context(undeclared)["source"]

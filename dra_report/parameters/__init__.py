@@ -75,6 +75,7 @@ def derive_parameters(cell: Cell) -> Parameters:
             d.value for d in derived.values() if d.name.startswith("pfl_speed_limit_mps[")
         ),
         trace=tuple(derived.values()),
+        collaboration_declared="collaboration" in cell.spec.cell.model_fields_set,
     )
 
 

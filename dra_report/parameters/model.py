@@ -32,6 +32,8 @@ class Parameters:
         phh_missing: ``worst_case`` (r_PHH = 1 when the head is unknown) or ``ignore``.
         collaboration: the collaborative operation types the cell declares (``pfl``, ``ssm``,
             ``monitored_stop``, ``hand_guiding``).
+        collaboration_declared: whether the cell file declares ``cell.collaboration``
+            (False: the default ``pfl, ssm`` is used, and the report says so).
         stopping_time_s: T_stop, stopping time of the robot (s).
         reaction_time_s: T_r, reaction time of the robot system (s); 0 when the cell gives none.
         human_speed_mps: v_h, operator speed of the protective separation distance (m/s).
@@ -80,6 +82,7 @@ class Parameters:
     contact_area_cm2: float | None
     pfl_speed_limits_mps: tuple[float, ...]
     trace: tuple[Derivation, ...] = field(repr=False)
+    collaboration_declared: bool = True
 
     def derivation(self, name: str) -> Derivation:
         """The derivation of the parameter ``name`` (an attribute name such as ``d_min_m``)."""

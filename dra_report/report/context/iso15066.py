@@ -91,9 +91,13 @@ def collaboration_context(params: Parameters) -> dict[str, Any]:
             "the person is in the collaborative workspace, which the recordings cannot show "
             "here. Neither analysis decides; both sets of figures are informative."
         )
+    default = (
+        "" if params.collaboration_declared else " (default: the cell file does not declare it)"
+    )
     return {
         "declared": list(declared),
         "types": [COLLABORATION_TITLES[c] for c in declared],
+        "source": default,
         "decides": decides,
         "text": text,
     }
