@@ -242,7 +242,7 @@ class Assessment:
 
     @property
     def origin(self) -> str:
-        """Where the scene comes from: ``scene.yaml`` ``origin`` (:data:`~dra_report.scene.ORIGINS`)."""
+        """Where the scene comes from: ``scene.yaml`` ``origin`` (``dra_report.scene.ORIGINS``)."""
         return self.scene.meta.origin
 
     def gated_runs(self) -> pd.DataFrame:

@@ -67,8 +67,7 @@ QUATERNION_NORM_WARNING = 1e-3
 
 
 def meta_problems(scenario: str, condition: str, origin: str = "unknown") -> list[Problem]:
-    """An unknown ``scenario``, ``condition`` or ``origin`` of ``scene.yaml``, with the allowed
-    values."""
+    """An unknown ``scenario``, ``condition`` or ``origin`` of ``scene.yaml``, allowed values."""
     problems = []
     if origin not in ORIGINS:
         problems.append(Problem("origin", unknown_name_message("origin", origin, ORIGINS)))
