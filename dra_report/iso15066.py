@@ -11,7 +11,9 @@ The values live in the hazard catalog (``hazard_catalog/body_model.yaml``, read 
 - approach speed ``v_app = v_p . d``, ``v_r = max(v_app, 0)``; stopping distance
   ``S_s = v_r T_stop / 2`` (or a constant); protective separation distance
   ``S_p = v_h (T_r + T_stop) + v_r T_r + S_s + C + Z_d + Z_r`` (ISO/TS 15066 5.5.4);
-- :func:`ssm_pfl_frames`, the per-frame SSM margin and PFL ratio of a whole recording at once.
+- :func:`ssm_pfl_frames`, the per-frame SSM margin and PFL ratio of a whole recording at once;
+  :func:`region_evidence`, the same quantities of every body region's own closest pair, with
+  the quasi-static limit ``v_QS = F_s / sqrt(mu k)`` beside the transient one (section 8).
 
 Units are SI throughout (m, s, m/s, kg, N, N/m) except pressures in N/cm^2 and contact areas in
 cm^2, as the standard's tables give them (N/cm^2 x cm^2 = N).
@@ -52,7 +54,9 @@ __all__ = [
     "pfl_limit",
     "pfl_ratio",
     "protective_distance_m",
+    "quasi_static_speed_limits_mps",
     "reduced_mass_kg",
+    "region_evidence",
     "robot_effective_mass_kg",
     "ssm_pfl_frames",
     "stopping_distance_m",
@@ -368,6 +372,28 @@ def permissible_speed_mps(
     ).speed_mps
 
 
+def quasi_static_speed_limits_mps(
+    robot_effective_mass_kg: float,
+    contact_area_cm2: float | None = None,
+    folder: str | Path | None = None,
+) -> tuple[float, ...]:
+    """Quasi-static limit ``v_QS(r) = F_s(r) / sqrt(mu k(r))`` of every body region (m/s).
+
+    docs/method.md sections 7 and 8: clamping and crushing are judged against it (impacts
+    against the transient :func:`permissible_speed_mps`). :func:`pfl_limit` with
+    ``transient=False``: the quasi-static force ``F_s`` (and ``p_s A`` when a contact area is
+    given), non-zero for skull and face too, in the order of :data:`BODY_REGIONS`.
+
+    Raises:
+        ValueError: a bad contact area.
+        DerivationError: ``m_R`` is not positive and finite.
+    """
+    return tuple(
+        pfl_limit(r, robot_effective_mass_kg, contact_area_cm2, transient=False).speed_mps
+        for r in body_model(folder)
+    )
+
+
 # --------------------------------------------------------------------------- SSM
 
 
@@ -528,7 +554,8 @@ class Iso15066Frames(ReadOnlyArrays):
             unknown (``region_index < 0``).
         pfl_ratio: ``rho = v_r / v_PFL``.
         robot_moving: closest-point speed ``|v_p| >= standstill_speed_mps``.
-        contact_unavoidable: ``d_H <= S_s + Z_d + Z_r``: stopping now cannot avoid contact.
+        contact_unavoidable: ``d_H <= v_r T_r + S_s + Z_d + Z_r``: stopping now cannot
+            avoid contact.
         ssm_violation: ``m < 0`` while the robot moves.
         pfl_violation: ``rho > 1`` where contact is unavoidable, while the robot moves.
     """
@@ -560,10 +587,10 @@ def ssm_pfl_frames(
     :func:`protective_distance_m`; ``m = d_H - S_p``; the robot moves where
     ``|v_p| >= standstill_speed_mps``; SSM violation where ``m < 0`` while it moves;
     ``rho = v_r / v_PFL(region)``; PFL violation where ``rho > 1`` and
-    ``d_H <= S_s + Z_d + Z_r`` while the robot moves (below the standstill speed the robot
-    counts as standing still for PFL as for SSM: a few mm/s of differentiation noise towards a
-    face at contact distance would otherwise give ``rho = inf``). Frames with a NaN input get
-    NaN quantities and no violation.
+    ``d_H <= v_r T_r + S_s + Z_d + Z_r`` while the robot moves (below the standstill speed
+    the robot counts as standing still for PFL as for SSM: a few mm/s of differentiation noise
+    towards a face at contact distance would otherwise give ``rho = inf``). Frames with a NaN
+    input get NaN quantities and no violation.
 
     Args:
         distance_m: ``(N,)`` separation distance ``d_H`` (m), penetration already clamped to 0.
@@ -579,28 +606,116 @@ def ssm_pfl_frames(
     Returns:
         The per-frame quantities.
     """
-    d_h = np.asarray(distance_m, dtype=np.float64)
     v = np.asarray(point_velocity_mps, dtype=np.float64)
     index = np.asarray(region_index, dtype=np.intp)
     table = np.append(np.asarray(pfl_limits_mps, dtype=np.float64), np.nan)
     v_app = approach_speed_mps(v, direction)
+    limit = table[np.where(index >= 0, index, len(table) - 1)]
+    frames = _separation_and_contact(
+        np.asarray(distance_m, dtype=np.float64),
+        v_app,
+        np.sqrt(np.einsum("ij,ij->i", v, v)),
+        terms,
+    )
+    rho = pfl_ratio(frames["closing"], limit)
+    return Iso15066Frames(
+        approach_speed_mps=v_app,
+        stopping_distance_m=frames["stopping"],
+        protective_distance_m=frames["protective"],
+        ssm_margin_m=frames["margin"],
+        pfl_limit_mps=limit,
+        pfl_ratio=rho,
+        robot_moving=frames["moving"],
+        contact_unavoidable=frames["unavoidable"],
+        ssm_violation=frames["ssm_violation"],
+        pfl_violation=(rho > 1) & frames["unavoidable"] & frames["moving"],
+    )
+
+
+def _separation_and_contact(
+    d_h: FloatArray, v_app: FloatArray, point_speed: FloatArray, terms: SeparationTerms
+) -> dict[str, npt.NDArray[np.generic]]:
+    """SSM quantities and the contact test of docs/method.md section 7, per frame.
+
+    ``v_r = max(v_app, 0)``; ``S_s``, ``S_p``; ``m = d_H - S_p``; moving where the robot
+    point's speed is at least the standstill speed; SSM violation ``m < 0`` while moving;
+    contact unavoidable where ``d_H <= v_r T_r + S_s + Z_d + Z_r`` (the robot's travel during
+    its reaction time counts too). NaN inputs give NaN quantities and False flags.
+    """
     v_r = np.maximum(v_app, 0.0)  # propagates NaN
     s_s = stopping_distance_m(v_r, terms.stopping_time_s, terms.stopping_distance_m)
     s_p = terms.protective_distance_m(v_r)
     margin = d_h - s_p
-    moving = np.sqrt(np.einsum("ij,ij->i", v, v)) >= terms.standstill_speed_mps
-    limit = table[np.where(index >= 0, index, len(table) - 1)]
-    rho = pfl_ratio(v_r, limit)
-    unavoidable = d_h <= s_s + (terms.sensor_uncertainty_m + terms.robot_uncertainty_m)
-    return Iso15066Frames(
-        approach_speed_mps=v_app,
-        stopping_distance_m=s_s,
-        protective_distance_m=s_p,
-        ssm_margin_m=margin,
-        pfl_limit_mps=limit,
-        pfl_ratio=rho,
-        robot_moving=moving,
-        contact_unavoidable=unavoidable,
-        ssm_violation=moving & (margin < 0),
-        pfl_violation=(rho > 1) & unavoidable & moving,
+    moving = point_speed >= terms.standstill_speed_mps
+    reach = v_r * terms.reaction_time_s + s_s + (
+        terms.sensor_uncertainty_m + terms.robot_uncertainty_m
     )
+    return {
+        "closing": v_r,
+        "stopping": s_s,
+        "protective": s_p,
+        "margin": margin,
+        "moving": moving,
+        "ssm_violation": moving & (margin < 0),
+        "unavoidable": d_h <= reach,
+    }
+
+
+def region_evidence(
+    distance_m: npt.ArrayLike,
+    approach_speed: npt.ArrayLike,
+    point_speed_mps: npt.ArrayLike,
+    *,
+    terms: SeparationTerms,
+    pfl_limit_mps: npt.ArrayLike,
+    qs_limit_mps: npt.ArrayLike,
+) -> dict[str, npt.NDArray[np.generic]]:
+    """The ISO/TS 15066 quantities of body regions' own closest pairs (docs/method.md 7, 8).
+
+    Per frame and region, from the region's closest pair: ``S_p``, the SSM margin, the flags
+    of :func:`ssm_pfl_frames` (``within_sp``, the same as ``ssm_violation``: ``m < 0`` while
+    the robot point moves), the contact test ``d <= v_r T_r + S_s + Z_d + Z_r``, and the
+    ratio of ``v_r`` to the transient limit ``v_PFL`` and to the quasi-static ``v_QS``, each
+    a violation where it exceeds 1, contact is unavoidable and the robot moves. A region
+    whose distance is NaN (a keypoint of its limbs unknown) gets NaN quantities and False
+    flags, never "far".
+
+    Args:
+        distance_m: the region's distance (m), NaN where unknown; any shape.
+        approach_speed: ``v_app`` of the region's closest robot point (m/s), same shape.
+        point_speed_mps: speed ``|v_p|`` of that robot point (m/s), same shape.
+        terms: the ``S_p`` terms and the standstill speed.
+        pfl_limit_mps: ``v_PFL`` of each value's region, broadcastable to the shape.
+        qs_limit_mps: ``v_QS`` of each value's region, broadcastable to the shape.
+
+    Returns:
+        Arrays of the shape of ``distance_m``, keyed by the columns of
+        :data:`dra_report.assessment.columns.REGION_TABLE_COLUMNS` they fill.
+    """
+    d_h = np.asarray(distance_m, dtype=np.float64)
+    frames = _separation_and_contact(
+        d_h,
+        np.asarray(approach_speed, dtype=np.float64),
+        np.asarray(point_speed_mps, dtype=np.float64),
+        terms,
+    )
+    v_r, moving, unavoidable = frames["closing"], frames["moving"], frames["unavoidable"]
+    contact = unavoidable & moving
+    pfl = np.broadcast_to(np.asarray(pfl_limit_mps, dtype=np.float64), d_h.shape)
+    qs = np.broadcast_to(np.asarray(qs_limit_mps, dtype=np.float64), d_h.shape)
+    rho = pfl_ratio(v_r, pfl)
+    rho_qs = pfl_ratio(v_r, qs)
+    return {
+        "protective_distance_m": frames["protective"],
+        "ssm_margin_m": frames["margin"],
+        "robot_moving": moving,
+        "within_sp": frames["ssm_violation"],
+        "ssm_violation": frames["ssm_violation"],
+        "contact_unavoidable": unavoidable,
+        "pfl_limit_mps": pfl,
+        "pfl_ratio": rho,
+        "pfl_violation": (rho > 1) & contact,
+        "qs_limit_mps": qs,
+        "qs_ratio": rho_qs,
+        "qs_violation": (rho_qs > 1) & contact,
+    }

@@ -38,15 +38,22 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numba import njit
 
-from dra_report.assessment.columns import ISO_FLAGS, ISO_QUANTITIES, PER_PERSON_QUANTITIES
+from dra_report.assessment.columns import (
+    ISO_FLAGS,
+    ISO_QUANTITIES,
+    PER_PERSON_QUANTITIES,
+    REGION_KERNEL_COLUMNS,
+)
 from dra_report.retiming import kernel as _retiming
 from dra_report.robot_frames import (
     _CAPSULE_GROUP,
+    _REGION_WORK,
     _joints_into,
     _new_scratch,
     _offsets,
     _robot_frames,
     _scratch_layout,
+    _seed_rows,
 )
 
 if TYPE_CHECKING:
@@ -61,6 +68,9 @@ __all__ = ["OUT_COLUMNS", "FrameKernel"]
 OUT_COLUMNS = (*PER_PERSON_QUANTITIES, *ISO_QUANTITIES)
 #: Columns of the kernel's integer output: indices and flags (0/1), one row per person.
 INT_COLUMNS = ("human_index", "link_index", "quality", "gated", *ISO_FLAGS)
+#: Columns of the kernel's per-region output, one row per (person, body region): the region's
+#: own closest pair (docs/method.md section 8, per-region evidence).
+REGION_COLUMNS = REGION_KERNEL_COLUMNS
 #: The segment distance of :mod:`dra_report.retiming.kernel`, inlined into the frame kernel
 #: (the same function and arithmetic; a call per candidate pair measured 4 % slower).
 _segment = njit(cache=True, inline="always")(_retiming._segment.py_func)
@@ -108,6 +118,70 @@ def _apart(
     return gx * gx + gy * gy + gz * gz > room * room
 
 
+@njit(cache=True, inline="always")
+def _pair_motion(
+    kp: Any,
+    h: int,
+    c: int,
+    s: float,
+    t: float,
+    axis: float,
+    pf: Any,
+    pi: Any,
+    fr: Any,
+    sc: Any,
+    lane: int,
+    i_from: int,
+    i_to: int,
+    i_cap_link: int,
+    i_link_slot: int,
+    f_hum_r: int,
+    f_cap_r: int,
+    s_ra: int,
+    s_rd: int,
+    s_org: int,
+    s_omega: int,
+    s_lin: int,
+) -> tuple[float, float, float, float, float, float, float, float, float, int]:
+    """Direction, human surface point and robot point velocity of limb ``h`` and capsule ``c``.
+
+    ``s``, ``t`` and ``axis`` are the pair's segment parameters and axis distance. Returns
+    the unit direction robot -> human ``u`` (NaN where the axes meet), the human surface
+    point, the velocity ``v_p`` of the robot surface point (docs/method.md section 1,
+    ``v_link + w_link x (p - o_link)``) and the capsule's link.
+    """
+    f, to = pi[i_from + h], pi[i_to + h]
+    phx = kp[f, 0] + s * (kp[to, 0] - kp[f, 0])
+    phy = kp[f, 1] + s * (kp[to, 1] - kp[f, 1])
+    phz = kp[f, 2] + s * (kp[to, 2] - kp[f, 2])
+    ra, rd = s_ra + 3 * c, s_rd + 3 * c
+    prx = fr[ra] + t * fr[rd]
+    pry = fr[ra + 1] + t * fr[rd + 1]
+    prz = fr[ra + 2] + t * fr[rd + 2]
+    if axis > 0:
+        ux, uy, uz = (phx - prx) / axis, (phy - pry) / axis, (phz - prz) / axis
+        sx, sy, sz = ux, uy, uz
+    else:
+        ux = uy = uz = math.nan
+        sx = sy = sz = 0.0
+    h_radius, c_radius = pf[f_hum_r + h], pf[f_cap_r + c]
+    hpx = phx - h_radius * sx
+    hpy = phy - h_radius * sy
+    hpz = phz - h_radius * sz
+    px = prx + c_radius * sx
+    py = pry + c_radius * sy
+    pz = prz + c_radius * sz
+    link = pi[i_cap_link + c]
+    sl = pi[i_link_slot + link]
+    o, w, v = s_org + 3 * sl, s_omega + 3 * sl, s_lin + 3 * sl
+    lx, ly, lz = px - sc[o, lane], py - sc[o + 1, lane], pz - sc[o + 2, lane]
+    w0, w1, w2 = sc[w, lane], sc[w + 1, lane], sc[w + 2, lane]
+    vpx = sc[v, lane] + w1 * lz - w2 * ly
+    vpy = sc[v + 1, lane] + w2 * lx - w0 * lz
+    vpz = sc[v + 2, lane] + w0 * ly - w1 * lx
+    return ux, uy, uz, hpx, hpy, hpz, vpx, vpy, vpz, link
+
+
 @njit(cache=True, error_model="numpy")
 def _frame_core(
     q: Any,
@@ -120,13 +194,16 @@ def _frame_core(
     scratch: Any,
     out: Any,
     out_int: Any,
+    out_reg: Any,
 ) -> float:
     """Every person's values of one frame into ``out``/``out_int``; returns the TCP speed.
 
     ``q``/``qd (J,)``, ``keypoints (P, K, 3)``, ``heads (P, 4)`` (read when ``has_heads``),
     the constants packed as :meth:`FrameKernel._pack` lays them out, ``scratch`` from
     :func:`_new_scratch` (any number of lanes; not shared between threads), ``out (P,
-    len(OUT_COLUMNS))`` and ``out_int (P, len(INT_COLUMNS))``. Nothing is allocated.
+    len(OUT_COLUMNS))``, ``out_int (P, len(INT_COLUMNS))`` and ``out_reg`` (``(P, R,
+    len(REGION_COLUMNS))`` for the per-region evidence of the R body regions, ``(P, 0, ...)``
+    without it). Nothing is allocated.
 
     The frame goes into lane 0 of ``scratch``: :func:`_robot_frames`, then
     :func:`_person_values`. The batch path calls the two itself, the robot for many frames at
@@ -134,7 +211,9 @@ def _frame_core(
     """
     _joints_into(scratch, 0, q, qd, packed_i)
     _robot_frames(packed_f, packed_i, scratch, 1)
-    return _person_values(0, keypoints, heads, has_heads, packed_f, packed_i, scratch, out, out_int)
+    return _person_values(
+        0, keypoints, heads, has_heads, packed_f, packed_i, scratch, out, out_int, out_reg
+    )
 
 
 @njit(cache=True, error_model="numpy")
@@ -148,11 +227,15 @@ def _person_values(
     scratch: Any,
     out: Any,
     out_int: Any,
+    out_reg: Any,
 ) -> float:
     """Every person's values of the frame in ``lane`` of ``scratch``; returns the TCP speed.
 
     :func:`_robot_frames` has put the frame's robot into the lane; ``keypoints``, ``heads``,
-    ``out`` and ``out_int`` as for :func:`_frame_core`.
+    ``out``, ``out_int`` and ``out_reg`` as for :func:`_frame_core`. ``out_reg[p, r]`` is
+    body region ``r``'s own closest pair (:data:`REGION_COLUMNS`: distance, approach speed,
+    speed of its robot point, link index; NaN and -1 where a keypoint of the region's limbs
+    is unknown or the skeleton has no limb in the region).
 
     The closest pair starts from the closest pair of the person in the frame evaluated before
     (its seed, lane 0 of the seed rows of ``scratch``), so that the bounding boxes of groups
@@ -174,9 +257,12 @@ def _person_values(
     i_link_slot, i_cap_link, i_from, i_to, i_region = o_[2], o_[3], o_[4], o_[5], o_[6]
     f_cap_r, f_hum_r, f_quat, f_fp, f_pfl = o_[18], o_[19], o_[20], o_[21], o_[22]
     layout = _scratch_layout(pi)
-    s_org, s_omega, s_lin, s_seed = layout[1], layout[2], layout[3], layout[9]
+    s_org, s_omega, s_lin = layout[1], layout[2], layout[3]
     s_ra, s_rd, s_low, s_high, s_glow, s_ghigh, s_tcp = layout[10:17]
-    n_seeds = (sc.shape[0] - s_seed) // 2
+    n_r = pi[4]
+    with_regions = out_reg.shape[1] > 0
+    n_slots = n_r if with_regions else 1
+    s_work, s_seeds, n_seeds = _seed_rows(pi, scratch)
     n_g = (n_c + _CAPSULE_GROUP - 1) // _CAPSULE_GROUP
     tpx, tpy, tpz = fr[s_tcp], fr[s_tcp + 1], fr[s_tcp + 2]
     tvx, tvy, tvz = fr[s_tcp + 3], fr[s_tcp + 4], fr[s_tcp + 5]
@@ -207,21 +293,45 @@ def _person_values(
         # the pair's gap from below (0 for overlapping boxes, whatever the gap). A pair whose
         # boxes are farther apart than the best gap so far (with room for rounding) cannot be
         # closer and is skipped: first the limb against a group of capsules, then against
-        # each capsule of it; squared (no root per pair). A pair with a NaN keypoint has a
-        # NaN gap and is never chosen, skipped or not. The pairs are visited in order and a
-        # tie goes to the later pair, as in assess; the person's closest pair of the previous
-        # frame (its seed) is evaluated first, which changes no result.
-        best, bh, bc, bs, bt, baxis = math.inf, -1, -1, 0.0, 0.0, 0.0
+        # each capsule of it; squared (no root per pair). A limb with a NaN keypoint has a
+        # NaN gap and is never chosen: it is skipped (and its region's values are unknown).
+        # The pairs are visited in order and a tie goes to the later pair, as in assess; the
+        # person's closest pair of the previous frame (its seed) is evaluated first, which
+        # changes no result. With the regions (docs/method.md section 8, per-region
+        # evidence) each body region keeps its own best pair, pruned against its own best
+        # gap; the person's closest pair is then the best of the regions' (a tie to the later
+        # limb, as the visiting order gives it), the same pair as one search over every limb.
+        for r in range(n_slots):
+            w = s_work + _REGION_WORK * r
+            sc[w, 0], sc[w + 1, 0], sc[w + 2, 0] = math.inf, -1.0, -1.0
+            sc[w + 3, 0], sc[w + 4, 0], sc[w + 5, 0], sc[w + 6, 0] = 0.0, 0.0, 0.0, 1.0
         if p < n_seeds and detected:
-            h, c = int(sc[s_seed + 2 * p, 0]), int(sc[s_seed + 2 * p + 1, 0])
-            if 0 <= h < n_h and 0 <= c < n_c:
-                dist2, s, tt = _pair_axis2(kp, pi[i_from + h], pi[i_to + h], fr, s_ra, s_rd, c)
-                axis_m = math.sqrt(dist2)
-                gap = axis_m - pf[f_hum_r + h] - pf[f_cap_r + c]
-                if gap <= best:
-                    best, bh, bc, bs, bt, baxis = gap, h, c, s, tt, axis_m
+            for r in range(n_slots):
+                z = s_seeds + 2 * (p * n_r + r)
+                h, c = int(sc[z, 0]), int(sc[z + 1, 0])
+                if 0 <= h < n_h and 0 <= c < n_c:
+                    w = s_work + _REGION_WORK * (pi[i_region + h] if with_regions else 0)
+                    dist2, s, tt = _pair_axis2(kp, pi[i_from + h], pi[i_to + h], fr, s_ra, s_rd, c)
+                    axis_m = math.sqrt(dist2)
+                    gap = axis_m - pf[f_hum_r + h] - pf[f_cap_r + c]
+                    if gap <= sc[w, 0]:
+                        sc[w, 0], sc[w + 1, 0], sc[w + 2, 0] = gap, h, c
+                        sc[w + 3, 0], sc[w + 4, 0], sc[w + 5, 0] = s, tt, axis_m
         for h in range(n_h):
             f, t = pi[i_from + h], pi[i_to + h]
+            w = s_work + _REGION_WORK * (pi[i_region + h] if with_regions else 0)
+            if (
+                math.isnan(kp[f, 0])
+                or math.isnan(kp[f, 1])
+                or math.isnan(kp[f, 2])
+                or math.isnan(kp[t, 0])
+                or math.isnan(kp[t, 1])
+                or math.isnan(kp[t, 2])
+            ):
+                sc[w + 6, 0] = 0.0
+                continue
+            best, bh, bc = sc[w, 0], int(sc[w + 1, 0]), int(sc[w + 2, 0])
+            bs, bt, baxis = sc[w + 3, 0], sc[w + 4, 0], sc[w + 5, 0]
             h_radius = pf[f_hum_r + h]
             x0, x1 = min(kp[f, 0], kp[t, 0]) - h_radius, max(kp[f, 0], kp[t, 0]) + h_radius
             y0, y1 = min(kp[f, 1], kp[t, 1]) - h_radius, max(kp[f, 1], kp[t, 1]) + h_radius
@@ -239,8 +349,42 @@ def _person_values(
                     gap = axis_m - h_radius - pf[f_cap_r + c]
                     if gap <= best:  # a tie goes to the later pair, as in assess
                         best, bh, bc, bs, bt, baxis = gap, h, c, s, tt, axis_m
-        if p < n_seeds:
-            sc[s_seed + 2 * p, 0], sc[s_seed + 2 * p + 1, 0] = bh, bc
+            sc[w, 0], sc[w + 1, 0], sc[w + 2, 0] = best, bh, bc
+            sc[w + 3, 0], sc[w + 4, 0], sc[w + 5, 0] = bs, bt, baxis
+        best, bh, bc, bs, bt, baxis = math.inf, -1, -1, 0.0, 0.0, 0.0
+        for r in range(n_slots):
+            w = s_work + _REGION_WORK * r
+            h = int(sc[w + 1, 0])
+            if p < n_seeds:
+                z = s_seeds + 2 * (p * n_r + r)
+                sc[z, 0], sc[z + 1, 0] = h, sc[w + 2, 0]
+            if h < 0:
+                continue
+            gap = sc[w, 0]
+            if gap < best or (gap == best and h > bh):
+                best, bh, bc = gap, h, int(sc[w + 2, 0])
+                bs, bt, baxis = sc[w + 3, 0], sc[w + 4, 0], sc[w + 5, 0]
+        if with_regions:  # each region's own closest pair: distance, v_app, |v_p|, link
+            for r in range(n_r):
+                w = s_work + _REGION_WORK * r
+                h = int(sc[w + 1, 0])
+                o = out_reg[p, r]
+                if h < 0 or sc[w + 6, 0] == 0.0:
+                    o[0] = o[1] = o[2] = nan
+                    o[3] = -1.0
+                    continue
+                m = _pair_motion(
+                    kp, h, int(sc[w + 2, 0]), sc[w + 3, 0], sc[w + 4, 0], sc[w + 5, 0],
+                    pf, pi, fr, sc, lane, i_from, i_to, i_cap_link, i_link_slot, f_hum_r,
+                    f_cap_r, s_ra, s_rd, s_org, s_omega, s_lin,
+                )  # fmt: skip
+                ux, uy, uz, vpx, vpy, vpz = m[0], m[1], m[2], m[6], m[7], m[8]
+                v_speed = math.sqrt(vpx * vpx + vpy * vpy + vpz * vpz)
+                u_len = math.sqrt(ux * ux + uy * uy + uz * uz)
+                o[0] = max(sc[w, 0], 0.0)
+                o[1] = (vpx * ux + vpy * uy + vpz * uz) / u_len if u_len > 0 else v_speed
+                o[2] = v_speed
+                o[3] = m[9]
         if bh < 0:
             distance = nan
             link = -1
@@ -249,35 +393,12 @@ def _person_values(
             vpx = vpy = vpz = nan
         else:
             distance = max(best, 0.0)
-            f, t = pi[i_from + bh], pi[i_to + bh]
-            phx = kp[f, 0] + bs * (kp[t, 0] - kp[f, 0])
-            phy = kp[f, 1] + bs * (kp[t, 1] - kp[f, 1])
-            phz = kp[f, 2] + bs * (kp[t, 2] - kp[f, 2])
-            ra, rd = s_ra + 3 * bc, s_rd + 3 * bc
-            prx = fr[ra] + bt * fr[rd]
-            pry = fr[ra + 1] + bt * fr[rd + 1]
-            prz = fr[ra + 2] + bt * fr[rd + 2]
-            if baxis > 0:
-                ux, uy, uz = (phx - prx) / baxis, (phy - pry) / baxis, (phz - prz) / baxis
-                sx, sy, sz = ux, uy, uz
-            else:
-                ux = uy = uz = nan
-                sx = sy = sz = 0.0
-            h_radius, c_radius = pf[f_hum_r + bh], pf[f_cap_r + bc]
-            hpx = phx - h_radius * sx
-            hpy = phy - h_radius * sy
-            hpz = phz - h_radius * sz
-            px = prx + c_radius * sx
-            py = pry + c_radius * sy
-            pz = prz + c_radius * sz
-            link = pi[i_cap_link + bc]
-            sl = pi[i_link_slot + link]
-            o, w, v = s_org + 3 * sl, s_omega + 3 * sl, s_lin + 3 * sl
-            lx, ly, lz = px - sc[o, lane], py - sc[o + 1, lane], pz - sc[o + 2, lane]
-            w0, w1, w2 = sc[w, lane], sc[w + 1, lane], sc[w + 2, lane]
-            vpx = sc[v, lane] + w1 * lz - w2 * ly
-            vpy = sc[v + 1, lane] + w2 * lx - w0 * lz
-            vpz = sc[v + 2, lane] + w0 * ly - w1 * lx
+            m = _pair_motion(
+                kp, bh, bc, bs, bt, baxis, pf, pi, fr, sc, lane, i_from, i_to, i_cap_link,
+                i_link_slot, f_hum_r, f_cap_r, s_ra, s_rd, s_org, s_omega, s_lin,
+            )  # fmt: skip
+            ux, uy, uz, hpx, hpy, hpz = m[0], m[1], m[2], m[3], m[4], m[5]
+            vpx, vpy, vpz, link = m[6], m[7], m[8], m[9]
         if point_tcp:
             vx, vy, vz = tvx, tvy, tvz
             dx, dy, dz = hpx - tpx, hpy - tpy, hpz - tpz
@@ -380,7 +501,7 @@ def _person_values(
             rho = math.inf
         else:
             rho = v_r / limit
-        unavoidable = d_h <= s_s + (z_d + z_r)
+        unavoidable = d_h <= v_r * t_r + s_s + (z_d + z_r)
         row = out[p]
         row[0], row[1], row[2], row[3] = distance, speed, cos_theta, phh
         row[4], row[5], row[6], row[7], row[8] = r_d, r_v, r_p, total, ungated
@@ -437,6 +558,7 @@ def _frame_kernel(
     pfl_limits: Any,
     out: Any,
     out_int: Any,
+    out_reg: Any = None,
 ) -> float:
     """One frame with the constants as separate arrays: packs them, then :func:`_frame_core`.
 
@@ -478,9 +600,18 @@ def _frame_kernel(
     )
     packed_f, packed_i = _pack(header, ints, floats)
     scratch = _new_scratch(packed_i, 0, 1)
+    if out_reg is None:
+        out_reg = _no_regions(len(keypoints))
     return float(
-        _frame_core(q, qd, keypoints, heads, has_heads, packed_f, packed_i, scratch, out, out_int)
+        _frame_core(
+            q, qd, keypoints, heads, has_heads, packed_f, packed_i, scratch, out, out_int, out_reg
+        )
     )
+
+
+def _no_regions(n_persons: int) -> np.ndarray:
+    """The per-region output of a kernel call without the per-region evidence."""
+    return np.empty((n_persons, 0, len(REGION_COLUMNS)))
 
 
 def _pack(
@@ -622,8 +753,13 @@ class FrameKernel:
         heads: np.ndarray | None,
         out: np.ndarray,
         out_int: np.ndarray,
+        out_reg: np.ndarray | None = None,
     ) -> float:
-        """One frame: ``keypoints (P, K, 3)``, ``heads (P, 4)`` or None; returns TCP speed."""
+        """One frame: ``keypoints (P, K, 3)``, ``heads (P, 4)`` or None; returns TCP speed.
+
+        ``out_reg``: ``(P, R, len(REGION_COLUMNS))`` for the per-region evidence (R body
+        regions), None without it.
+        """
         return float(
             _frame_core(
                 q,
@@ -636,5 +772,6 @@ class FrameKernel:
                 _new_scratch(self.packed_i, 0, 1),
                 out,
                 out_int,
+                out_reg if out_reg is not None else _no_regions(len(keypoints)),
             )
         )

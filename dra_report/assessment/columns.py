@@ -86,3 +86,32 @@ ISO_TIMELINE_COLUMNS = (
 
 #: Column order of the whole timeline (:mod:`dra_report.assessment`).
 TIMELINE_COLUMNS = (*INDICATOR_TIMELINE_COLUMNS, *ISO_TIMELINE_COLUMNS)
+
+#: The compiled kernel's per-region output, one row per (person, body region): the region's own
+#: closest pair (docs/method.md section 8, per-region evidence). The link index is stored as a
+#: float (-1: unknown).
+REGION_KERNEL_COLUMNS = ("distance_m", "approach_speed_mps", "point_speed_mps", "link_index")
+
+#: Columns of :attr:`dra_report.assessment.Assessment.regions` and ``regions.parquet``, one
+#: row per (frame, person, body region of the skeleton), in this order.
+REGION_TABLE_COLUMNS = (
+    "t",
+    "person",
+    "region",
+    "known",
+    "distance_m",
+    "approach_speed_mps",
+    "protective_distance_m",
+    "ssm_margin_m",
+    "robot_moving",
+    "within_sp",
+    "ssm_violation",
+    "contact_unavoidable",
+    "pfl_limit_mps",
+    "pfl_ratio",
+    "pfl_violation",
+    "qs_limit_mps",
+    "qs_ratio",
+    "qs_violation",
+    "link",
+)

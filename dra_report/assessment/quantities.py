@@ -149,6 +149,46 @@ class _RobotSurface:
         return np.where(robot_index >= 0, table[np.maximum(robot_index, 0)], -1)
 
 
+def _region_frames(
+    body: _HumanBody,
+    surface: _RobotSurface,
+    kin: Kinematics,
+    keypoints_m: np.ndarray,
+    n_regions: int,
+) -> np.ndarray:
+    """Each body region's own closest pair of one person (docs/method.md 8, per-region evidence).
+
+    The reference of the compiled kernel's per-region output: for every region with limbs in
+    the skeleton, the closest (limb of the region, robot element) pair, its distance, the
+    approach speed ``v_app`` of its robot point and that point's speed (as
+    :func:`_person_frames` computes them for the person's closest pair), and the robot link.
+    A frame in which a keypoint of one of the region's limbs is unknown gets NaN and link -1.
+
+    Returns:
+        ``(len(REGION_KERNEL_COLUMNS), n_regions, N)``: distance, approach speed, point
+        speed, link index (as a float).
+    """
+    kp = np.asarray(keypoints_m, dtype=np.float64)
+    n = len(kp)
+    out = np.full((4, n_regions, n), np.nan)
+    out[3] = -1.0
+    for r in np.unique(body.region_index).tolist():
+        limbs = np.flatnonzero(body.region_index == r)
+        fr, to = body.from_index[limbs], body.to_index[limbs]
+        pair = surface.closest(kin, kp[:, fr], kp[:, to], body.radius_m[limbs])
+        points = np.unique(np.concatenate([fr, to]))
+        known = ~np.isnan(kp[:, points]).any(axis=(1, 2)) & (pair.human_index >= 0)
+        link = surface.link_of(pair.robot_index)
+        robot_point = np.where(np.isnan(pair.robot_point_m), 0.0, pair.robot_point_m)
+        v_point = kin.point_velocities(np.maximum(link, 0), robot_point)
+        speed = np.linalg.norm(v_point, axis=1)
+        v_app = iso15066.approach_speed_mps(v_point, pair.direction)
+        values = (np.maximum(pair.distance_m, 0.0), v_app, speed, link.astype(np.float64))
+        for c, value in enumerate(values):
+            out[c, r] = np.where(known, value, out[c, r])
+    return out
+
+
 def _person_frames(
     params: Parameters,
     body: _HumanBody,

@@ -100,6 +100,17 @@ class Parameters:
         terms = {f.name: getattr(self, f.name) for f in fields(iso15066.SeparationTerms)}
         return iso15066.SeparationTerms(**terms)
 
+    def qs_speed_limits_mps(self) -> tuple[float, ...]:
+        """v_QS = F_s / sqrt(mu k) per body region (m/s), in the order of ``BODY_REGIONS``.
+
+        The quasi-static limit of clamping and crushing (docs/method.md sections 7 and 8), with
+        m_R and A as for :attr:`pfl_speed_limits_mps`
+        (:func:`dra_report.iso15066.quasi_static_speed_limits_mps`).
+        """
+        return iso15066.quasi_static_speed_limits_mps(
+            self.robot_effective_mass_kg, self.contact_area_cm2
+        )
+
     def pfl_speed_limit_mps(self, region: str) -> float:
         """v_PFL of the body region ``region`` (m/s).
 
