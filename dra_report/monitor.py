@@ -45,9 +45,22 @@ from dra_report.assessment.persons import (
     _PairLabels,
 )
 from dra_report.assessment.pipeline import _assessment, _Frames, recorded_joint_states
-from dra_report.assessment.quantities import _HumanBody, _person_frames, _RobotSurface
+from dra_report.assessment.quantities import (
+    _HumanBody,
+    _person_frames,
+    _region_frames,
+    _RobotSurface,
+)
+from dra_report.catalog import BODY_REGIONS
 from dra_report.errors import InputError, Problem
-from dra_report.kernels import INT_COLUMNS, OUT_COLUMNS, _all_finite, _frame_core, _new_scratch
+from dra_report.kernels import (
+    INT_COLUMNS,
+    OUT_COLUMNS,
+    REGION_COLUMNS,
+    _all_finite,
+    _frame_core,
+    _new_scratch,
+)
 
 if TYPE_CHECKING:
     from dra_report.assessment import Assessment
@@ -62,6 +75,8 @@ __all__ = ["Monitor", "MonitorEvent", "MonitorFrame", "feed"]
 #: ``source`` of the input errors of :meth:`Monitor.update`.
 UPDATE_SOURCE = "Monitor.update"
 _INITIAL_FRAMES = 1024
+#: Body regions and columns of the per-region output (:data:`dra_report.kernels.REGION_COLUMNS`).
+_N_REGIONS, _N_REGION_COLS = len(BODY_REGIONS), len(REGION_COLUMNS)
 _OUT_INDEX = {name: c for c, name in enumerate(OUT_COLUMNS)}
 #: INT_COLUMNS of a person absent in a frame: no pair, flag 'no_person'.
 _ABSENT_INT = (-1, -1, 1, 0, 0, 0, 0, 0)
@@ -211,6 +226,8 @@ class Monitor:
         # INT_COLUMNS (kernels.py); :meth:`assessment` turns them into assess's arrays.
         self._raw_f = np.empty((_INITIAL_FRAMES, len(self._persons), len(OUT_COLUMNS)))
         self._raw_i = np.empty((_INITIAL_FRAMES, len(self._persons), len(INT_COLUMNS)), np.int64)
+        # Each body region's own closest pair (docs/method.md section 8): REGION_COLUMNS.
+        self._raw_r = np.empty((_INITIAL_FRAMES, len(self._persons), _N_REGIONS, _N_REGION_COLS))
         self._raw_t = np.empty(_INITIAL_FRAMES)
         self._raw_tcp = np.empty(_INITIAL_FRAMES)
         self._kp_shape = (self.skeleton.n_keypoints, 3)
@@ -308,9 +325,12 @@ class Monitor:
         raw_f = np.full((cap, n_p, len(OUT_COLUMNS)), np.nan)
         raw_i = np.zeros((cap, n_p, len(INT_COLUMNS)), dtype=np.int64)
         raw_i[:, old_p:] = _ABSENT_INT
+        raw_r = np.full((cap, n_p, _N_REGIONS, _N_REGION_COLS), np.nan)
+        raw_r[:, old_p:, :, 3] = -1.0
         raw_f[:n, :old_p] = self._raw_f[:n]
         raw_i[:n, :old_p] = self._raw_i[:n]
-        self._raw_f, self._raw_i = raw_f, raw_i
+        raw_r[:n, :old_p] = self._raw_r[:n]
+        self._raw_f, self._raw_i, self._raw_r = raw_f, raw_i, raw_r
         for name in ("_raw_t", "_raw_tcp"):
             grown = np.empty(cap)
             grown[:n] = getattr(self, name)[:n]
@@ -422,6 +442,7 @@ class Monitor:
                 scratch,
                 self._raw_f[i],
                 self._raw_i[i],
+                self._raw_r[i],
             )
             return
         known = ~np.isnan(kp).any(axis=2)
@@ -454,6 +475,8 @@ class Monitor:
             for c, name in enumerate(INT_COLUMNS):
                 value = flags[name] if name in flags else getattr(pf.iso, name)
                 self._raw_i[i, k, c] = int(value[0])
+            own = _region_frames(self._body, self._surface, kin, kp[k : k + 1], _N_REGIONS)
+            self._raw_r[i, k] = own[:, :, 0].T
 
     def _frame_value(self, t_s: float, rows: np.ndarray, flags: np.ndarray) -> MonitorFrame:
         """The frame value from every person's row (choice of persons as in assess)."""
@@ -589,6 +612,9 @@ class Monitor:
         for c, name in enumerate(INT_COLUMNS[4:], start=4):
             frames.iso_f[name][:] = ints[:, :, c].T != 0
         frames.complete[:] = (ints[:, :, 2].T & 3) == 0  # neither no_person nor incomplete
+        own = self._raw_r[:n]  # (N, P, R, 4) -> (3, P, R, N) and (P, R, N)
+        frames.region_floats[:] = own[:, :, :, :3].transpose(3, 1, 2, 0)
+        frames.region_link[:] = own[:, :, :, 3].transpose(1, 2, 0)
         return frames
 
     def timeline(self) -> pd.DataFrame:

@@ -58,8 +58,17 @@ def _write_table(table: pd.DataFrame, stem: Path) -> list[Path]:
     return [csv, parquet]
 
 
+#: The per-region evidence of a scene (docs/formats.md section 6, ``regions``).
+REGIONS_FILE = "regions.parquet"
+
+
 def write_assessment(assessment: Assessment, folder: Path) -> list[Path]:
-    """Write one scene's timeline and exceedances (CSV and Parquet) into ``folder``.
+    """Write one scene's tables into ``folder``.
+
+    The timeline, the exceedances, the summary and (several persons) the per-person
+    timeline as CSV and Parquet; the per-region evidence (:attr:`Assessment.regions
+    <dra_report.assessment.Assessment.regions>`) as :data:`REGIONS_FILE` (Parquet only: one
+    row per frame, person and body region).
 
     Returns:
         The files written.
@@ -70,6 +79,10 @@ def write_assessment(assessment: Assessment, folder: Path) -> list[Path]:
     written += _write_table(assessment.summary(), folder / "summary")
     if assessment.per_person is not None:
         written += _write_table(assessment.per_person, folder / "timeline_per_person")
+    if assessment.has_regions:  # one row per (frame, person, region): Parquet only
+        regions = folder / REGIONS_FILE
+        assessment.regions.to_parquet(regions, index=False)
+        written.append(regions)
     return written
 
 

@@ -589,7 +589,7 @@ def warm_up() -> None:
         np.empty((1, 1), dtype=bool),  # covered
         np.empty((1, 1), dtype=bool),  # head covered
         np.empty((3, 1, 1, 1)),  # per-region floats
-        np.empty((1, 1, 1), dtype=np.int32),  # per-region links
+        np.empty((1, 1, 1), dtype=np.int16),  # per-region links (REGION_LINK_DTYPE)
     )
     keypoints = values.reshape(1, 2, 3)
     heads = np.array([[1.0, 0.0, 0.0, 0.0]])

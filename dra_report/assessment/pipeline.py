@@ -24,6 +24,8 @@ from dra_report.assessment.columns import (
     ISO_FLAGS,
     ISO_QUANTITIES,
     PER_PERSON_QUANTITIES,
+    REGION_KERNEL_COLUMNS,
+    REGION_LINK_DTYPE,
 )
 from dra_report.assessment.persons import (
     _ClosestPairs,
@@ -32,8 +34,14 @@ from dra_report.assessment.persons import (
     _PairLabels,
     _per_person_table,
 )
-from dra_report.assessment.quantities import _HumanBody, _person_frames, _RobotSurface
+from dra_report.assessment.quantities import (
+    _HumanBody,
+    _person_frames,
+    _region_frames,
+    _RobotSurface,
+)
 from dra_report.assessment.result import Assessment, check_tcp_speed
+from dra_report.catalog import BODY_REGIONS
 from dra_report.exceedances import Violation, find_exceedances, frame_end_times
 from dra_report.parameters import Parameters, derive_parameters
 
@@ -195,6 +203,7 @@ def assess(
     chunk_frames: int = DEFAULT_CHUNK_FRAMES,
     progress: Callable[[int, int], None] | None = None,
     compiled: bool = True,
+    regions: bool = True,
 ) -> Assessment:
     """Assess one scene in one cell.
 
@@ -213,6 +222,9 @@ def assess(
         compiled: in capsule mode, evaluate the frames with the compiled kernel
             (:mod:`dra_report.assessment.compiled`); False runs the numpy reference path.
             Mesh mode always runs the numpy path.
+        regions: compute the per-region evidence (:attr:`Assessment.regions`, each body
+            region's own closest pair per frame, docs/method.md section 8); False leaves
+            that table empty (and saves its time).
 
     Returns:
         The timeline, the exceedances and what they were computed from.
@@ -236,7 +248,8 @@ def assess(
     max_gap = cell.spec.assessment.max_keypoint_gap_s
 
     compiled_path = compiled and surface.mode == "capsules"
-    frames = _Frames.empty(n_p, n, filled=not compiled_path)  # the kernel writes every entry
+    # the kernel writes every entry
+    frames = _Frames.empty(n_p, n, filled=not compiled_path, regions=regions)
     gaps: list[GapInterval] = []
     if compiled_path:
         from dra_report.assessment.compiled import FlatTracks, evaluate
@@ -283,6 +296,10 @@ def assess(
                 aligned.complete[k],
             )
             frames.store(k, slice(start, stop), pf, surface, aligned.complete[k])
+            if regions:
+                own = _region_frames(body, surface, kin, aligned.keypoints_m[k], len(BODY_REGIONS))
+                frames.region_floats[:, k, :, start:stop] = own[:3]
+                frames.region_link[k, :, start:stop] = own[3]
         return list(aligned.gaps)
 
     # Chunks are independent and numpy releases the GIL, so two threads use both cores (the
@@ -311,7 +328,11 @@ class _Frames:
     the compiled path writes each frame's values in place: ``floats`` ``(len(OUT_COLUMNS),
     P, N)`` behind ``per`` and ``iso_q``; ``indices`` ``(3, P, N)`` behind ``human_idx``,
     ``link_idx`` and ``quality``; ``flags`` ``(1 + len(ISO_FLAGS), P, N)`` behind ``gated``
-    and ``iso_f``.
+    and ``iso_f``. With the per-region evidence (docs/method.md section 8), each body
+    region's own closest pair per person and frame: ``region_floats`` ``(3, P, R, N)``
+    (:data:`~dra_report.assessment.columns.REGION_KERNEL_COLUMNS` but the link) and
+    ``region_link`` ``(P, R, N)`` (-1: unknown), ``R = len(BODY_REGIONS)``; ``R = 0``
+    without it.
     """
 
     t: np.ndarray
@@ -327,13 +348,16 @@ class _Frames:
     floats: np.ndarray
     indices: np.ndarray
     flags: np.ndarray
+    region_floats: np.ndarray
+    region_link: np.ndarray
 
     @classmethod
-    def empty(cls, n_p: int, n: int, *, filled: bool = True) -> _Frames:
+    def empty(cls, n_p: int, n: int, *, filled: bool = True, regions: bool = True) -> _Frames:
         """Arrays for ``n_p`` persons and ``n`` frames: NaN, False, -1 or 0 (no person).
 
         ``filled=False`` leaves them uninitialised, for a caller that writes every entry (the
-        compiled path writes every person's row of every frame).
+        compiled path writes every person's row of every frame). ``regions=False``: without
+        the per-region evidence (``R = 0``).
         """
 
         def full(shape: tuple[int, ...], value: Any, dtype: Any = np.float64) -> np.ndarray:
@@ -345,6 +369,9 @@ class _Frames:
         if filled:
             indices[:2] = -1  # no human capsule, no link
         flags = full((1 + len(ISO_FLAGS), n_p, n), False, bool)
+        n_r = len(BODY_REGIONS) if regions else 0
+        region_floats = full((len(REGION_KERNEL_COLUMNS) - 1, n_p, n_r, n), np.nan)
+        region_link = full((n_p, n_r, n), -1, REGION_LINK_DTYPE)
         return cls(
             t=np.empty(n),
             tcp_speed=full((n,), np.nan),
@@ -359,6 +386,8 @@ class _Frames:
             floats=floats,
             indices=indices,
             flags=flags,
+            region_floats=region_floats,
+            region_link=region_link,
         )
 
     def store(
@@ -463,4 +492,15 @@ def _assessment(
             **iso_q,
             **iso_f,
         },
+        region_frames=(
+            {
+                "persons": persons,
+                "floats": frames.region_floats,
+                "link": frames.region_link,
+                "regions": tuple(sorted(set(body.region_index.tolist()))),
+                "link_names": tuple(cell.robot.link_names),
+            }
+            if frames.region_floats.shape[2]
+            else {}
+        ),
     )

@@ -8,6 +8,7 @@ V_max (docs/method.md section 9) and the ISO/TS 15066 figures per scene and body
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -206,6 +207,11 @@ class Assessment:
             :data:`ISO_QUANTITIES`, :data:`ISO_FLAGS`, ``distance_m`` and ``region_index``
             (position in :data:`dra_report.iso15066.BODY_REGIONS` of the closest limb's
             region, -1 when unknown), and ``persons``; read by :meth:`iso15066_summary`.
+        region_frames: each body region's own closest pair per person and frame, as the
+            kernel or the numpy path gave it (``floats`` ``(3, P, R, N)``: distance,
+            approach speed, speed of the robot point; ``link`` ``(P, R, N)``; ``regions``:
+            the skeleton's region indices; ``link_names``); empty without the per-region
+            evidence. Read by :attr:`regions`.
     """
 
     cell: Cell
@@ -220,6 +226,39 @@ class Assessment:
     geometry: dict[str, Any] = field(default_factory=dict)
     speed_check: SpeedCheck | None = None
     iso15066_frames: dict[str, Any] = field(default_factory=dict, repr=False)
+    region_frames: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @cached_property
+    def regions(self) -> pd.DataFrame:
+        """The per-region evidence: one row per (frame, person, body region of the skeleton).
+
+        Each ISO/TS 15066 body region's own closest pair in each frame, not only the
+        region that is closest overall (docs/method.md section 8): the columns of
+        :data:`~dra_report.assessment.columns.REGION_TABLE_COLUMNS` (``docs/formats.md``,
+        ``regions``). Rows frame by frame, then person, then region. A region with an
+        unknown keypoint in one of its limbs has ``known`` false, NaN values and false
+        flags. Built on first access; without rows when ``assess`` ran with
+        ``regions=False``.
+        """
+        from dra_report.assessment.regions import empty_region_table, region_table
+
+        rf = self.region_frames
+        if not rf:
+            return empty_region_table()
+        return region_table(
+            self.timeline["t"].to_numpy(dtype=np.float64),
+            rf["persons"],
+            rf["floats"],
+            rf["link"],
+            rf["link_names"],
+            rf["regions"],
+            self.parameters,
+        )
+
+    @property
+    def has_regions(self) -> bool:
+        """Whether the per-region evidence was computed (``assess(..., regions=True)``)."""
+        return bool(self.region_frames)
 
     def _frame_durations_s(self) -> np.ndarray:
         from dra_report.exceedances import frame_end_times
