@@ -17,6 +17,10 @@ Targets of issue 14 (batch throughput), same machine, one person, capsule mode:
   240-frame scene, three rounds printed; the cell's robot surface, parameters and skeleton
   are kept between calls).
 
+Target of issue 23 (per-region evidence, docs/method.md section 8): with each body region's
+own closest pair per frame (``assess``'s default) at least 500,000 frames/s on the 500 Hz
+scene; the figure without it (``assess(..., regions=False)``) is printed beside it.
+
 It also times a straightforward per-frame reference (a pinocchio loop plus a Python loop over
 every (limb, capsule) pair) and prints the speed-up against it.
 
@@ -135,7 +139,9 @@ def short_scene(frames: int = 240):
     return dataclasses.replace(base, robot=robot, human=human)
 
 
-def fixed_cost_s(cell, calls: int = 50, compiled: bool = True, rounds: int = 1) -> list[float]:
+def fixed_cost_s(
+    cell, calls: int = 50, compiled: bool = True, rounds: int = 1, regions: bool = True
+) -> list[float]:
     """Median seconds of one ``assess`` call on a 240-frame scene after the first, per round.
 
     Each round is ``calls`` calls in a row; several rounds show how much the machine's own
@@ -144,13 +150,13 @@ def fixed_cost_s(cell, calls: int = 50, compiled: bool = True, rounds: int = 1) 
     from dra_report.assessment import assess
 
     scene = short_scene()
-    assess(cell, scene, compiled=compiled)
+    assess(cell, scene, compiled=compiled, regions=regions)
     medians = []
     for _ in range(rounds):
         times = []
         for _ in range(calls):
             start = time.perf_counter()
-            assess(cell, scene, compiled=compiled)
+            assess(cell, scene, compiled=compiled, regions=regions)
             times.append(time.perf_counter() - start)
         medians.append(float(np.median(times)))
     return medians
@@ -161,21 +167,25 @@ def time_assess(cell, scene, repeat: int = 2, compiled: bool = True) -> float:
     return min(times_assess(cell, scene, repeat, compiled))
 
 
-def times_assess(cell, scene, repeat: int, compiled: bool = True) -> list[float]:
+def times_assess(
+    cell, scene, repeat: int, compiled: bool = True, regions: bool = True
+) -> list[float]:
     """Seconds of ``repeat`` ``assess`` calls after a warm-up call, in order."""
     from dra_report.assessment import assess
 
-    assess(cell, scene, compiled=compiled)  # warm-up: capsule cache, imports, kernel
+    assess(cell, scene, compiled=compiled, regions=regions)  # warm-up: caches, kernel
     times = []
     for _ in range(repeat):
         start = time.perf_counter()
-        assess(cell, scene, compiled=compiled)
+        assess(cell, scene, compiled=compiled, regions=regions)
         times.append(time.perf_counter() - start)
     return times
 
 
 #: Targets of issue 14: frames/s on both scene kinds, and seconds of one call after the first.
 THROUGHPUT_TARGET_FPS = 400_000
+#: Target of issue 23: frames/s on the 500 Hz scene with the per-region evidence.
+REGIONS_TARGET_FPS = 500_000
 #: Calls timed per scene kind: the fastest and the median are printed (the VM's noise comes in
 #: bursts of seconds, which the median shows and the fastest call mostly escapes).
 THROUGHPUT_CALLS = 5
@@ -195,12 +205,20 @@ def kernel_us_per_frame(
     as a thread of ``assess`` runs it (the robot of :data:`_LANES` frames at once with
     :func:`dra_report.robot_frames._robot_frames`, then each frame's person with
     :func:`~dra_report.kernels._person_values`), and ``one frame`` as the monitor calls it
-    (:func:`~dra_report.kernels._frame_core`, frame after frame).
+    (:func:`~dra_report.kernels._frame_core`, frame after frame); each with the per-region
+    evidence (every body region's own closest pair) and without it.
     """
     from numba import njit
 
     from dra_report.assessment.compiled import _LANES
-    from dra_report.kernels import INT_COLUMNS, OUT_COLUMNS, _frame_core, _person_values
+    from dra_report.catalog import BODY_REGIONS
+    from dra_report.kernels import (
+        INT_COLUMNS,
+        OUT_COLUMNS,
+        REGION_COLUMNS,
+        _frame_core,
+        _person_values,
+    )
     from dra_report.robot_frames import _joints_into, _new_scratch, _robot_frames
     from dra_report.scene import align_humans, load_scene_skeleton
 
@@ -213,14 +231,16 @@ def kernel_us_per_frame(
     qd = np.ascontiguousarray(np.gradient(q, scene.robot.t_s, axis=0) if qd is None else qd)
 
     @njit
-    def one_frame(q, qd, kp, packed_f, packed_i, out, out_int):
+    def one_frame(q, qd, kp, packed_f, packed_i, out, out_int, out_reg):
         heads = np.zeros((kp.shape[1], 4))
         scratch = _new_scratch(packed_i, kp.shape[1], 1)
         for i in range(q.shape[0]):
-            _frame_core(q[i], qd[i], kp[i], heads, False, packed_f, packed_i, scratch, out, out_int)
+            _frame_core(
+                q[i], qd[i], kp[i], heads, False, packed_f, packed_i, scratch, out, out_int, out_reg
+            )
 
     @njit
-    def batch(q, qd, kp, packed_f, packed_i, out, out_int):
+    def batch(q, qd, kp, packed_f, packed_i, out, out_int, out_reg):
         heads = np.zeros((kp.shape[1], 4))
         scratch = _new_scratch(packed_i, kp.shape[1], _LANES)
         for first in range(0, q.shape[0], _LANES):
@@ -230,22 +250,34 @@ def kernel_us_per_frame(
             _robot_frames(packed_f, packed_i, scratch, count)
             for lane in range(count):
                 _person_values(
-                    lane, kp[first + lane], heads, False, packed_f, packed_i, scratch, out, out_int
+                    lane,
+                    kp[first + lane],
+                    heads,
+                    False,
+                    packed_f,
+                    packed_i,
+                    scratch,
+                    out,
+                    out_int,
+                    out_reg,
                 )
 
     n_p = kp.shape[1]
     out = np.empty((n_p, len(OUT_COLUMNS)))
     out_int = np.empty((n_p, len(INT_COLUMNS)), dtype=np.int64)
-    args = (kernel.packed_f, kernel.packed_i, out, out_int)
     result = {}
-    for name, run in (("batch", batch), ("one frame", one_frame)):
-        run(q[:2], qd[:2], kp[:2], *args)
-        times = []
-        for _ in range(repeat):
-            start = time.perf_counter()
-            run(q, qd, kp, *args)
-            times.append((time.perf_counter() - start) / len(q) * 1e6)
-        result[name] = (float(np.median(times)), float(min(times)))
+    for regions in (True, False):
+        out_reg = np.empty((n_p, len(BODY_REGIONS) if regions else 0, len(REGION_COLUMNS)))
+        args = (kernel.packed_f, kernel.packed_i, out, out_int, out_reg)
+        suffix = "with the per-region evidence" if regions else "without the per-region evidence"
+        for name, run in (("batch", batch), ("one frame", one_frame)):
+            run(q[:2], qd[:2], kp[:2], *args)
+            times = []
+            for _ in range(repeat):
+                start = time.perf_counter()
+                run(q, qd, kp, *args)
+                times.append((time.perf_counter() - start) / len(q) * 1e6)
+            result[f"{name}, {suffix}"] = (float(np.median(times)), float(min(times)))
     return result
 
 
@@ -415,14 +447,20 @@ def main() -> None:
         ("500 Hz robot, people at 30 Hz", tiled_scene(args.frames, robot_rate_hz=500.0)),
         ("people at the robot's rate (125 Hz)", same_rate_scene(args.frames)),
     ):
-        times = times_assess(cell, kind, THROUGHPUT_CALLS, compiled=compiled)
-        best, median = min(times), float(np.median(times))
-        print(
-            f"capsule mode, {path}, {label}: {args.frames} frames in {best:.2f} s = "
-            f"{args.frames / best:,.0f} frames/s, fastest of {THROUGHPUT_CALLS} calls (median "
-            f"{median:.2f} s = {args.frames / median:,.0f} frames/s; target >= "
-            f"{THROUGHPUT_TARGET_FPS:,})"
-        )
+        for with_regions in (True, False):
+            times = times_assess(
+                cell, kind, THROUGHPUT_CALLS, compiled=compiled, regions=with_regions
+            )
+            best, median = min(times), float(np.median(times))
+            evidence = "with" if with_regions else "without"
+            target = REGIONS_TARGET_FPS if with_regions and "500 Hz" in label else None
+            target = target or THROUGHPUT_TARGET_FPS
+            print(
+                f"capsule mode, {path}, {label}, {evidence} the per-region evidence: "
+                f"{args.frames} frames in {best:.2f} s = {args.frames / best:,.0f} frames/s, "
+                f"fastest of {THROUGHPUT_CALLS} calls (median {median:.2f} s = "
+                f"{args.frames / median:,.0f} frames/s; target >= {target:,})"
+            )
         del kind
     fixed = fixed_cost_s(cell, compiled=compiled, rounds=3)
     shown = ", ".join(f"{x * 1e3:.1f}" for x in fixed)
