@@ -48,6 +48,11 @@ def assert_paths_agree(cell, scene) -> None:
         assert compiled.per_person is not None
         assert_tables_match(compiled.per_person, reference.per_person)
     assert compiled.gaps == reference.gaps
+    # the per-region evidence (docs/method.md section 8): every region's own closest pair
+    assert_tables_match(compiled.regions, reference.regions)
+    assert len(compiled.regions) == len(compiled.timeline) * len(
+        compiled.iso15066_frames["persons"]
+    ) * len(set(compiled.skeleton.regions) | {compiled.skeleton.head_region})
     assert compiled.coverage == reference.coverage
     a, b = compiled.speed_check, reference.speed_check
     assert (a.peak_t_s, a.time_above_s) == (b.peak_t_s, b.time_above_s)

@@ -5,15 +5,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from dra_report.catalog import BODY_REGIONS
 from dra_report.kernels import (
     INT_COLUMNS,
     OUT_COLUMNS,
+    REGION_COLUMNS,
     FrameKernel,
     _all_finite,
     _frame_core,
     _frame_kernel,
     _new_scratch,
+    _no_regions,
 )
+from dra_report.robot_frames import _seed_rows
 
 
 @pytest.fixture(scope="module")
@@ -94,10 +98,16 @@ def test_packed_constants_give_the_same_frame(kernel, with_heads):
         has_heads = heads is not None
         packed = (kernel.packed_f, kernel.packed_i)
         scratch = _new_scratch(kernel.packed_i, 0, 1)
-        direct = _frame_core(
-            q, qd, kp, heads if has_heads else np.zeros((n_p, 4)), has_heads, *packed, scratch, *got
-        )
+        heads_in = heads if has_heads else np.zeros((n_p, 4))
+        regions = _regions(n_p)
+        direct = _frame_core(q, qd, kp, heads_in, has_heads, *packed, scratch, *got, regions)
         assert direct == speed
+        # the per-region evidence changes none of the person's numbers
+        np.testing.assert_array_equal(got[0], expected[0])
+        np.testing.assert_array_equal(got[1], expected[1])
+        also = np.empty_like(regions)
+        assert kernel(q, qd, kp, heads, *got, also) == speed
+        np.testing.assert_array_equal(also, regions)
         assert speed > 0 and np.isfinite(got[0][0]).sum() > 5
 
 
@@ -144,18 +154,32 @@ def test_seeds_change_no_number(kernel):
         expected = np.empty((n_p, len(OUT_COLUMNS))), np.empty((n_p, len(INT_COLUMNS)), np.int64)
         got = np.empty_like(expected[0]), np.empty_like(expected[1])
         alone = _new_scratch(kernel.packed_i, 0, 1)  # no seeds
-        speed = _frame_core(q, qd, kp, heads, False, *packed(kernel), alone, *expected)
-        assert _frame_core(q, qd, kp, heads, False, *packed(kernel), seeded, *got) == speed
+        reg_expected, reg_got = _regions(n_p), _regions(n_p)
+        speed = _frame_core(
+            q, qd, kp, heads, False, *packed(kernel), alone, *expected, reg_expected
+        )
+        assert _frame_core(q, qd, kp, heads, False, *packed(kernel), seeded, *got, reg_got) == speed
         np.testing.assert_array_equal(got[0], expected[0])
         np.testing.assert_array_equal(got[1], expected[1])
+        np.testing.assert_array_equal(reg_got, reg_expected)
         # A seed from an unrelated frame (or out of range) still gives the same numbers.
-        s_seed = len(stale[0]) - 2 * n_p
-        stale[0][s_seed:, 0] = rng.integers(-3, 40, 2 * n_p)
-        assert _frame_core(q, qd, kp, heads, False, *packed(kernel), stale, *got) == speed
+        _, s_seed, _ = _seed_rows.py_func(kernel.packed_i, stale)
+        stale[0][s_seed:, 0] = rng.integers(-3, 40, len(stale[0]) - s_seed)
+        assert _frame_core(q, qd, kp, heads, False, *packed(kernel), stale, *got, reg_got) == speed
         np.testing.assert_array_equal(got[0], expected[0])
         np.testing.assert_array_equal(got[1], expected[1])
-        if i > 0:  # the seed is the closest pair just found
-            assert seeded[0][s_seed, 0] == expected[1][0, 0]
+        np.testing.assert_array_equal(reg_got, reg_expected)
+        # without the regions too (the seeds of the whole person, in the first region slot)
+        stale[0][s_seed:, 0] = rng.integers(-3, 40, len(stale[0]) - s_seed)
+        assert (
+            _frame_core(q, qd, kp, heads, False, *packed(kernel), stale, *got, _no_regions(n_p))
+            == speed
+        )
+        np.testing.assert_array_equal(got[0], expected[0])
+        np.testing.assert_array_equal(got[1], expected[1])
+        if i > 0:  # the seed of the closest limb's region is the closest pair just found
+            region = kernel.hum_region[expected[1][0, 0]]
+            assert seeded[0][s_seed + 2 * region, 0] == expected[1][0, 0]
 
 
 def packed(kernel):
@@ -184,7 +208,9 @@ def test_closest_pair_when_limbs_go_through_the_robot(kernel):
     assert kernel.hum_to[0] == kernel.hum_from[1]
     assert kernel.hum_radius[0] == kernel.hum_radius[1] == kernel.hum_radius.max()
     for q, qd, kp in _random_frames(kernel, rng, 20, 1):
-        _frame_core(q, qd, kp, np.zeros((1, 4)), False, *packed(kernel), scratch, *_outs(1))
+        _frame_core(
+            q, qd, kp, np.zeros((1, 4)), False, *packed(kernel), scratch, *_outs(1), _regions(1)
+        )
         ra = scratch[1][0, s_ra : s_ra + 3 * n_c].reshape(n_c, 3).copy()
         rd = scratch[1][0, s_ra + 3 * n_c : s_ra + 6 * n_c].reshape(n_c, 3).copy()
         for c in rng.choice(n_c, 3, replace=False):  # a forearm through a capsule's axis
@@ -202,12 +228,18 @@ def _outs(n_p):
     return np.empty((n_p, len(OUT_COLUMNS))), np.empty((n_p, len(INT_COLUMNS)), np.int64)
 
 
+def _regions(n_p):
+    """The per-region output of ``n_p`` persons (every body region)."""
+    return np.empty((n_p, len(BODY_REGIONS), len(REGION_COLUMNS)))
+
+
 def _assert_exhaustive_minimum(kernel, q, qd, kp, scratch):
     """The kernel's closest pair of ``kp[0]`` is the minimum gap over every pair, later on ties."""
     from dra_report.retiming.kernel import _segment
 
     out, out_int = _outs(1)
-    _frame_core(q, qd, kp, np.zeros((1, 4)), False, *packed(kernel), scratch, out, out_int)
+    regions = _regions(1)
+    _frame_core(q, qd, kp, np.zeros((1, 4)), False, *packed(kernel), scratch, out, out_int, regions)
     s_ra = _scratch_ra(kernel)
     n_c = len(kernel.cap_link)
     ra = scratch[1][0, s_ra : s_ra + 3 * n_c].reshape(n_c, 3)
@@ -223,7 +255,40 @@ def _assert_exhaustive_minimum(kernel, q, qd, kp, scratch):
     assert out[0, OUT_COLUMNS.index("distance_m")] == max(gaps.min(), 0.0)
     assert out_int[0, INT_COLUMNS.index("human_index")] == h
     assert out_int[0, INT_COLUMNS.index("link_index")] == kernel.cap_link[c]
+    # each body region's own closest pair: the minimum over the region's limbs alone
+    for r in range(len(BODY_REGIONS)):
+        limbs = np.flatnonzero(kernel.hum_region == r)
+        if not len(limbs):
+            assert np.isnan(regions[0, r, 0]) and regions[0, r, 3] == -1
+            continue
+        own = gaps[limbs]
+        rh, rc = np.argwhere(own == own.min())[-1]
+        assert regions[0, r, 0] == max(own.min(), 0.0), BODY_REGIONS[r]
+        assert regions[0, r, 3] == kernel.cap_link[rc]
+        if limbs[rh] == h:  # the person's closest pair: the same approach speed
+            assert regions[0, r, 1] == out[0, OUT_COLUMNS.index("approach_speed_mps")]
     return out, out_int
+
+
+def test_unknown_keypoints_make_their_regions_unknown(kernel):
+    """A missing keypoint blanks the regions of every limb it ends, never reads as far."""
+    rng = np.random.default_rng(3)
+    q, qd, kp = next(_random_frames(kernel, rng, 1, 1))
+    head = kernel.head_index
+    kp[0, head] = np.nan
+    regions = _regions(1)
+    kernel(q, qd, kp, None, *_outs(1), regions)
+    touched = {
+        int(kernel.hum_region[h])
+        for h in range(len(kernel.hum_from))
+        if head in (kernel.hum_from[h], kernel.hum_to[h])
+    }
+    assert BODY_REGIONS.index("skull and forehead") in touched
+    for r in range(len(BODY_REGIONS)):
+        if r in touched:
+            assert np.isnan(regions[0, r, :3]).all() and regions[0, r, 3] == -1, BODY_REGIONS[r]
+        elif (kernel.hum_region == r).any():
+            assert np.isfinite(regions[0, r]).all(), BODY_REGIONS[r]
 
 
 def _scratch_ra(kernel):
