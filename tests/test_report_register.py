@@ -18,7 +18,13 @@ from dra_report.parameters import derive_parameters
 from dra_report.register import parse_register
 from dra_report.report import ReportMeta, build_context, render_html
 from dra_report.report.context.annexes import exceedance_episodes, merged_gaps
-from dra_report.risk import MEASURES_REQUIRED, NOT_ASSESSABLE, assess_risk, evidence_of
+from dra_report.risk import (
+    MEASURES_REQUIRED,
+    NOT_ASSESSABLE,
+    PENDING_VALIDATION,
+    assess_risk,
+    evidence_of,
+)
 from tests.conftest import REPO
 from tests.scenes import make_scene, standing
 from tests.test_report import short_assessment
@@ -56,12 +62,17 @@ def test_the_cells_declared_collaboration_selects_the_deciding_analysis(short):
     ssm_only = dataclasses.replace(short, parameters=params)
     alone = assess_risk(register, [ssm_only]).situation("T-HANDOVER", "HRC-IMPACT-ARM")
     assert (both.decides, alone.decides) == ("pfl", "ssm")
-    (informative,) = both.violations
-    assert informative.startswith("SSM violation on lower arms and wrist joints in short")
-    assert informative.endswith("(informative: PFL decides)")
-    (deciding,) = alone.violations
-    assert deciding == informative.removesuffix(" (informative: PFL decides)")
-    assert alone.verdict == MEASURES_REQUIRED and deciding in alone.reason
+    assert both.violations == ()
+    # Each arm region's own closest pair is within S_p (per-region evidence, method 8).
+    assert [v.split(" in short")[0] for v in both.informative] == [
+        "SSM violation on upper arms and elbow joints",
+        "SSM violation on lower arms and wrist joints",
+    ]
+    assert all(v.endswith("(informative: PFL decides)") for v in both.informative)
+    assert alone.violations == tuple(
+        v.removesuffix(" (informative: PFL decides)") for v in both.informative
+    )
+    assert alone.verdict == MEASURES_REQUIRED and alone.violations[0] in alone.reason
 
 
 def test_evidence_of_two_persons_reads_each_persons_own_values(example_cell):
@@ -81,12 +92,17 @@ def test_evidence_of_two_persons_reads_each_persons_own_values(example_cell):
     a = assess(example_cell, make_scene(t, q, robot.joint_names, persons, qd_rad_s=qd, name="two"))
     assert a.per_person is not None
     ev = evidence_of(a)
-    summary = a.iso15066_summary().regions.set_index("region")
+    # Each region's own closest pair (Assessment.regions): a frame counts when it holds for
+    # some person, never pairing one person's distance with another's S_p.
+    reg = a.regions
+    dt = np.diff(np.append(t, 2 * t[-1] - t[-2]))
+    frame = {v: i for i, v in enumerate(t)}
     for r in ev.regions:
-        row = summary.loc[r.region]
-        assert r.pfl_violation_s == pytest.approx(row["pfl_violation_s"]), r.region
-        assert r.contact_possible_s == pytest.approx(row["contact_unavoidable_s"]), r.region
-        assert r.inside_sp_moving_s == pytest.approx(row["within_sp_moving_s"]), r.region
+        rows = reg[(reg["region"] == r.region) & reg["within_sp"].astype(bool)]
+        frames = sorted({frame[v] for v in rows["t"]})
+        assert r.inside_sp_moving_s == pytest.approx(dt[frames].sum()), r.region
+        per_person = {p: len(g) for p, g in rows.groupby("person", observed=True)}
+        assert sum(per_person.values()) >= len(frames)
     assert ev.region("chest").ssm_violation_s > 0.2
 
 
@@ -170,15 +186,27 @@ def test_summary_matrix_marks_every_situation(example_cell, short, risk):
     matrix = summary.split('<table class="matrix">')[1].split("</table>")[0]
     cells = re.findall(r'<td class="verdict (verdict-\w+)"><a href="#(sit-[^"]+)"', matrix)
     assert len(cells) == len(risk.situations)
-    marks = {"verdict-ok": "A", "verdict-measures": "M", "verdict-open": "N"}
+    marks = {
+        "verdict-ok": "A",
+        "verdict-measures": "M",
+        "verdict-pending": "V",
+        "verdict-open": "N",
+    }
+    letters = {
+        "adequately reduced": "A",
+        "measures required": "M",
+        "pending validation": "V",
+        "not assessable": "N",
+    }
     for s in risk.situations:
         anchor = f"sit-{s.task_id}-{s.hazard_id}".lower()
         css = next(c for c, a in cells if a == anchor)
-        assert marks[css] == {"adequately reduced": "A"}.get(s.verdict, s.verdict[0].upper())
+        assert marks[css] == letters[s.verdict]
         assert f'id="{anchor}"' in html  # the link lands on the situation's estimate
     # readable without colour: the letter is printed in every cell
     assert matrix.count(" N") >= risk.verdict_counts()[NOT_ASSESSABLE]
     assert matrix.count(" M") >= risk.verdict_counts()[MEASURES_REQUIRED]
+    assert matrix.count(" V") >= risk.verdict_counts()[PENDING_VALIDATION]
 
 
 def test_summary_sign_off_prints_names_and_empty_lines(example_cell, short, risk):
@@ -202,8 +230,9 @@ def test_register_sections_carry_limits_situations_estimates_verdicts_plan(
     handover = risk.situation("T-HANDOVER", "HRC-IMPACT-HAND")
     for e in handover.estimates:
         assert str(escape(e.evidence)) in estimation
-    taught = risk.situation("T-TEACH", "HRC-CLAMP-HAND")
-    assert taught.severity.source == "hand" and "estimated by hand" in estimation
+    moved = risk.situation("T-TRANSPORT", "HRC-CLAMP-HAND")
+    assert moved.avoidance.source == "hand" and "estimated by hand" in estimation
+    assert str(escape(moved.avoidance.evidence)) in estimation
     evaluation = html.split('id="evaluation"')[1].split('id="validation-plan"')[0]
     assert "Required and achieved performance level per safety function" in evaluation
     assert "Information for use from the residual risks" in evaluation
