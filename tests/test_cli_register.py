@@ -99,9 +99,15 @@ def test_risk_register_table_has_one_row_per_situation(registered):
     data = yaml.safe_load(register.read_text())
     assert len(csv) == sum(len(t["hazards"]) for t in data["tasks"]) == len(parquet)
     handover = csv[csv.task == "T-HANDOVER"]
-    assert set(handover.S_source) == {"recordings"} and set(handover.PLr) <= set("abcde")
-    unrecorded = csv[(csv.task == "T-FIXTURE")]
-    assert set(unrecorded.verdict) == {"not assessable from recordings"}
+    # S from the body model or the catalog, never from the recordings (method 8); F measured.
+    assert set(handover.S_source) <= {"body model", "catalog"}
+    assert set(handover.F_source) == {"recordings"} and set(handover.PLr) <= set("abcde")
+    unrecorded = csv[(csv.task == "T-FIXTURE")]  # exposure_s from the register, no scene
+    assert set(unrecorded.F_source) == {"register"}
+    assert "adequately reduced" not in set(unrecorded.verdict)
+    plan = pd.read_csv(out / "validation_plan.csv", keep_default_na=False)
+    record = plan[plan.id == "VP-RECORD-T-FIXTURE"]
+    assert len(record) == 1 and record.result.iloc[0] == "open"
 
 
 def test_manifest_lists_the_register_and_the_risk_register(registered):

@@ -238,6 +238,13 @@ def test_register_sections_carry_limits_situations_estimates_verdicts_plan(
     assert "Information for use from the residual risks" in evaluation
     plan = html.split('id="validation-plan"')[1].split('id="annex-figures"')[0]
     assert "stopping time and distance" in plan and "task without recording" in plan
+    # The summary's open items name the plan items without a result once, linked to section 7.
+    summary = html.split('id="open-items"')[1].split('id="sign-off"')[0]
+    waiting = [v.id for v in risk.validation_plan if v.status == "open"]
+    assert f"{len(waiting)} validation items" in summary
+    for i in waiting:
+        assert f'href="#vp-{i.lower()}"' in summary and f'id="vp-{i.lower()}"' in plan
+        assert summary.count(f">{i}<") == 1
 
 
 # --------------------------------------------------------------------------- annexes

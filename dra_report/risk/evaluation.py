@@ -113,11 +113,14 @@ class OpenItem:
         topic: what it concerns (a situation, a safety function, a plan item, the sign-off).
         text: what is open.
         situations: labels of the situations concerned.
+        kind: ``situation``, ``safety_function``, ``validation`` (a plan item without a
+            result), ``failed_validation``, ``sp_term`` or ``sign_off``.
     """
 
     topic: str
     text: str
     situations: tuple[str, ...] = ()
+    kind: str = "situation"
 
 
 @dataclass(frozen=True)
@@ -343,14 +346,16 @@ def _open_items(
                     f"{f.name} claims PL {f.pl_achieved}; the situations relying on it require "
                     f"PL {c.required}",
                     c.situations,
+                    "safety_function",
                 )
             )
     for item in plan:
         if item.status != "passed":
             what = "failed: repeat after the fix" if item.status == "failed" else "no result yet"
-            items.append(OpenItem(item.id, f"{item.test} ({what})", item.situations))
+            kind = "failed_validation" if item.status == "failed" else "validation"
+            items.append(OpenItem(item.id, f"{item.test} ({what})", item.situations, kind))
     for term in ctx.defaulted_terms:
-        items.append(OpenItem("S_p term", term))
+        items.append(OpenItem("S_p term", term, kind="sp_term"))
     sign = register.spec.sign_off
     if sign.status != "approved":
         unsigned = [
@@ -361,7 +366,7 @@ def _open_items(
         text = f"the assessment is {sign.status}"
         if unsigned:
             text += f"; not yet signed: {', '.join(unsigned)}"
-        items.append(OpenItem("sign-off", text))
+        items.append(OpenItem("sign-off", text, kind="sign_off"))
     return tuple(items)
 
 

@@ -142,8 +142,25 @@ def verdict_matrix(risk: RiskAssessment) -> dict[str, Any]:
     return {"hazards": columns, "rows": rows}
 
 
+#: What to do about the situations of each verdict that blocks approval.
+_ACTIONS = {
+    NOT_ASSESSABLE: "record the task on the cell and assess it, or estimate S, F and P by hand "
+    "in the register with a justification (validation plan, section 7)",
+    MEASURES_REQUIRED: "reduce the risk further or complete the evidence; the reason for each "
+    "is given in section 6",
+    PENDING_VALIDATION: "carry out the validation items of section 7 that close them and "
+    "record the results in the register's validation_results",
+}
+
+
 def conclusion_context(risk: RiskAssessment) -> dict[str, Any]:
-    """The conclusion for the cell: statement, blocking situations, design changes."""
+    """The conclusion for the cell: statement, blocking situations, design changes.
+
+    ``blocking`` groups the situations that block approval by verdict (worst first), each
+    group with what to do and the situations linked (their reasons are in section 6; a
+    link's title repeats it); ``design_changes`` groups the situations that need one by
+    hazard, with the catalog's inherently-safe-design options once per hazard.
+    """
     c = risk.conclusion
     by = {s.label: s for s in risk.situations}
 
@@ -151,56 +168,67 @@ def conclusion_context(risk: RiskAssessment) -> dict[str, Any]:
         s = by[label]
         return {"label": label, "anchor": situation_anchor(s.task_id, s.hazard_id)}
 
+    reasons = {label: (verdict, reason) for label, verdict, reason in c.blocking}
+    blocking = []
+    for verdict in (NOT_ASSESSABLE, MEASURES_REQUIRED, PENDING_VALIDATION):
+        labels = [label for label, (v, _) in reasons.items() if v == verdict]
+        if labels:
+            blocking.append(
+                {
+                    "verdict": verdict,
+                    "count": len(labels),
+                    "action": _ACTIONS[verdict],
+                    "situations": [
+                        {**link(label), "reason": reasons[label][1]} for label in labels
+                    ],
+                    **VERDICT_MARKS[verdict],
+                }
+            )
+    changes: dict[str, dict[str, Any]] = {}
+    for label, options in c.design_changes:
+        hazard = by[label].hazard_id
+        group = changes.setdefault(
+            hazard,
+            {"hazard": hazard, "title": by[label].hazard_title, "options": list(options),
+             "situations": []},
+        )  # fmt: skip
+        group["situations"].append(link(label))
     return {
         "statement": c.statement,
         "ready": c.ready_for_approval,
-        "blocking": [
-            {**link(label), "verdict": verdict, "reason": reason, **VERDICT_MARKS[verdict]}
-            for label, verdict, reason in c.blocking
-        ],
-        "design_changes": [
-            {**link(label), "options": list(options)} for label, options in c.design_changes
-        ],
+        "blocking": blocking,
+        "design_changes": list(changes.values()),
         "accepted": [link(label) for label in c.accepted],
         "synthetic_only": [link(label) for label in c.synthetic_only],
     }
 
 
 def open_items_context(risk: RiskAssessment) -> list[dict[str, Any]]:
-    """The open items for the summary: situations grouped by verdict, then every other item.
+    """The open items for the summary besides the situations (the conclusion lists those).
 
-    The reason of each situation's verdict is in the risk evaluation; the summary names the
-    situations (linked) per verdict once, and lists the safety functions and measures to
-    verify and the sign-off in full.
+    The validation-plan items without a result are one row, their ids linked to section 7
+    (the protocol states each test there); every other item (a safety function below PLr,
+    an S_p term left at its default, the sign-off) in full.
     """
     rows: list[dict[str, Any]] = []
-    actions = {
-        NOT_ASSESSABLE: "record the task on the cell and assess it, or estimate S, F and P by hand "
-        "in the register with a justification (validation plan, section 7)",
-        MEASURES_REQUIRED: "reduce the risk further or complete the evidence; the reason for each "
-        "is given in section 6",
-        PENDING_VALIDATION: "carry out the validation items of section 7 that close them and "
-        "record the results in the register's validation_results",
-    }
-    for verdict in (NOT_ASSESSABLE, MEASURES_REQUIRED, PENDING_VALIDATION):
-        concerned = [s for s in risk.situations if s.verdict == verdict and s.accepted is None]
-        if concerned:
-            rows.append(
-                {
-                    "topic": f"{len(concerned)} situation{'s' if len(concerned) != 1 else ''}",
-                    "text": f"{verdict}: {actions[verdict]}",
-                    "links": [
-                        {"label": s.label, "anchor": situation_anchor(s.task_id, s.hazard_id)}
-                        for s in concerned
-                    ],
-                    **VERDICT_MARKS[verdict],
-                }
-            )
-    labels = {s.label for s in risk.situations}
-    for o in risk.open_items:
-        if o.topic in labels:
-            continue  # grouped above
-        rows.append({"topic": o.topic, "text": o.text, "links": [], "css": "", "symbol": ""})
+    waiting = [o.topic for o in risk.open_items if o.kind == "validation"]
+    if waiting:
+        rows.append(
+            {
+                "topic": f"{len(waiting)} validation item{'s' if len(waiting) != 1 else ''}",
+                "text": "no result recorded yet: carry out the tests of section 7 and record "
+                "each result in the register's validation_results",
+                "links": [{"label": i, "anchor": f"vp-{i.lower()}"} for i in waiting],
+                "css": "verdict-pending",
+                "symbol": VERDICT_MARKS[PENDING_VALIDATION]["symbol"],
+                "letter": VERDICT_MARKS[PENDING_VALIDATION]["letter"],
+            }
+        )
+    rows += [
+        {"topic": o.topic, "text": o.text, "links": [], "css": "", "symbol": ""}
+        for o in risk.open_items
+        if o.kind not in ("situation", "validation")
+    ]
     return rows
 
 
