@@ -244,7 +244,7 @@ def test_register_sections_carry_limits_situations_estimates_verdicts_plan(
     assert f"{len(waiting)} validation items" in summary
     for i in waiting:
         assert f'href="#vp-{i.lower()}"' in summary and f'id="vp-{i.lower()}"' in plan
-        assert summary.count(f">{i}<") == 1
+        assert summary.count(f'href="#vp-{i.lower()}"') == 1
 
 
 # --------------------------------------------------------------------------- annexes
