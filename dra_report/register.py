@@ -35,6 +35,7 @@ from pydantic import (
     ValidationError,
     ValidationInfo,
     field_validator,
+    model_validator,
 )
 
 from dra_report.errors import Problem, RegisterError, unknown_name_message
@@ -193,26 +194,59 @@ class RegisterInfo(StrictModel):
     _strip = field_validator("title", mode="before")(_text)
 
 
+class _SituationKey(StrictModel):
+    """A situation named by its task and hazard (checked against the tasks)."""
+
+    task: str = Field(min_length=1)
+    hazard: str = Field(min_length=1)
+
+
+class MisuseItem(StrictModel):
+    """``limits.foreseeable_misuse[]``: one reasonably foreseeable misuse (ISO 12100 5.3).
+
+    Written as a text, or as a mapping of ``description`` and ``situations`` (the assessed
+    situations it leads to, each ``{task, hazard}``). An item that leads to no situation is
+    an open item of the assessment: it was foreseen but not assessed.
+
+    Attributes:
+        description: what the person does.
+        situations: the (task, hazard) situations the misuse is assessed in.
+    """
+
+    description: str = Field(min_length=1)
+    situations: tuple[_SituationKey, ...] = ()
+
+    _strip = field_validator("description", mode="before")(_text)
+
+
 class LimitsOfUse(StrictModel):
     """``limits:``: the limits of the machinery (ISO 12100:2010 5.3).
 
     Attributes:
         intended_use: the intended use.
-        foreseeable_misuse: reasonably foreseeable misuse, one item per line.
+        foreseeable_misuse: reasonably foreseeable misuse, each with the situations it leads
+            to (:class:`MisuseItem`).
         use: limits of use (operating modes, who may use the cell, which parts).
         space: space limits (range of motion, shared workspace, access).
         time: time limits (life of the cell and of its parts, service intervals).
     """
 
     intended_use: str = Field(min_length=1)
-    foreseeable_misuse: tuple[str, ...] = Field(min_length=1)
+    foreseeable_misuse: tuple[MisuseItem, ...] = Field(min_length=1)
     use: tuple[str, ...] = Field(min_length=1)
     space: tuple[str, ...] = Field(min_length=1)
     time: tuple[str, ...] = Field(min_length=1)
 
     _strip = field_validator("intended_use", mode="before")(_text)
 
-    @field_validator("foreseeable_misuse", "use", "space", "time")
+    @field_validator("foreseeable_misuse", mode="before")
+    @classmethod
+    def _misuse_texts(cls, value: Any) -> Any:
+        if isinstance(value, list | tuple):
+            return [{"description": v} if isinstance(v, str) else v for v in value]
+        return value
+
+    @field_validator("use", "space", "time")
     @classmethod
     def _no_blank_items(cls, value: tuple[str, ...]) -> tuple[str, ...]:
         if any(not item.strip() for item in value):
@@ -583,6 +617,60 @@ class SignOff(StrictModel):
     approved_by: Signature = Signature()
 
 
+class NotApplicablePhase(StrictModel):
+    """``not_applicable_phases[]``: a life-cycle phase without a task, and why.
+
+    ISO 12100 5.4 asks for every phase to be considered; a phase that does not occur for the
+    cell (no transport of a cell built on site) is declared here with its reason instead of
+    with a placeholder task.
+    """
+
+    phase: Phase
+    reason: str = Field(min_length=1)
+
+    _strip = field_validator("reason", mode="before")(_text)
+
+
+class DocumentRef(StrictModel):
+    """A document that covers a hazard group: its ``id`` and ``revision``."""
+
+    id: str = Field(min_length=1)
+    revision: str = Field(min_length=1)
+    title: str = ""
+
+    @field_validator("revision", mode="before")
+    @classmethod
+    def _revision_text(cls, value: Any) -> Any:
+        return str(value) if isinstance(value, int) and not isinstance(value, bool) else value
+
+
+class HazardGroupDisposition(StrictModel):
+    """``hazard_groups[]``: how an ISO 12100 Annex B hazard group is dealt with.
+
+    Exactly one of ``covered_by`` (a named document: the general risk assessment, the
+    electrical documentation) and ``not_relevant`` (the reason). A group with situations in
+    this register is assessed here; an entry may name a document that covers the rest of it.
+
+    Attributes:
+        group: the catalog id of the group (``ISO12100-B.2``).
+        covered_by: the document that covers it.
+        not_relevant: why the group does not apply to the cell.
+    """
+
+    group: str = Field(min_length=1)
+    covered_by: DocumentRef | None = None
+    not_relevant: str | None = Field(default=None, min_length=1)
+
+    @model_validator(mode="after")
+    def _one_disposition(self) -> HazardGroupDisposition:
+        if (self.covered_by is None) == (self.not_relevant is None):
+            raise ValueError(
+                "give exactly one of covered_by ({id, revision} of the document) and "
+                "not_relevant (the reason)"
+            )
+        return self
+
+
 class RegisterSpec(StrictModel):
     """The whole register file, schema version 2."""
 
@@ -598,6 +686,8 @@ class RegisterSpec(StrictModel):
     reduced_by_measures: tuple[ReducedByMeasures, ...] = ()
     validation_results: tuple[ValidationResult, ...] = ()
     accepted_risks: tuple[AcceptedRisk, ...] = ()
+    not_applicable_phases: tuple[NotApplicablePhase, ...] = ()
+    hazard_groups: tuple[HazardGroupDisposition, ...] = ()
     sign_off: SignOff
 
 
@@ -724,15 +814,43 @@ def _cross_checks(spec: RegisterSpec) -> list[Problem]:
                 msg = unknown_name_message("person", person, person_ids)
                 problems.append(Problem(f"tasks[{i}].persons[{j}]", msg))
 
-    missing = [p for p in PHASES if p not in {t.phase for t in spec.tasks}]
+    with_task = {t.phase for t in spec.tasks}
+    declared = [n.phase for n in spec.not_applicable_phases]
+    missing = [p for p in PHASES if p not in with_task and p not in declared]
     if missing:
         problems.append(
             Problem(
                 "tasks",
                 f"no task for the life-cycle phase(s) {', '.join(missing)}: ISO 12100 5.4 asks "
-                "for every phase to be considered; add a task for each (scenes may be empty)",
+                "for every phase to be considered; add a task for each (scenes may be empty), "
+                "or declare the phase in not_applicable_phases with its reason",
             )
         )
+    seen_phase: dict[str, int] = {}
+    for i, n in enumerate(spec.not_applicable_phases):
+        where = f"not_applicable_phases[{i}].phase"
+        if n.phase in with_task:
+            tasks = ", ".join(t.id for t in spec.tasks if t.phase == n.phase)
+            problems.append(
+                Problem(where, f"'{n.phase}' has tasks ({tasks}); it cannot be not applicable")
+            )
+        if n.phase in seen_phase:
+            problems.append(
+                Problem(where, f"'{n.phase}' repeated (also not_applicable_phases"
+                        f"[{seen_phase[n.phase]}])")
+            )  # fmt: skip
+        seen_phase.setdefault(n.phase, i)
+    for i, item in enumerate(spec.limits.foreseeable_misuse):
+        for j, ref in enumerate(item.situations):
+            where = f"limits.foreseeable_misuse[{i}].situations[{j}]"
+            if ref.task not in task_ids:
+                problems.append(
+                    Problem(f"{where}.task", unknown_name_message("task", ref.task, task_ids))
+                )
+            elif ref.hazard not in hazards_of[ref.task]:
+                what = f"hazard of task {ref.task}"
+                msg = unknown_name_message(what, ref.hazard, hazards_of[ref.task])
+                problems.append(Problem(f"{where}.hazard", msg))
 
     def check_tasks(where: str, listed: tuple[str, ...], hazards: tuple[str, ...]) -> None:
         for j, task_id in enumerate(listed):
@@ -951,6 +1069,18 @@ def parse_register(
             source, [_plain(e, p) for e, p in zip(errors, found, strict=True)]
         ) from None
     problems = _cross_checks(spec)
+    group_ids = [g.id for g in cat.groups]
+    seen_group: dict[str, int] = {}
+    for i, g in enumerate(spec.hazard_groups):
+        where = f"hazard_groups[{i}].group"
+        if g.group not in group_ids:
+            msg = unknown_name_message("ISO 12100 Annex B group", g.group, group_ids)
+            problems.append(Problem(where, msg))
+        elif g.group in seen_group:
+            problems.append(
+                Problem(where, f"'{g.group}' repeated (also hazard_groups[{seen_group[g.group]}])")
+            )
+        seen_group.setdefault(g.group, i)
     if problems:
         raise RegisterError(source, problems)
     return Register(path=Path(source) if source is not None else None, spec=spec)
@@ -977,18 +1107,25 @@ def load_register(path: str | Path, *, catalog: Catalog | None = None) -> Regist
 
 
 def context_problems(
-    register: Register, scene_names: Iterable[str], catalog: Catalog | None = None
+    register: Register,
+    scene_names: Iterable[str],
+    catalog: Catalog | None = None,
+    cell_ids: Sequence[str] = (),
 ) -> list[Problem]:
-    """Problems of the register against a run: unknown scene names and hazard ids.
+    """Problems of the register against a run: another cell, unknown scene names and hazards.
 
     Args:
         register: the validated register.
         scene_names: names of the scenes given to the run (``name`` of each scene file).
         catalog: the catalog of the run; the shipped one when ``None``.
+        cell_ids: the ids (``cell.id``) of the run's cells; a register whose
+            ``register.cell`` is none of them belongs to another cell (for ``compare``, the
+            register names one of the compared configurations). Not checked when empty.
 
     Returns:
-        One problem per task scene that is not among ``scene_names`` and per hazard id that
-        is not in ``catalog``, each with its YAML path; empty when the register fits the run.
+        One problem for a register of another cell, one per task scene that is not among
+        ``scene_names`` and per hazard id that is not in ``catalog``, each with its YAML
+        path; empty when the register fits the run.
     """
     from dra_report.catalog import load_catalog
 
@@ -996,6 +1133,16 @@ def context_problems(
     hazard_ids = [h.id for h in cat.hazards]
     names = list(dict.fromkeys(scene_names))
     problems: list[Problem] = []
+    cell = register.spec.info.cell
+    if cell_ids and cell and cell not in cell_ids:
+        run = ", ".join(f"'{c}'" for c in cell_ids)
+        problems.append(
+            Problem(
+                "register.cell",
+                f"the register is for cell '{cell}', but this run assesses cell {run}: give the "
+                "register of this cell, or correct register.cell if the file was copied",
+            )
+        )
     for i, task in enumerate(register.spec.tasks):
         for j, scene in enumerate(task.scenes):
             if scene not in names:
@@ -1028,13 +1175,17 @@ def context_problems(
 
 
 def check_register_against(
-    register: Register, scene_names: Iterable[str], catalog: Catalog | None = None
+    register: Register,
+    scene_names: Iterable[str],
+    catalog: Catalog | None = None,
+    cell_ids: Sequence[str] = (),
 ) -> None:
     """Raise when the register does not fit the run (see :func:`context_problems`).
 
     Raises:
-        RegisterError: naming the register file and every unknown scene name or hazard id.
+        RegisterError: naming the register file, a register of another cell and every
+            unknown scene name or hazard id.
     """
-    problems = context_problems(register, scene_names, catalog)
+    problems = context_problems(register, scene_names, catalog, cell_ids)
     if problems:
         raise RegisterError(register.path, problems)

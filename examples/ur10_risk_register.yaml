@@ -9,9 +9,10 @@
 # residual risk. Verdicts wait for the validation results recorded at the end of the file.
 #
 # Hazards are ids of the hazard catalog (hazard_catalog/hrc_hazards.yaml). That catalog holds
-# the hazards of human-robot collaboration only: electrical, pneumatic, noise and lifting
-# hazards of the cell are assessed in the integrator's general machine risk assessment
-# (document RA-CELL-UR10-A-GEN), not here.
+# the hazards of human-robot collaboration (mechanical, and the ergonomic and attention hazards
+# of the shared work); the other ISO 12100 Annex B groups are covered by the integrator's
+# general machine risk assessment RA-CELL-UR10-A-GEN or declared not relevant, in
+# hazard_groups at the end of the file.
 schema_version: 2
 
 register:
@@ -34,13 +35,30 @@ limits:
     to deburr; the operator takes the part by hand. Collaborative operation by power and force
     limiting in the shared workspace, with speed reduced and the robot stopped by the safety
     laser scanner as a person approaches.
+  # Each misuse leads to the situations it is assessed in; an item without situations is an
+  # open item before sign-off (the last one is not assessed yet).
   foreseeable_misuse:
-    - The operator stands inside the robot's reach while waiting for the handover instead of at the marked waiting position.
-    - The operator takes the part without looking at the robot (talking to a colleague, looking at a phone or a tablet).
-    - The operator reaches into the fixture while the robot is still placing the part.
-    - The operator leans over the fixture to look at a part while the robot approaches.
-    - A colleague walks along the table edge inside the robot's reach instead of on the marked walkway.
-    - A second person restarts the robot from the teach pendant while someone clears a jam at the gripper.
+    - description: The operator stands inside the robot's reach while waiting for the handover instead of at the marked waiting position.
+      situations:
+        - {task: T-HANDOVER, hazard: HRC-IMPACT-HAND}
+        - {task: T-HANDOVER, hazard: HRC-IMPACT-HEAD}
+    - description: The operator takes the part without looking at the robot (talking to a colleague, looking at a phone or a tablet).
+      situations:
+        - {task: T-HANDOVER, hazard: HRC-INATTENTION}
+        - {task: T-HANDOVER, hazard: HRC-CLAMP-HAND}
+    - description: The operator reaches into the fixture while the robot is still placing the part.
+      situations:
+        - {task: T-FIXTURE, hazard: HRC-CLAMP-HAND}
+    - description: The operator leans over the fixture to look at a part while the robot approaches.
+      situations:
+        - {task: T-FIXTURE, hazard: HRC-IMPACT-HEAD}
+    - description: A colleague walks along the table edge inside the robot's reach instead of on the marked walkway.
+      situations:
+        - {task: T-BENCH, hazard: HRC-SEPARATION}
+        - {task: T-BENCH, hazard: HRC-IMPACT-TRUNK}
+    - description: A second person restarts the robot from the teach pendant while someone clears a jam at the gripper.
+      situations:
+        - {task: T-FAULT, hazard: HRC-UNEXPECTED-START}
     - A trolley is parked in the scanner's field, so that the robot stops repeatedly and the operator is tempted to change the field configuration.
   use:
     - "Operating modes: automatic operation (normal-mode limits; reduced mode while a person is in the scanner's outer field) and teaching in reduced mode with freedrive; no other mode."
@@ -128,6 +146,7 @@ tasks:
       - HRC-IMPACT-HEAD
       - HRC-INATTENTION
       - HRC-DROPPED-PAYLOAD
+      - HRC-ERGONOMICS
   - id: T-FIXTURE
     name: Deburr the part in the shared fixture while the robot places and fetches parts
     phase: operation
@@ -364,11 +383,35 @@ measures:
       the first automatic cycle.
     hazards: [HRC-HIGH-SPEED, HRC-UNEXPECTED-START]
     tasks: [T-INSTALL]
+  - id: M-18
+    kind: inherently_safe_design
+    description: >-
+      Handover position at the operator's elbow height (1.05 m above the floor, adjustable
+      table) and at most 0.45 m in front of the operator station, so that the part is taken
+      without bending or reaching (ISO 14738).
+    hazards: [HRC-ERGONOMICS]
+    tasks: [T-HANDOVER]
 
 # Hand estimates of S, F or P where the rules cannot give one, each with its justification
 # (printed in the report as the source of the value). With the arm unpowered (v_u = 0) P
 # would need a recording of the person's attention.
 estimates:
+  - task: T-HANDOVER
+    hazard: HRC-ERGONOMICS
+    severity:
+      value: S1
+      justification: >-
+        Taking a part of at most 2 kg at a fixed position strains the shoulder and back at worst;
+        the strain is reversible once the position is adjusted (no indicator rates posture).
+    frequency:
+      value: F2
+      justification: >-
+        30 handovers per hour, the whole shift: frequent exposure.
+    avoidance:
+      value: P1
+      justification: >-
+        The operator chooses the posture and can step closer or wait; nothing forces the reach
+        within a short time.
   - task: T-TRANSPORT
     hazard: HRC-CLAMP-HAND
     avoidance:
@@ -388,6 +431,12 @@ estimates:
 # isolation and lockout; transport by crane with the arm unpowered): PLr is informative, the
 # verdict follows the validation of these measures.
 reduced_by_measures:
+  - task: T-HANDOVER
+    hazard: HRC-ERGONOMICS
+    measures: [M-18]
+    justification: >-
+      An ergonomic hazard is reduced by the design of the work position, not by a safety
+      function: PLr is informative, the verdict follows the check of the handover position.
   - task: T-MAINT
     hazard: HRC-UNEXPECTED-START
     measures: [M-12, M-15]
@@ -505,6 +554,50 @@ validation_results:
 # Residual risks accepted by name, date and justification (none yet): an approved sign-off
 # needs every situation adequately reduced or listed here.
 accepted_risks: []
+
+# ISO 12100:2010 Annex B: every hazard group with its disposition. Groups with situations above
+# are assessed here; the rest are covered by the general machine risk assessment or are not
+# relevant, with the reason.
+hazard_groups:
+  - group: ISO12100-B.1
+    covered_by:
+      id: RA-CELL-UR10-A-GEN
+      revision: "2"
+      title: General machine risk assessment of the cell (pneumatics, lifting, the table and fixture edges)
+  - group: ISO12100-B.2
+    covered_by:
+      id: RA-CELL-UR10-A-GEN
+      revision: "2"
+      title: General machine risk assessment of the cell (controller cabinet, cabling, 230 V supply)
+  - group: ISO12100-B.3
+    not_relevant: No hot or cold surfaces or media in the cell; the parts arrive at room temperature, the motors stay below 60 degC (UR data sheet).
+  - group: ISO12100-B.4
+    covered_by:
+      id: RA-CELL-UR10-A-GEN
+      revision: "2"
+      title: General machine risk assessment of the cell (noise of the gripper exhaust valve and the deburring tool)
+  - group: ISO12100-B.5
+    covered_by:
+      id: RA-CELL-UR10-A-GEN
+      revision: "2"
+      title: General machine risk assessment of the cell (hand-arm vibration of the deburring tool)
+  - group: ISO12100-B.6
+    not_relevant: The only source of radiation is the safety laser scanner, laser class 1 (eye-safe under all conditions of use, scanner data sheet); no welding or UV curing.
+  - group: ISO12100-B.7
+    covered_by:
+      id: RA-CELL-UR10-A-GEN
+      revision: "2"
+      title: General machine risk assessment of the cell (aluminium chips and dust from deburring, gripper lubricant)
+  - group: ISO12100-B.9
+    covered_by:
+      id: RA-CELL-UR10-A-GEN
+      revision: "2"
+      title: General machine risk assessment of the cell (lighting of the work positions, hall climate)
+  - group: ISO12100-B.10
+    covered_by:
+      id: RA-CELL-UR10-A-GEN
+      revision: "2"
+      title: General machine risk assessment of the cell (combinations, e.g. noise masking the robot's approach)
 
 sign_off:
   status: draft

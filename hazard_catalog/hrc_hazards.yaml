@@ -325,4 +325,22 @@ hazards:
     severity_source: "An unexpected start at normal-mode speed with a person at the tool can cause serious injury (ISO 12100, unexpected start-up; ISO 14118)"
     design_measures:
       - Isolation and energy dissipation by lockable devices (ISO 12100 6.3.5.4, ISO 14118)
-
+  # ---- ergonomic: ISO 12100 Annex B group 8 ------------------------------------------------
+  - id: HRC-ERGONOMICS
+    title: Awkward posture or repeated reach at a shared work position
+    iso12100_group: ISO12100-B.8
+    description: >-
+      The person takes or places parts at a height or distance set by the robot's positions:
+      bending, reaching or twisting many times per shift strains the back, shoulders and arms.
+      The recordings show the posture but no indicator rates it: estimate it by hand.
+    indicators: []
+    body_regions: [any]
+    consequences: [musculoskeletal disorders, fatigue]
+    references: [ISO12100]
+    source: ISO 12100:2010 Annex B group 8 (posture, repetitive activity), from public summaries
+    verified: false
+    contact: none
+    severity: S1
+    severity_source: "Strain of posture or repetition leads to slight, normally reversible injury when the work position is adjusted (ISO 12100 Annex B, ergonomic hazards)"
+    design_measures:
+      - Set the handover and fixture positions to the person's working height and within a forearm's reach (ISO 14738 work positions)

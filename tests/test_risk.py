@@ -705,3 +705,97 @@ def test_example_register_loads_and_assesses_from_synthetic_evidence():
 def test_situation_copy_is_stable():
     data = base_register()
     assert assess(copy.deepcopy(data)).to_frame().equals(assess(data).to_frame())
+
+
+# --------------------------------------------------------------------------- completeness
+
+
+def test_a_misuse_that_leads_nowhere_is_an_open_item_naming_it():
+    data = base_register()
+    data["limits"]["foreseeable_misuse"] = [
+        "reaching in",
+        {"description": "leaning over", "situations": [{"task": "T-OP", "hazard": "HRC-IMPACT-HAND"}]},
+    ]  # fmt: skip
+    items = [o for o in assess(data).open_items if o.kind == "misuse"]
+    assert [o.topic for o in items] == ["misuse 1"]
+    assert "'reaching in' leads to no assessed situation" in items[0].text
+    assert "limits.foreseeable_misuse[0].situations" in items[0].text
+
+
+def test_a_misuse_naming_an_unknown_situation_is_refused():
+    data = base_register()
+    data["limits"]["foreseeable_misuse"] = [
+        {"description": "x", "situations": [{"task": "T-OP", "hazard": "HRC-IMPACT-HEAD"}]}
+    ]
+    with pytest.raises(RegisterError) as info:
+        parse_register(data)
+    assert "limits.foreseeable_misuse[0].situations[0].hazard" in str(info.value)
+    assert "HRC-IMPACT-HEAD" in str(info.value)
+
+
+def test_a_missing_phase_is_refused_unless_declared_not_applicable():
+    data = base_register()
+    data["tasks"] = [t for t in data["tasks"] if t["phase"] != "transport"]
+    with pytest.raises(RegisterError) as info:
+        parse_register(data)
+    message = str(info.value)
+    assert "transport" in message and "not_applicable_phases" in message
+    data["not_applicable_phases"] = [{"phase": "transport", "reason": "built on site"}]
+    assert parse_register(data).spec.not_applicable_phases[0].reason == "built on site"
+    data["not_applicable_phases"].append({"phase": "operation", "reason": "none"})
+    with pytest.raises(RegisterError) as info:
+        parse_register(data)
+    assert "not_applicable_phases[1].phase" in str(info.value) and "T-OP" in str(info.value)
+
+
+def test_every_annex_b_group_has_a_disposition_or_is_an_open_item():
+    data = base_register()
+    data["hazard_groups"] = [
+        {"group": "ISO12100-B.2", "covered_by": {"id": "GRA-1", "revision": 3}},
+        {"group": "ISO12100-B.3", "not_relevant": "nothing hot"},
+    ]
+    risk = assess(data)
+    groups = {g.number: g for g in risk.hazard_groups}
+    assert sorted(groups) == list(range(1, 11))
+    assert groups[1].disposition == "assessed here" and groups[1].situations == (
+        "T-OP / HRC-IMPACT-HAND",
+    )
+    assert groups[2].disposition == "covered by a document"
+    assert groups[2].covered_by == "GRA-1 (revision 3)"
+    assert groups[3].disposition == "not relevant" and groups[3].not_relevant == "nothing hot"
+    open_groups = [o.topic for o in risk.open_items if o.kind == "hazard_group"]
+    assert open_groups == [f"ISO12100-B.{n}" for n in range(4, 11)]
+
+
+@pytest.mark.parametrize(
+    ("entry", "where", "message"),
+    [
+        ({"group": "ISO12100-B.11", "not_relevant": "x"}, "hazard_groups[0].group", "B.11"),
+        ({"group": "ISO12100-B.2"}, "hazard_groups[0]", "exactly one of covered_by"),
+        (
+            {"group": "ISO12100-B.2", "not_relevant": "x", "covered_by": {"id": "a", "revision": "1"}},
+            "hazard_groups[0]",
+            "exactly one of covered_by",
+        ),
+    ],
+)  # fmt: skip
+def test_bad_hazard_group_entries_are_refused(entry, where, message):
+    data = base_register()
+    data["hazard_groups"] = [entry]
+    with pytest.raises(RegisterError) as info:
+        parse_register(data)
+    assert where in str(info.value) and message in str(info.value)
+
+
+def test_a_register_for_another_cell_is_refused_naming_both_ids():
+    from dra_report.register import check_register_against
+
+    data = base_register()
+    data["register"]["cell"] = "CELL-A"
+    register = parse_register(data)
+    check_register_against(register, ["op"], cell_ids=["CELL-A"])
+    check_register_against(register, ["op"], cell_ids=["CELL-A", "CELL-A-REPLAY"])  # compare
+    with pytest.raises(RegisterError) as info:
+        check_register_against(register, ["op"], cell_ids=["CELL-B"])
+    assert "register.cell" in str(info.value)
+    assert "'CELL-A'" in str(info.value) and "'CELL-B'" in str(info.value)

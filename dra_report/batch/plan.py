@@ -250,7 +250,7 @@ def load_plan(path: str | os.PathLike[str]) -> Plan:
     if problems:
         raise PlanError(path, problems)
     if register is not None:
-        _check_register(register, scene_names)
+        _check_register(register, scene_names, [_name(p, ("cell", "id"), p.stem) for p in cells])
     return Plan(
         path=path,
         sha256=sha256_file(path),
@@ -264,12 +264,13 @@ def load_plan(path: str | os.PathLike[str]) -> Plan:
     )
 
 
-def _check_register(register: Path, scene_names: list[str]) -> None:
-    """Load the register and check it against the plan's scenes (before anything runs).
+def _check_register(register: Path, scene_names: list[str], cell_ids: list[str]) -> None:
+    """Load the register and check it against the plan's scenes and cells (before any run).
 
     Raises:
-        RegisterError: a problem in the register, or a task naming a scene not in the plan.
+        RegisterError: a problem in the register, a register of none of the plan's cells, or a
+            task naming a scene not in the plan.
     """
     from dra_report.register import check_register_against, load_register
 
-    check_register_against(load_register(register), scene_names)
+    check_register_against(load_register(register), scene_names, cell_ids=cell_ids)

@@ -49,11 +49,13 @@ from dra_report.risk.verdict import (
 __all__ = [
     "REGISTER_COLUMNS",
     "Conclusion",
+    "GroupDisposition",
     "InformationItem",
     "OpenItem",
     "RiskAssessment",
     "SafetyFunctionCheck",
     "assess_register",
+    "hazard_groups",
 ]
 
 #: Columns of :meth:`RiskAssessment.to_frame` (the risk_register table), in order. S, F, P
@@ -114,7 +116,9 @@ class OpenItem:
         text: what is open.
         situations: labels of the situations concerned.
         kind: ``situation``, ``safety_function``, ``validation`` (a plan item without a
-            result), ``failed_validation``, ``sp_term`` or ``sign_off``.
+            result), ``failed_validation``, ``misuse`` (a foreseeable misuse that leads to no
+            situation), ``hazard_group`` (a group without disposition), ``sp_term`` or
+            ``sign_off``.
     """
 
     topic: str
@@ -184,6 +188,68 @@ class Conclusion:
 
 
 @dataclass(frozen=True)
+class GroupDisposition:
+    """How one ISO 12100 Annex B hazard group is dealt with (docs/method.md section 8).
+
+    Attributes:
+        group_id: the catalog id (``ISO12100-B.2``).
+        number: the group's number (1-10).
+        name: the group's name (``electrical``).
+        situations: labels of the register's situations whose hazard is of the group.
+        covered_by: ``id (revision r)`` of the document that covers the group, or ``""``.
+        not_relevant: why the group does not apply, or ``""``.
+        disposition: ``assessed here``, ``assessed here and covered by a document``,
+            ``covered by a document``, ``not relevant`` or ``no disposition`` (an open item).
+    """
+
+    group_id: str
+    number: int
+    name: str
+    situations: tuple[str, ...]
+    covered_by: str
+    not_relevant: str
+    disposition: str
+
+
+def hazard_groups(
+    register: Register, situations: Sequence[Situation], catalog: Catalog
+) -> tuple[GroupDisposition, ...]:
+    """Every ISO 12100 Annex B group of the catalog with its disposition, in group order.
+
+    A group is assessed here when a situation's hazard belongs to it; otherwise the register's
+    ``hazard_groups`` must say which document covers it or why it is not relevant.
+    """
+    entries = {g.group: g for g in register.spec.hazard_groups}
+    out = []
+    for group in catalog.groups:
+        labels = tuple(
+            s.label for s in situations if catalog.hazard(s.hazard_id).iso12100_group == group.id
+        )
+        entry = entries.get(group.id)
+        covered = ""
+        if entry is not None and entry.covered_by is not None:
+            doc = entry.covered_by
+            covered = f"{doc.id} (revision {doc.revision})" + (
+                f": {doc.title}" if doc.title else ""
+            )
+        reason = entry.not_relevant or "" if entry is not None else ""
+        if labels:
+            disposition = "assessed here and covered by a document" if covered else "assessed here"
+        elif covered:
+            disposition = "covered by a document"
+        elif reason:
+            disposition = "not relevant"
+        else:
+            disposition = "no disposition"
+        out.append(
+            GroupDisposition(
+                group.id, group.number, group.name, labels, covered, reason, disposition
+            )
+        )
+    return tuple(out)
+
+
+@dataclass(frozen=True)
 class RiskAssessment:
     """The register's situations, estimated and evaluated, and what follows from them.
 
@@ -195,6 +261,7 @@ class RiskAssessment:
         open_items: what is open before sign-off.
         information_for_use: the residual risks, for the information for use.
         validation_plan: the test protocol, with the register's results.
+        hazard_groups: every ISO 12100 Annex B group with its disposition.
         robot_standard_pl: the robot standard's default PL for safety functions (reference).
     """
 
@@ -205,6 +272,7 @@ class RiskAssessment:
     open_items: tuple[OpenItem, ...]
     information_for_use: tuple[InformationItem, ...]
     validation_plan: tuple[ValidationItem, ...]
+    hazard_groups: tuple[GroupDisposition, ...] = ()
     robot_standard_pl: str = ROBOT_STANDARD_PL
 
     def situation(self, task_id: str, hazard_id: str) -> Situation:
@@ -332,6 +400,7 @@ def _open_items(
     checks: Sequence[SafetyFunctionCheck],
     plan: Sequence[ValidationItem],
     ctx: RiskContext,
+    groups: Sequence[GroupDisposition] = (),
 ) -> tuple[OpenItem, ...]:
     items = [
         OpenItem(label, f"{verdict}: {reason}", (label,))
@@ -354,6 +423,29 @@ def _open_items(
             what = "failed: repeat after the fix" if item.status == "failed" else "no result yet"
             kind = "failed_validation" if item.status == "failed" else "validation"
             items.append(OpenItem(item.id, f"{item.test} ({what})", item.situations, kind))
+    for i, misuse in enumerate(register.spec.limits.foreseeable_misuse):
+        if not misuse.situations:
+            items.append(
+                OpenItem(
+                    f"misuse {i + 1}",
+                    f"reasonably foreseeable misuse '{misuse.description}' leads to no assessed "
+                    f"situation: name the situations it is assessed in "
+                    f"(limits.foreseeable_misuse[{i}].situations), adding a task or hazard if none "
+                    "covers it",
+                    kind="misuse",
+                )
+            )
+    for g in groups:
+        if g.disposition == "no disposition":
+            items.append(
+                OpenItem(
+                    g.group_id,
+                    f"ISO 12100 Annex B group {g.number} ({g.name}) has no situation in this "
+                    "register and no disposition: name the document that covers it "
+                    "(hazard_groups: covered_by) or why it is not relevant (not_relevant)",
+                    kind="hazard_group",
+                )
+            )
     for term in ctx.defaulted_terms:
         items.append(OpenItem("S_p term", term, kind="sp_term"))
     sign = register.spec.sign_off
@@ -452,12 +544,14 @@ def assess_register(
             ],
         )
     checks = _function_checks(register, situations)
+    groups = hazard_groups(register, situations, cat)
     return RiskAssessment(
         register=register,
         situations=situations,
         safety_function_checks=checks,
         conclusion=conclusion,
-        open_items=_open_items(register, situations, checks, plan, ctx),
+        open_items=_open_items(register, situations, checks, plan, ctx, groups),
         information_for_use=_information_for_use(register, situations, cat),
         validation_plan=plan,
+        hazard_groups=groups,
     )

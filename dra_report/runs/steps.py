@@ -40,19 +40,20 @@ def enforces_speed_limit(cell: Cell) -> bool:
 
 
 def load_checked_register(
-    path: str | os.PathLike[str] | None, scenes: Sequence[Scene]
+    path: str | os.PathLike[str] | None, scenes: Sequence[Scene], cell_ids: Sequence[str] = ()
 ) -> Register | None:
-    """Load the register and check it against the run's scenes, before anything is written.
+    """Load the register and check it against the run, before anything is written.
 
     Raises:
-        RegisterError: a problem in the file, or a task naming a scene the run does not have.
+        RegisterError: a problem in the file, a register of another cell (``cell_ids``: the
+            run's cells), or a task naming a scene the run does not have.
     """
     if path is None:
         return None
     from dra_report.register import check_register_against, load_register
 
     register = load_register(Path(path))
-    check_register_against(register, [s.meta.name for s in scenes])
+    check_register_against(register, [s.meta.name for s in scenes], cell_ids=cell_ids)
     return register
 
 

@@ -81,6 +81,12 @@ def register_context(risk: RiskAssessment | None, scene_anchors: dict[str, str])
     spec = register.spec
     statuses = {v.id: v.status for v in risk.validation_plan}
     situations = [_situation(s, scene_anchors, statuses) for s in risk.situations]
+    by_label = {s.label: s for s in risk.situations}
+
+    def link_of(label: str) -> dict[str, str]:
+        s = by_label[label]
+        return {"label": label, "anchor": situation_anchor(s.task_id, s.hazard_id)}
+
     return {
         "risk": {
             "info": {
@@ -92,6 +98,37 @@ def register_context(risk: RiskAssessment | None, scene_anchors: dict[str, str])
                 "file": register.path.name if register.path is not None else "",
             },
             "limits": spec.limits,
+            "misuse": [
+                {
+                    "number": i + 1,
+                    "description": m.description,
+                    "situations": [
+                        {
+                            "label": f"{r.task} / {r.hazard}",
+                            "anchor": situation_anchor(r.task, r.hazard),
+                        }
+                        for r in m.situations
+                    ],
+                }
+                for i, m in enumerate(spec.limits.foreseeable_misuse)
+            ],
+            "not_applicable_phases": [
+                {"phase": PHASE_TITLES[n.phase], "reason": n.reason}
+                for n in spec.not_applicable_phases
+            ],
+            "hazard_groups": [
+                {
+                    "id": g.group_id,
+                    "number": g.number,
+                    "name": g.name,
+                    "disposition": g.disposition,
+                    "open": g.disposition == "no disposition",
+                    "situations": [link_of(label) for label in g.situations],
+                    "covered_by": g.covered_by,
+                    "not_relevant": g.not_relevant,
+                }
+                for g in risk.hazard_groups
+            ],
             "persons": list(spec.persons),
             "tasks": _tasks(risk, situations, scene_anchors),
             "matrix": verdict_matrix(risk),
