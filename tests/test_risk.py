@@ -714,8 +714,8 @@ def test_a_misuse_that_leads_nowhere_is_an_open_item_naming_it():
     data = base_register()
     data["limits"]["foreseeable_misuse"] = [
         "reaching in",
-        {"description": "leaning over", "situations": [{"task": "T-OP", "hazard": "HRC-IMPACT-HAND"}]},
-    ]  # fmt: skip
+        {"description": "leaning", "situations": [{"task": "T-OP", "hazard": "HRC-IMPACT-HAND"}]},
+    ]
     items = [o for o in assess(data).open_items if o.kind == "misuse"]
     assert [o.topic for o in items] == ["misuse 1"]
     assert "'reaching in' leads to no assessed situation" in items[0].text
@@ -773,7 +773,7 @@ def test_every_annex_b_group_has_a_disposition_or_is_an_open_item():
         ({"group": "ISO12100-B.11", "not_relevant": "x"}, "hazard_groups[0].group", "B.11"),
         ({"group": "ISO12100-B.2"}, "hazard_groups[0]", "exactly one of covered_by"),
         (
-            {"group": "ISO12100-B.2", "not_relevant": "x", "covered_by": {"id": "a", "revision": "1"}},
+            {"group": "ISO12100-B.2", "not_relevant": "x", "covered_by": {"id": "a", "revision": 1}},
             "hazard_groups[0]",
             "exactly one of covered_by",
         ),
