@@ -773,7 +773,7 @@ def test_every_annex_b_group_has_a_disposition_or_is_an_open_item():
         ({"group": "ISO12100-B.11", "not_relevant": "x"}, "hazard_groups[0].group", "B.11"),
         ({"group": "ISO12100-B.2"}, "hazard_groups[0]", "exactly one of covered_by"),
         (
-            {"group": "ISO12100-B.2", "not_relevant": "x", "covered_by": {"id": "a", "revision": 1}},
+            {"group": "ISO12100-B.2", "not_relevant": "x", "covered_by": {"id": "a", "revision": 1}},  # noqa: E501
             "hazard_groups[0]",
             "exactly one of covered_by",
         ),
