@@ -310,3 +310,16 @@ def test_summary_worst_distance_is_taken_while_the_robot_moved():
     assert (d["value"], d["t"]) == ("0.300 m", "0.10 s")
     v = rows["Largest approach speed v_app of the closest robot point while the robot moved"]
     assert v["value"] == "0.400 m/s"
+
+
+def test_scene_origins_are_counted_for_the_summary():
+    from types import SimpleNamespace
+
+    from dra_report.report.context.summary import scene_origins
+
+    scenes = [SimpleNamespace(origin=o) for o in ("synthetic", "recorded", "synthetic")]
+    got = scene_origins(scenes)
+    assert got["counts"] == {"recorded": 1, "synthetic": 2}
+    assert got["text"] == "1 recorded, 2 synthetic" and not got["synthetic_only"]
+    assert scene_origins(scenes[::2])["synthetic_only"]
+    assert "unknown origin" in scene_origins([SimpleNamespace(origin="unknown")])["text"]

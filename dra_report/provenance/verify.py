@@ -141,6 +141,7 @@ def _rerun(
     with tempfile.TemporaryDirectory(prefix="dra-verify-") as tmp:
         for index, entry in enumerate(manifest.cells):
             results = []
+            replays: list[Any] = []
             try:
                 cell = load_cell(resolve_ref(entry.path, folder))
                 params = derive_parameters(cell)
@@ -185,7 +186,8 @@ def _rerun(
                 differences += recorded.compare(written, run.output)
                 if replay_active(cell):
                     try:
-                        _, replayed = write_replay(cell, result, target, parameters=params)
+                        replay, replayed = write_replay(cell, result, target, parameters=params)
+                        replays.append(replay)
                     except DraError as exc:
                         differences.append(Difference("rerun failed", run.path, str(exc)))
                         continue
@@ -195,7 +197,7 @@ def _rerun(
                 parent = PurePosixPath(entry.scenes[0].output).parent.as_posix()
                 target = Path(tmp) / str(index) / parent
                 try:
-                    written = _rerun_register(registers[0].path, folder, results, target)
+                    written = _rerun_register(registers[0].path, folder, results, target, replays)
                 except DraError as exc:
                     differences.append(Difference("rerun failed", registers[0].path, str(exc)))
                     continue
@@ -204,14 +206,19 @@ def _rerun(
     return differences, compared
 
 
-def _rerun_register(ref: str, folder: Path, results: list[Any], target: Path) -> list[Path]:
-    """Evaluate the recorded risk register over the rerun's assessments; the files written."""
+def _rerun_register(
+    ref: str, folder: Path, results: list[Any], target: Path, replays: list[Any]
+) -> list[Path]:
+    """Evaluate the recorded risk register over the rerun's assessments; the files written.
+
+    With a replay cell over the rerun's replays, as the run did (``write_risk``).
+    """
     from dra_report.register import check_register_against, load_register
     from dra_report.runs.steps import write_risk
 
     register = load_register(resolve_ref(ref, folder))
     check_register_against(register, [a.scene.meta.name for a in results])
-    return write_risk(register, results, target)[1]
+    return write_risk(register, results, target, replays)[1]
 
 
 @dataclass

@@ -262,6 +262,9 @@ class RiskAssessment:
         information_for_use: the residual risks, for the information for use.
         validation_plan: the test protocol, with the register's results.
         hazard_groups: every ISO 12100 Annex B group with its disposition.
+        evidence_basis: what the residual risk and the measured exposure and attention rest
+            on: the recorded scenes, or the replayed scenes of a cell with a ``replay``
+            section.
         robot_standard_pl: the robot standard's default PL for safety functions (reference).
     """
 
@@ -273,6 +276,7 @@ class RiskAssessment:
     information_for_use: tuple[InformationItem, ...]
     validation_plan: tuple[ValidationItem, ...]
     hazard_groups: tuple[GroupDisposition, ...] = ()
+    evidence_basis: str = "the recorded scenes"
     robot_standard_pl: str = ROBOT_STANDARD_PL
 
     def situation(self, task_id: str, hazard_id: str) -> Situation:

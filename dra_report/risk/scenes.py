@@ -9,7 +9,8 @@ person's own values and the per-region table) with the settings it was assessed 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 from dra_report.iso15066 import deciding_analysis
@@ -23,7 +24,14 @@ if TYPE_CHECKING:
     from dra_report.parameters import Parameters
     from dra_report.register import Register
 
-__all__ = ["assess_risk", "defaulted_terms", "evidence_of", "risk_context", "safety_ids"]
+__all__ = [
+    "REPLAY_BASIS",
+    "assess_risk",
+    "defaulted_terms",
+    "evidence_of",
+    "risk_context",
+    "safety_ids",
+]
 
 #: The constant terms of S_p whose default is 0: parameter name -> what to state.
 _ZERO_DEFAULT_TERMS = {
@@ -111,8 +119,19 @@ def safety_ids(assessment: Assessment) -> tuple[str, ...]:
     return tuple(ids)
 
 
+#: :attr:`RiskAssessment.evidence_basis` when the cell replays its scenes (method 8, 9).
+REPLAY_BASIS = (
+    "the replayed scenes: the motion this cell's safety configuration (its replay section) "
+    "would produce on the recorded paths, with the people as recorded"
+)
+
+
 def assess_risk(
-    register: Register, assessments: Sequence[Assessment], catalog: Catalog | None = None
+    register: Register,
+    assessments: Sequence[Assessment],
+    catalog: Catalog | None = None,
+    *,
+    replayed: Mapping[str, Assessment] | None = None,
 ) -> RiskAssessment:
     """Evaluate the register over the scenes of one cell's run.
 
@@ -121,6 +140,11 @@ def assess_risk(
         assessments: the run's assessments of one cell (scene names must be unique); at
             least one, for the cell's parameters.
         catalog: the hazard catalog; the shipped one when ``None``.
+        replayed: for a cell with an active ``replay`` section, the assessment of each
+            recorded scene's replay, by the recorded scene's name. The verdicts then rest on
+            the motion the cell would produce, not on the recording (docs/method.md
+            sections 8 and 9), and :attr:`RiskAssessment.evidence_basis` says so. A replay of
+            a synthetic scene stays synthetic evidence.
 
     Raises:
         RegisterError: see :func:`~dra_report.risk.evaluation.assess_register`.
@@ -129,6 +153,10 @@ def assess_risk(
     if not assessments:
         raise ValueError("assess_risk needs at least one assessed scene (for the cell)")
     evidence = {a.scene.meta.name: evidence_of(a) for a in assessments}
+    for name, replay in (replayed or {}).items():
+        origin = "synthetic" if evidence[name].origin == "synthetic" else "replayed"
+        evidence[name] = replace(evidence_of(replay), name=name, origin=origin)
     first = assessments[0]
     ctx = risk_context(first.parameters, safety_ids(first))
-    return assess_register(register, evidence, ctx, catalog)
+    risk = assess_register(register, evidence, ctx, catalog)
+    return replace(risk, evidence_basis=REPLAY_BASIS) if replayed else risk

@@ -66,7 +66,7 @@ def assess(
         results.append(result)
     replays, replay_files = replay_runs(cell, results, [folder / n for n in names])
     files += replay_files
-    risk, risk_files = write_risk(register, results, folder)
+    risk, risk_files = write_risk(register, results, folder, replays)
     files += risk_files
     rendered = None
     if output.report:

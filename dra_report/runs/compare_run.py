@@ -65,7 +65,7 @@ def compare(
     files += replay_files
     risks: dict[str, RiskAssessment] = {}
     for (label, row), cell_dir in zip(rows.items(), scene_output_names(labels), strict=True):
-        risk, risk_files = write_risk(register, row, folder / cell_dir)
+        risk, risk_files = write_risk(register, row, folder / cell_dir, replays.get(label, ()))
         files += risk_files
         if risk is not None:
             risks[label] = risk

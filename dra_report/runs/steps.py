@@ -20,6 +20,7 @@ if TYPE_CHECKING:
     from dra_report.parameters import Parameters
     from dra_report.register import Register
     from dra_report.report.render import RenderedReport
+    from dra_report.retiming.outputs import ReplayRun
     from dra_report.risk import RiskAssessment
     from dra_report.scene import Scene
 
@@ -58,9 +59,15 @@ def load_checked_register(
 
 
 def write_risk(
-    register: Register | None, assessments: Sequence[Assessment], folder: Path
+    register: Register | None,
+    assessments: Sequence[Assessment],
+    folder: Path,
+    replays: Sequence[ReplayRun] = (),
 ) -> tuple[RiskAssessment | None, list[Path]]:
     """Evaluate the register over one cell's assessments; write its tables there.
+
+    With ``replays`` (a cell with an active ``replay`` section) the verdicts rest on the
+    replayed scenes (:func:`dra_report.risk.assess_risk`).
 
     ``risk_register`` and ``validation_plan`` (CSV and Parquet each). The register is
     evaluated before anything is written: a register refused by the evaluation (an
@@ -72,7 +79,8 @@ def write_risk(
     from dra_report.outputs import write_table
     from dra_report.risk import assess_risk
 
-    risk = assess_risk(register, assessments)
+    replayed = {r.recording.scene.meta.name: r.assessment for r in replays}
+    risk = assess_risk(register, assessments, replayed=replayed or None)
     folder.mkdir(parents=True, exist_ok=True)
     return risk, [
         *write_table(risk.to_frame(), folder / RISK_REGISTER_STEM),

@@ -48,7 +48,7 @@ from dra_report.report.context.identification import hazard_rows
 from dra_report.report.context.limits import limits_context
 from dra_report.report.context.method import method_context
 from dra_report.report.context.register import register_context
-from dra_report.report.context.summary import worst_values
+from dra_report.report.context.summary import scene_origins, worst_values
 
 if TYPE_CHECKING:
     from dra_report.assessment import Assessment
@@ -114,6 +114,7 @@ def build_context(
         "exceedances": exceedances,
         "episodes": exceedance_episodes(exceedances),
         "worst": worst_values(assessments),
+        "origins": scene_origins(assessments),
         **register_context(risk, {s["name"]: s["anchor"] for s in scenes}),
         "catalog_verified": catalog.all_verified,
     }

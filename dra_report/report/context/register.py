@@ -142,6 +142,7 @@ def register_context(risk: RiskAssessment | None, scene_anchors: dict[str, str])
             "validation_plan": [_plan_item(v) for v in risk.validation_plan],
             "accepted_risks": list(spec.accepted_risks),
             "robot_standard_pl": risk.robot_standard_pl,
+            "evidence_basis": risk.evidence_basis,
             "sign_off": sign_off_context(risk),
         }
     }

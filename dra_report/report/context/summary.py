@@ -124,3 +124,25 @@ def worst_values(assessments: Sequence[Assessment]) -> list[dict[str, Any]]:
             }
         )
     return rows
+
+
+def scene_origins(assessments: Sequence[Assessment]) -> dict[str, Any]:
+    """How many of the report's scenes come from each origin (``scene.yaml`` ``origin``).
+
+    Returns:
+        ``counts`` (origin -> number of scenes, in the order of
+        :data:`dra_report.scene.ORIGINS`, origins without scenes left out), ``text`` (the
+        counts in words) and ``synthetic_only`` (every scene is synthetic: the report shows
+        the method, not the cell).
+    """
+    from dra_report.scene import ORIGINS
+
+    origins = [a.origin for a in assessments]
+    counts = {o: origins.count(o) for o in ORIGINS if o in origins}
+    words = {"unknown": "of unknown origin (scene.yaml gives no origin)"}
+    text = ", ".join(f"{n} {words.get(o, o)}" for o, n in counts.items())
+    return {
+        "counts": counts,
+        "text": text,
+        "synthetic_only": bool(origins) and set(origins) == {"synthetic"},
+    }
