@@ -304,7 +304,9 @@ def test_summary_worst_distance_is_taken_while_the_robot_moved():
         }
     )
     scene = SimpleNamespace(meta=SimpleNamespace(name="s"))
-    a = SimpleNamespace(timeline=timeline, scene=scene, summary=lambda: pd.DataFrame())
+    a = SimpleNamespace(
+        timeline=timeline, regions=None, scene=scene, summary=lambda: pd.DataFrame()
+    )
     rows = {r["what"]: r for r in worst_values([a])}
     d = rows["Smallest separation distance d_H while the robot moved"]
     assert (d["value"], d["t"]) == ("0.300 m", "0.10 s")
@@ -323,3 +325,42 @@ def test_scene_origins_are_counted_for_the_summary():
     assert got["text"] == "1 recorded, 2 synthetic" and not got["synthetic_only"]
     assert scene_origins(scenes[::2])["synthetic_only"]
     assert "unknown origin" in scene_origins([SimpleNamespace(origin="unknown")])["text"]
+
+
+def test_summary_worst_pfl_and_ssm_come_from_every_regions_own_pair():
+    """A head violation while a hand is closest reaches the summary (per-region evidence)."""
+    from types import SimpleNamespace
+
+    import pandas as pd
+
+    from dra_report.report.context.summary import worst_values
+
+    timeline = pd.DataFrame(
+        {
+            "t": [0.0, 0.1],
+            "distance_m": [0.2, 0.2],
+            "robot_moving": [True, True],
+            "pfl_ratio": [0.5, 0.5],
+            "pfl_violation": [False, False],
+            "ssm_margin_m": [0.1, 0.1],
+        }
+    )
+    regions = pd.DataFrame(
+        {
+            "t": [0.0, 0.0, 0.1, 0.1],
+            "region": ["hands and fingers", "face", "hands and fingers", "face"],
+            "pfl_ratio": [0.5, 0.8, 0.5, 1.7],
+            "pfl_violation": [False, False, False, True],
+            "ssm_margin_m": [0.1, -0.2, 0.1, -0.3],
+            "robot_moving": [True, True, True, True],
+        }
+    )
+    scene = SimpleNamespace(meta=SimpleNamespace(name="s"))
+    a = SimpleNamespace(
+        timeline=timeline, regions=regions, scene=scene, summary=lambda: pd.DataFrame()
+    )
+    rows = {r["what"]: r for r in worst_values([a])}
+    pfl = rows["Largest PFL ratio rho of any body region in a PFL violation"]
+    assert (pfl["value"], pfl["t"]) == ("1.70", "0.10 s")
+    ssm = rows["Smallest SSM margin d_H - S_p of any body region while the robot moved"]
+    assert ssm["value"] == "-0.300 m"

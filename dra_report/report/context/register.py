@@ -123,7 +123,10 @@ def register_context(risk: RiskAssessment | None, scene_anchors: dict[str, str])
                     "name": g.name,
                     "disposition": g.disposition,
                     "open": g.disposition == "no disposition",
-                    "situations": [link_of(label) for label in g.situations],
+                    "situations": len(g.situations),
+                    "hazards": list(
+                        dict.fromkeys(by_label[label].hazard_id for label in g.situations)
+                    ),
                     "covered_by": g.covered_by,
                     "not_relevant": g.not_relevant,
                 }

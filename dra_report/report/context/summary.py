@@ -25,15 +25,20 @@ def _extreme(
     *,
     largest: bool,
     where: str | None = None,
+    table: str = "timeline",
 ) -> tuple[float, Assessment, float] | None:
-    """The largest (or smallest) finite value of a timeline column over every scene.
+    """The largest (or smallest) finite value of a column over every scene.
 
-    ``where`` names a boolean column that selects the frames considered. Returns the value,
-    the assessment and the time, or ``None`` when no frame has a value.
+    ``table`` is ``timeline`` or ``regions`` (:attr:`Assessment.regions`: every body
+    region's own closest pair, so that a region that is not the closest one counts too);
+    ``where`` names a boolean column that selects the rows considered. Returns the value,
+    the assessment and the time, or ``None`` when no row has a value.
     """
     best: tuple[float, Assessment, float] | None = None
     for a in assessments:
-        tl = a.timeline
+        tl = getattr(a, table, None)
+        if tl is None:
+            continue
         if column not in tl.columns or len(tl) == 0:
             continue
         values = pd.to_numeric(tl[column], errors="coerce").to_numpy(dtype=np.float64)
@@ -53,11 +58,12 @@ def _extreme(
 def worst_values(assessments: Sequence[Assessment]) -> list[dict[str, Any]]:
     """The worst recorded values over every scene, each with its scene, time and anchor.
 
-    Rows: highest total hazard, smallest separation distance, largest approach speed of the
-    closest robot point and smallest SSM margin, each while the robot moved (``robot_moving``:
-    a hand resting on the standing gripper is no hazard and would otherwise be the smallest
-    d_H), largest PFL ratio in a PFL violation, and the longest time at or above the critical
-    total.
+    Rows: highest total hazard, smallest separation distance and largest approach speed of
+    the closest robot point while the robot moved (``robot_moving``: a hand resting on the
+    standing gripper is no hazard and would otherwise be the smallest d_H), the smallest SSM
+    margin while the robot moved and the largest PFL ratio in a PFL violation, both of any
+    body region's own closest pair (the per-region evidence of docs/method.md section 8, as
+    the risk register reads it), and the longest time at or above the critical total.
     """
     rows: list[dict[str, Any]] = []
 
@@ -89,14 +95,14 @@ def worst_values(assessments: Sequence[Assessment]) -> list[dict[str, Any]]:
         "{v:.3f} m/s",
     )
     add(
-        "Smallest SSM margin d_H - S_p while the robot moved",
-        _extreme(assessments, "ssm_margin_m", largest=False, where="robot_moving"),
+        "Smallest SSM margin d_H - S_p of any body region while the robot moved",
+        _extreme(assessments, "ssm_margin_m", largest=False, where="robot_moving", table="regions"),
         "{v:.3f} m",
     )
-    pfl = _extreme(assessments, "pfl_ratio", largest=True, where="pfl_violation")
+    pfl = _extreme(assessments, "pfl_ratio", largest=True, where="pfl_violation", table="regions")
     unbounded = pfl is not None and bool(np.isinf(pfl[0]))
     text = "unbounded (no transient contact permitted)" if unbounded else "{v:.2f}"
-    add("Largest PFL ratio rho in a PFL violation", pfl, text)
+    add("Largest PFL ratio rho of any body region in a PFL violation", pfl, text)
     longest: tuple[float, Assessment, float] | None = None
     for a in assessments:
         s = a.summary()
