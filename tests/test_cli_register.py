@@ -49,14 +49,24 @@ def _bad_pl(data: dict) -> None:
     data["safety_functions"][0]["pl_achieved"] = "f"
 
 
+def _other_cell(data: dict) -> None:
+    data["register"]["cell"] = "CELL-PANDA-B"
+
+
+def _missing_phase(data: dict) -> None:
+    data["tasks"] = [t for t in data["tasks"] if t["phase"] != "cleaning"]
+
+
 @pytest.mark.parametrize(
     ("change", "expected"),
     [
         (_unknown_hazard, r"tasks\[3\]\.hazards.*HRC-IMPACT-HANDS.*did you mean 'HRC-IMPACT-HAND'"),
         (_unknown_scene, r"tasks\[3\]\.scenes\[1\].*handover_elsewhere"),
         (_bad_pl, r"safety_functions\[0\]\.pl_achieved"),
+        (_other_cell, r"register\.cell.*'CELL-PANDA-B'.*'CELL-UR10-A'"),
+        (_missing_phase, r"tasks.*cleaning.*not_applicable_phases"),
     ],
-    ids=["unknown hazard id", "unknown scene", "bad PL letter"],
+    ids=["unknown hazard id", "unknown scene", "bad PL letter", "other cell", "missing phase"],
 )
 def test_hostile_register_is_exit_2_without_traceback_and_writes_nothing(
     capsys, tmp_path, change, expected
