@@ -28,6 +28,7 @@ from dra_report.errors import (
     DerivationError,
     InputError,
     Problem,
+    unknown_name_message,
 )
 from dra_report.iso15066 import STANDSTILL_SPEED_MPS
 from dra_report.resources import resolve_uri
@@ -77,8 +78,28 @@ class CellInfo(StrictModel):
         return value
 
 
+class JointLimitCheckSpec(StrictModel):
+    """``robot.joint_limit_check:``: how recordings are checked against the URDF's limits.
+
+    A recorded joint position beyond the URDF's position limits by more than the tolerance, or
+    a joint velocity (recorded, else from the positions' differences) beyond the velocity limit
+    by more than ``velocity_tolerance`` of it, refuses the recording (docs/formats.md section
+    2). ``enabled: false`` is the override for a recording known to go beyond the URDF.
+    """
+
+    enabled: bool = True
+    position_tolerance_rad: float = Field(default=0.1, ge=0)
+    position_tolerance_m: float = Field(default=0.01, ge=0)
+    velocity_tolerance: float = Field(default=0.5, ge=0)
+
+
 class RobotSpec(StrictModel):
-    """``robot:``: the robot and the properties the method needs."""
+    """``robot:``: the robot and the properties the method needs.
+
+    ``fixed_joints`` gives a value (rad, m for prismatic joints) to joints a recording leaves
+    out (an arm-only recording of a robot with a gripper); they hold that value in every
+    frame, within the URDF's limits.
+    """
 
     urdf: str = Field(min_length=1)
     base_frame: str = Field(min_length=1)
@@ -88,6 +109,8 @@ class RobotSpec(StrictModel):
     reach_m: float | None = Field(default=None, gt=0)
     payload_kg: float = Field(default=0.0, ge=0)
     moving_mass_kg: float | None = Field(default=None, gt=0)
+    fixed_joints: dict[str, float] = Field(default_factory=dict)
+    joint_limit_check: JointLimitCheckSpec = JointLimitCheckSpec()
 
 
 class LimitsSpec(StrictModel):
@@ -397,9 +420,40 @@ def load_cell(path: str | Path) -> Cell:
     if problems or spec is None or loaded is None:
         raise CellError(path, problems)
     urdf_path, model = loaded
+    fixed = _fixed_joint_problems(spec.robot.fixed_joints, model, urdf_path.name)
+    if fixed:
+        raise CellError(path, fixed)
     cell = Cell(path=path, spec=spec, raw=data, urdf_path=urdf_path, robot=model)
     _check_derivation(cell)
     return cell
+
+
+def _fixed_joint_problems(fixed: dict[str, float], model: RobotModel, urdf: str) -> list[Problem]:
+    """``robot.fixed_joints``: each a moving joint of the URDF, its value within its limits."""
+    problems = []
+    names = list(model.joint_names)
+    for name, value in fixed.items():
+        location = f"robot.fixed_joints.{name}"
+        if name not in names:
+            problems.append(
+                Problem(
+                    location,
+                    unknown_name_message(f"moving joint of the URDF '{urdf}'", name, names),
+                )
+            )
+            continue
+        k = names.index(name)
+        lower, upper = float(model.lower_limits_rad[k]), float(model.upper_limits_rad[k])
+        if not lower <= value <= upper:
+            unit = "m" if model.joint_kinds[k] == "prismatic" else "rad"
+            problems.append(
+                Problem(
+                    location,
+                    f"{value!r} {unit} is outside the joint's URDF limits [{lower:.6g}, "
+                    f"{upper:.6g}] {unit}",
+                )
+            )
+    return problems
 
 
 def _check_derivation(cell: Cell) -> None:

@@ -10,8 +10,11 @@ editing one number in ``scene.yaml``, without importing again.
 the two sources' time origins, so that stamps of the two bags line up.
 
 ``scene.yaml`` ``source_time_origin_ns`` is the robot source's time origin when its clock is
-absolute (a bag): the analysis time is the robot stream's, so the robot source's clock is the
-scene's. A robot stream from an RTDE log leaves it unset.
+absolute (a bag, or an RTDE log on Unix time): the analysis time is the robot stream's, so the
+robot source's clock is the scene's. An RTDE log on controller time leaves it unset.
+
+``scene.yaml`` ``frame`` is the robot base frame the positions were mapped to (the cell's
+``robot.base_frame``, or ``--base-frame``).
 """
 
 from __future__ import annotations
@@ -136,7 +139,7 @@ def build_scene(
         description=description,
         scenario=scenario,
         condition=condition,
-        frame="robot_base",
+        frame=robot.frame,
         time_offset_s=TimeOffsets(float(robot_offset_s), human_total),
         source=source,
         source_time_origin_ns=robot.time_origin_ns,

@@ -21,8 +21,10 @@ from dra_report.scene import RobotStream
 
 __all__ = [
     "CLOCK_AZURE_KINECT",
+    "CLOCK_RATE",
     "CLOCK_ROS",
     "CLOCK_RTDE",
+    "CLOCK_UNIX",
     "Dropped",
     "ImportReport",
     "ImportResult",
@@ -38,6 +40,10 @@ CLOCK_ROS = "ros"
 CLOCK_RTDE = "rtde_controller"
 #: Azure Kinect device time: seconds since the camera started streaming.
 CLOCK_AZURE_KINECT = "azure_kinect_device"
+#: Unix time of a custom recorder (``time.time()``): seconds since the Unix epoch.
+CLOCK_UNIX = "unix"
+#: No clock: sample times from the row number and the recorder's rate (``--rate``).
+CLOCK_RATE = "sample_rate"
 
 
 @dataclass(frozen=True)
@@ -114,6 +120,8 @@ class ImportReport:
         streams: streams produced.
         dropped: data left out, with reasons.
         notes: other facts (transform used, time origin, clock).
+        warnings: what the user should look at although the import went on (a repeated
+            column that is not used); printed as warnings by ``dra-report import``.
     """
 
     source: str
@@ -122,6 +130,7 @@ class ImportReport:
     streams: tuple[StreamSummary, ...] = ()
     dropped: tuple[Dropped, ...] = ()
     notes: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
 
     def format_text(self) -> str:
         """The report as indented plain text (printed by ``dra-report import``)."""
@@ -145,6 +154,8 @@ class ImportReport:
             lines.append(f"  dropped: {d.count} {d.what} of {d.origin}: {d.reason}")
         for n in self.notes:
             lines.append(f"  note: {n}")
+        for w in self.warnings:
+            lines.append(f"  warning: {w}")
         if not self.dropped:
             lines.append("  dropped: nothing")
         return "\n".join(lines)
@@ -170,6 +181,11 @@ class ImportResult:
         time_origin_ns: :attr:`time_origin_s` in integer nanoseconds when the source clock is
             absolute (ROS time: since the Unix epoch) and the origin is not negative, else None;
             it becomes ``scene.yaml`` ``source_time_origin_ns``.
+        robot_rows: (N,) where each robot sample is in the source, as numbers named by
+            :attr:`robot_row_name` (RTDE: the line of the file; bag: the message number on
+            the joint topic, from 1), for messages about a sample; None when not known.
+        robot_row_name: what :attr:`robot_rows` count (``row``, ``topic /joint_states
+            message``).
     """
 
     frame: str
@@ -181,6 +197,14 @@ class ImportResult:
     head: pd.DataFrame | None = None
     skeleton: str = "azure_kinect_32"
     time_origin_ns: int | None = None
+    robot_rows: np.ndarray | None = None
+    robot_row_name: str = "row"
+
+    def robot_row(self, i: int) -> str:
+        """Where robot sample ``i`` (0 = first) is in the source: ``row 12``, ``sample 1``."""
+        if self.robot_rows is not None and 0 <= i < len(self.robot_rows):
+            return f"{self.robot_row_name} {int(self.robot_rows[i])}"
+        return f"sample {i + 1}"
 
 
 def median_rate_hz(t_s: np.ndarray) -> float | None:

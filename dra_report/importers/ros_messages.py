@@ -170,6 +170,7 @@ class Joints:
     q_rad: np.ndarray
     qd_rad_s: np.ndarray | None
     time_source: str
+    messages: np.ndarray | None = None  # (N,) message number on the topic (from 1) per sample
 
 
 @dataclass
@@ -316,13 +317,14 @@ def _joint_stream(read: TopicRead, kept: list[_Part], target: tuple[str, ...]) -
     bag = np.asarray(read.raw.bag_time_ns, dtype=np.int64)[index]
     t_ns, time_source = _time_source(read, stamp, bag, "header")
     t_ns, keep = sorted_by_time(t_ns, topic, dropped, "messages")
+    message = index[keep] + 1
     q_all = q_all[keep]
     if qd_all is not None:
         qd_all = qd_all[keep]
     bad = ~np.isfinite(q_all).all(axis=1)
     if bad.any():
         dropped.append(Dropped(topic, int(bad.sum()), "messages", "position NaN or infinite"))
-        t_ns, q_all = t_ns[~bad], q_all[~bad]
+        t_ns, q_all, message = t_ns[~bad], q_all[~bad], message[~bad]
         qd_all = qd_all[~bad] if qd_all is not None else None
     if qd_all is not None and not np.isfinite(qd_all).all():
         dropped.append(
@@ -332,7 +334,13 @@ def _joint_stream(read: TopicRead, kept: list[_Part], target: tuple[str, ...]) -
     if len(t_ns) == 0:
         raise read.error("no usable joint state left")
     check_joint_units(read.source, f"topic {topic}", q_all, target)
-    return Joints(t_ns, target, q_all, qd_all, time_source)
+    if len(t_ns) == 1:
+        raise read.error(
+            f"only one usable joint state (message {int(message[0])} of "
+            f"{len(read.raw.data)}); a recording needs at least two robot samples (the joint "
+            "velocities are differences between samples)"
+        )
+    return Joints(t_ns, target, q_all, qd_all, time_source, message)
 
 
 # --------------------------------------------------------------------------- transforms

@@ -25,12 +25,14 @@ from dra_report.robot.urdf import (
     FloatArray,
     IntArray,
     JointKind,
+    Mimic,
     _find_frame,
     _Frame,
     _frame_of,
     _Joint,
     _read_joints,
     _read_limits,
+    _read_mimic,
     _unique_frame_names,
 )
 
@@ -101,6 +103,8 @@ class RobotModel:
             fixed to the world (such as ``base_link``) included; the index of a name here is
             the link index used by :meth:`link_poses` and :meth:`point_velocities`.
         package_dirs: folders used to resolve ``package://`` URIs of the meshes.
+        mimic_joints: the URDF's ``<mimic>`` relations, by following joint (a gripper's second
+            finger): a recording needs no column for these (docs/formats.md, section 2).
     """
 
     urdf_path: Path
@@ -120,6 +124,7 @@ class RobotModel:
     _tcp: _Frame = field(repr=False)
     _rotation_world_to_base: FloatArray = field(repr=False)
     _origin_world_in_base_m: FloatArray = field(repr=False)
+    mimic_joints: dict[str, Mimic] = field(default_factory=dict, repr=False)
 
     # ------------------------------------------------------------------ loading
 
@@ -216,6 +221,9 @@ class RobotModel:
             _tcp=_frame_of(model, tcp_id),
             _rotation_world_to_base=readonly(rotation_base_to_world.T.copy()),
             _origin_world_in_base_m=readonly(-rotation_base_to_world.T @ origin_base_in_world),
+            mimic_joints=_read_mimic(
+                path, [j.name for j in joints], error_source, urdf_location
+            ),
         )
 
     # ------------------------------------------------------------------ names

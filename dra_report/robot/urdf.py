@@ -6,6 +6,8 @@ structure, nothing more (:class:`_Joint`, :class:`_Frame`).
 
 from __future__ import annotations
 
+import math
+import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -173,3 +175,86 @@ def _read_limits(model: Any, joints: Sequence[_Joint]) -> tuple[FloatArray, Floa
             lower[k] = float(model.lowerPositionLimit[jmodel.idx_q])
             upper[k] = float(model.upperPositionLimit[jmodel.idx_q])
     return lower, upper, velocity
+
+
+@dataclass(frozen=True)
+class Mimic:
+    """A URDF ``<mimic>`` relation: ``q[joint] = multiplier * q[leader] + offset``.
+
+    Attributes:
+        joint: the joint that follows (a gripper's second finger).
+        leader: the joint it follows (``<mimic joint="...">``).
+        multiplier: ``<mimic multiplier>`` (default 1).
+        offset: ``<mimic offset>`` (default 0), in the joint's unit (rad or m).
+    """
+
+    joint: str
+    leader: str
+    multiplier: float = 1.0
+    offset: float = 0.0
+
+
+def _read_mimic(
+    path: Path, joint_names: Sequence[str], source: str | Path | None, location: str
+) -> dict[str, Mimic]:
+    """The mimic relations among the model's actuated joints, by following joint.
+
+    Pinocchio builds the model without them (each mimic joint is a joint of its own); the URDF
+    is read once more for the ``<mimic>`` elements.
+
+    Raises:
+        InputError: a mimic element without a leader, with a leader that is not an actuated
+            joint, with a multiplier or offset that is not a finite number, or a cycle.
+    """
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise InputError(source, [Problem(location, f"cannot read URDF file '{path}': {exc}")])
+    names = set(joint_names)
+    found: dict[str, Mimic] = {}
+    problems: list[Problem] = []
+    for joint in root.iter("joint"):
+        element = joint.find("mimic")
+        name = joint.get("name", "")
+        if element is None or name not in names:
+            continue
+        leader = element.get("joint", "")
+        numbers = []
+        for key, default in (("multiplier", 1.0), ("offset", 0.0)):
+            text = element.get(key)
+            try:
+                value = float(text) if text is not None else default
+            except ValueError:
+                value = math.nan
+            if not math.isfinite(value):
+                problems.append(
+                    Problem(
+                        location,
+                        f"{path}: joint '{name}': <mimic {key}=\"{text}\"> is not a finite number",
+                    )
+                )
+            numbers.append(value)
+        if leader not in names or leader == name:
+            problems.append(
+                Problem(
+                    location,
+                    f"{path}: joint '{name}' mimics '{leader}', which is not another moving "
+                    "joint of the URDF",
+                )
+            )
+            continue
+        found[name] = Mimic(name, leader, numbers[0], numbers[1])
+    for start in found:
+        seen = {start}
+        node = found[start].leader
+        while node in found:
+            if node in seen:
+                problems.append(
+                    Problem(location, f"{path}: mimic joints follow each other in a cycle: {start}")
+                )
+                break
+            seen.add(node)
+            node = found[node].leader
+    if problems:
+        raise InputError(source, problems)
+    return found
