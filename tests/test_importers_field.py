@@ -97,7 +97,7 @@ def import_rtde(tmp_path, robot, *extra):
 
 def test_repeated_unused_column_is_a_warning_naming_it(tmp_path, capsys):
     path = tmp_path / "robot.csv"
-    t, q, _ = rtde_log(path, extra=("target_current", "target_moment", "target_current"))
+    _, q, _ = rtde_log(path, extra=("target_current", "target_moment", "target_current"))
     result = read_rtde(path)
     np.testing.assert_array_equal(result.robot.q_rad, q)
     warnings = " ".join(result.report.warnings)
@@ -132,13 +132,14 @@ def test_windows_record_py_line_endings_read_fine(tmp_path):
     assert result.robot.n_samples == len(t)
     np.testing.assert_array_equal(result.robot.q_rad, q)
     np.testing.assert_array_equal(result.robot.qd_rad_s, qd)
-    # a broken row is named by its line in the file (blank lines counted)
+    # a broken row is named by its line as an editor shows it (the blank lines counted):
+    # the third sample is on line 7
     text = path.read_bytes().decode().split("\r\r\n")
     text[3] = text[3].replace(",", ",x", 1)
     path.write_bytes("\r\r\n".join(text).encode())
     with pytest.raises(InputError) as info:
         read_rtde(path)
-    assert "row 4, column actual_q_0" in str(info.value)
+    assert "row 7, column actual_q_0" in str(info.value)
 
 
 # --------------------------------------------------------------------------- no timestamp
@@ -180,7 +181,7 @@ def test_rate_with_a_timestamp_column_is_a_warning(tmp_path):
 def test_unix_time_starts_at_zero_and_keeps_the_origin(tmp_path, capsys):
     path = tmp_path / "robot.csv"
     t0 = 1_700_000_000.125
-    t, q, _ = rtde_log(path, t0=t0)
+    t, _, _ = rtde_log(path, t0=t0)
     result = read_rtde(path)
     assert result.clock == "unix"
     np.testing.assert_allclose(result.robot.t_s, t - t0, atol=1e-6)

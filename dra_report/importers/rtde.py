@@ -1,4 +1,4 @@
-"""UR RTDE CSV logs (the RTDE Python client's recorder and ur_rtde's ``startFileRecording``).
+r"""UR RTDE CSV logs (the RTDE Python client's recorder and ur_rtde's ``startFileRecording``).
 
 Vector fields are expanded to ``name_0 .. name_5``. The recorder writes space-delimited files,
 ur_rtde comma-delimited ones; the delimiter is detected from the header line. Used columns:
@@ -39,8 +39,8 @@ from dra_report.importers import result
 from dra_report.importers.checks import check_joint_units, first_per_time
 from dra_report.importers.registry import ROBOT, Argument, Importer, ImportRequest
 from dra_report.scene import RobotStream
-from dra_report.scene.model import MAX_TIME_ORIGIN_NS
 from dra_report.scene.checks import to_float
+from dra_report.scene.model import MAX_TIME_ORIGIN_NS
 
 __all__ = ["IMPORTER", "RECORD_PY_RATE_HZ", "UNIX_TIME_MIN_S", "UR_JOINT_NAMES", "read_rtde"]
 
@@ -255,8 +255,10 @@ def _parse(path: Path, rate_hz: float | None) -> _Log:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
         raise InputError(path, [Problem("", f"not a text file ({exc}); corrupted?")]) from None
-    # record.py on Windows: its "\r\n" written through a text-mode file becomes "\r\r\n".
-    lines = text.replace("\r\r\n", "\n").splitlines()
+    # record.py on Windows: its "\r\n" written through a text-mode file becomes "\r\r\n", read
+    # (universal newlines) as a blank line after each row; blank lines are skipped below, and a
+    # row is named by its line as an editor shows it.
+    lines = text.splitlines()
     if not lines or not lines[0].strip():
         raise InputError(path, [Problem("row 1", "empty file; expected a header line")])
     if "\x00" in text:
@@ -394,7 +396,11 @@ def _build(
             f"{path}: --rate {rate_hz:g} ignored: the log has a timestamp column, whose times "
             "are used"
         )
-    t_raw = values["timestamp"] if has_time else np.arange(n_rows, dtype=np.float64) / rate_hz
+    if has_time:
+        t_raw = values["timestamp"]
+    else:  # _header refused a log without timestamp when no rate was given
+        assert rate_hz is not None
+        t_raw = np.arange(n_rows, dtype=np.float64) / rate_hz
     keep = first_per_time(t_raw, "timestamp", dropped, "rows")
     if int(keep.sum()) < 2:
         raise InputError(

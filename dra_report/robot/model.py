@@ -221,9 +221,7 @@ class RobotModel:
             _tcp=_frame_of(model, tcp_id),
             _rotation_world_to_base=readonly(rotation_base_to_world.T.copy()),
             _origin_world_in_base_m=readonly(-rotation_base_to_world.T @ origin_base_in_world),
-            mimic_joints=_read_mimic(
-                path, [j.name for j in joints], error_source, urdf_location
-            ),
+            mimic_joints=_read_mimic(path, [j.name for j in joints], error_source, urdf_location),
         )
 
     # ------------------------------------------------------------------ names

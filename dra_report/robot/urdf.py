@@ -209,7 +209,9 @@ def _read_mimic(
     try:
         root = ET.parse(path).getroot()
     except (ET.ParseError, OSError) as exc:
-        raise InputError(source, [Problem(location, f"cannot read URDF file '{path}': {exc}")])
+        raise InputError(
+            source, [Problem(location, f"cannot read URDF file '{path}': {exc}")]
+        ) from None
     names = set(joint_names)
     found: dict[str, Mimic] = {}
     problems: list[Problem] = []
