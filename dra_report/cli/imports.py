@@ -16,10 +16,14 @@ import argparse
 import sys
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from dra_report.cli.common import EXIT_OK
 from dra_report.errors import InputError, Problem
+
+if TYPE_CHECKING:
+    from dra_report.cell import Cell
+    from dra_report.importers import ImportResult
 
 __all__ = ["cmd_import", "register"]
 
@@ -215,6 +219,7 @@ def _plan(args: argparse.Namespace) -> list[tuple[Any, list[Path], set[str]]]:
 def cmd_import(args: argparse.Namespace) -> int:
     """``dra-report import FORMAT SRC... --out SCENE_DIR``."""
     from dra_report.importers import ImportRequest, build_scene, load_transform
+    from dra_report.recording import recorded_joint_names, scene_for_cell
     from dra_report.scene import check_joint_names, save_scene, validate_scene
     from dra_report.skeletons import load_skeleton
 
@@ -233,7 +238,7 @@ def cmd_import(args: argparse.Namespace) -> int:
         from dra_report.cell import load_cell
 
         cell = load_cell(args.cell)
-        joint_names = tuple(cell.robot.joint_names)
+        joint_names = recorded_joint_names(cell)  # mimic and fixed joints are the cell's
         urdf_name = cell.urdf_path.name
         base_frame = args.base_frame or cell.robot.base_frame
     every_source = ImportRequest(
@@ -256,6 +261,9 @@ def cmd_import(args: argparse.Namespace) -> int:
         for stream in streams:
             results[stream] = result
 
+    added: list[tuple[str, str]] = []
+    if cell is not None:
+        added = _check_recording(cell, results["robot"])
     sources = [p for _, paths, _ in plan for p in paths]
     scene, notes = build_scene(
         results["robot"],
@@ -271,13 +279,37 @@ def cmd_import(args: argparse.Namespace) -> int:
     skeleton = load_skeleton(scene.meta.skeleton)
     warnings = validate_scene(scene, skeleton)
     if cell is not None:
-        check_joint_names(scene, cell.robot.joint_names, urdf=cell.urdf_path.name)
+        check_joint_names(
+            scene_for_cell(cell, scene), cell.robot.joint_names, urdf=cell.urdf_path.name
+        )
     for result in dict.fromkeys(results.values()):
         print(result.report.format_text())
     for note in notes:
         print(f"note: {note}")
+    for joint, how in added:
+        print(f"note: joint {joint} not recorded: {how}; robot.csv leaves it out, the cell adds it")
     for warning in warnings:
         print(f"dra-report: warning: {warning}", file=sys.stderr)
     folder = save_scene(scene, out, format=args.stream_format, overwrite=args.force)
     print(f"scene '{scene.meta.name}' written to {folder}")
     return EXIT_OK
+
+
+def _check_recording(cell: Cell, robot: ImportResult) -> list[tuple[str, str]]:
+    """The robot stream of an import against the cell: joints completed, URDF limits.
+
+    Returns:
+        The joints the cell adds (mimic and fixed joints), with how.
+
+    Raises:
+        InputError: joints missing, or values beyond the URDF's limits (names the source and
+            its row or message).
+    """
+    from dra_report.recording import check_joint_limits, complete_joints
+
+    if robot.robot is None:
+        return []
+    source = robot.report.source
+    stream, added = complete_joints(cell, robot.robot, source=source)
+    check_joint_limits(cell, stream, source=source, row=robot.robot_row)
+    return added
