@@ -299,6 +299,7 @@ def compare(
     """
     from dra_report.assessment import assess
     from dra_report.parameters import derive_parameters
+    from dra_report.recording import scene_for_cell
 
     if len(cells) < 2:
         raise InputError(
@@ -309,7 +310,7 @@ def compare(
     names = list(labels) if labels is not None else cell_labels(cells)
     params = [derive_parameters(c) for c in cells]
     assessments = [
-        tuple(assess(c, s, parameters=p) for s in scenes)
+        tuple(assess(c, scene_for_cell(c, s), parameters=p) for s in scenes)
         for c, p in zip(cells, params, strict=True)
     ]
     fig_rows: list[dict[str, Any]] = []

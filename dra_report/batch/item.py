@@ -326,12 +326,13 @@ def run_item(task: ItemTask) -> ItemResult:
 def _run(task: ItemTask, out: Path) -> ItemResult:
     from dra_report import assessment
     from dra_report.provenance._json import json_safe
+    from dra_report.recording import scene_for_cell
     from dra_report.risk import evidence_of, risk_context, safety_ids
     from dra_report.scene import load_scene
 
     loaded = _cell(task.cell_path)
     cell, params = loaded.cell, loaded.parameters
-    scene = load_scene(task.scene_path)
+    scene = scene_for_cell(cell, load_scene(task.scene_path))
     result = assessment.assess(cell, scene, parameters=params)
     written = _write_parts(task, result, out)
     item_dir = out / ITEMS_DIR / task.folder

@@ -97,13 +97,14 @@ def cmd_monitor(args: argparse.Namespace) -> int:
 
     from dra_report.cell import load_cell
     from dra_report.monitor import feed
+    from dra_report.recording import scene_for_cell
     from dra_report.scene import load_scene
 
     speed = float(args.speed)
     if not (speed >= 0 and math.isfinite(speed)):
         raise InputError(None, [Problem("--speed", f"expected a number >= 0; got {args.speed}")])
     cell = load_cell(args.cell)
-    scene = load_scene(args.scene)
+    scene = scene_for_cell(cell, load_scene(args.scene))
     console = Console()
     events: deque[str] = deque(maxlen=12)
     seen = 0

@@ -132,6 +132,7 @@ def _rerun(
     from dra_report.export.mcap import HAZARD_MCAP, write_hazard_mcap
     from dra_report.outputs import write_assessment
     from dra_report.parameters import derive_parameters
+    from dra_report.recording import scene_for_cell
     from dra_report.retiming.outputs import replay_active, write_replay
     from dra_report.scene import load_scene
 
@@ -159,9 +160,8 @@ def _rerun(
                 )
             for i, run in enumerate(entry.scenes):
                 try:
-                    result = assess(
-                        cell, load_scene(resolve_ref(run.path, folder)), parameters=params
-                    )
+                    scene = load_scene(resolve_ref(run.path, folder))
+                    result = assess(cell, scene_for_cell(cell, scene), parameters=params)
                 except DraError as exc:
                     differences.append(Difference("rerun failed", run.path, str(exc)))
                     continue

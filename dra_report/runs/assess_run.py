@@ -40,13 +40,15 @@ def assess(
     from dra_report.cell import load_cell
     from dra_report.outputs import prepare_output_dir, scene_output_names, write_assessment
     from dra_report.parameters import derive_parameters
+    from dra_report.recording import scene_for_cell
     from dra_report.retiming.outputs import replay_runs
     from dra_report.scene import load_scene
 
     output = as_output(out)
     cell = load_cell(Path(cell_path))
     params = derive_parameters(cell)
-    scenes = [load_scene(Path(p)) for p in scene_paths]  # every input checked before writing
+    # every input checked before writing; joints completed and checked against the URDF
+    scenes = [scene_for_cell(cell, load_scene(Path(p))) for p in scene_paths]
     register = load_checked_register(register_path, scenes)
     folder = prepare_output_dir(output.folder, force=output.force)
     names = scene_output_names([s.meta.name for s in scenes])

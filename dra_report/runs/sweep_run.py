@@ -76,6 +76,7 @@ def sweep(
     from dra_report.comparison import Sweep, parse_set, sweep_table, sweep_variants
     from dra_report.outputs import prepare_output_dir, scene_output_names, write_table
     from dra_report.parameters import derive_parameters
+    from dra_report.recording import scene_for_cell
     from dra_report.retiming.outputs import replay_runs
     from dra_report.retiming.tradeoff import Configurations, add_replay_columns
     from dra_report.scene import load_scene
@@ -84,6 +85,8 @@ def sweep(
     base = load_cell(Path(cell_path))
     axes = [parse_set(text) for text in settings]
     scenes: list[Scene] = [load_scene(Path(p)) for p in scene_paths]
+    for scene in scenes:  # joints and URDF limits checked before writing
+        scene_for_cell(base, scene)
     sweep_variants(base, axes, (output.folder / "variants").absolute())  # checks the keys
     folder = prepare_output_dir(output.folder, force=output.force)
     variant_dir = folder / "variants"
@@ -94,7 +97,9 @@ def sweep(
     warnings: list[str] = []
     for v, cell in zip(variants, cells, strict=True):
         params = derive_parameters(cell)
-        rows[v.name] = [assessment.assess(cell, s, parameters=params) for s in scenes]
+        rows[v.name] = [
+            assessment.assess(cell, scene_for_cell(cell, s), parameters=params) for s in scenes
+        ]
         warnings += [w for a in rows[v.name] for w in recording_warning(a, v.name)]
     files, scene_outputs = write_rows(  # a variant's name is a folder name already
         folder, rows, list(rows), scene_output_names([s.meta.name for s in scenes])
