@@ -236,8 +236,10 @@ def check_joint_limits(
         raise error(source, [*problems[:_MAX_PROBLEMS], _override_problem()])
     if stream.n_samples < 2:
         return
-    qd_all = _velocities(cell, stream, [i for i, _, _ in columns], [k for _, _, k in columns])
-    for (_, name, k), qd in zip(columns, qd_all.T, strict=True):
+    qd_all, differences = _velocities(
+        cell, stream, [i for i, _, _ in columns], [k for _, _, k in columns]
+    )
+    for c, ((_, name, k), qd) in enumerate(zip(columns, qd_all.T, strict=True)):
         limit = float(robot.velocity_limits_rad_s[k])
         if not (math.isfinite(limit) and limit > 0):
             continue
@@ -247,8 +249,8 @@ def check_joint_limits(
         if not len(beyond):
             continue
         first = int(beyond[0])
-        degrees = robot.joint_kinds[k] != "prismatic" and bool(
-            np.all(np.abs(qd) / DEGREES_PER_RADIAN <= bound)
+        degrees = robot.joint_kinds[k] != "prismatic" and _velocity_in_degrees(
+            stream, qd, differences[:, c], bound
         )
         what = "recorded velocity" if stream.qd_rad_s is not None else "velocity"
         derived = "" if stream.qd_rad_s is not None else " (from the positions' differences)"
@@ -283,18 +285,39 @@ def _override_problem() -> Problem:
 
 def _velocities(
     cell: Cell, stream: RobotStream, columns: Sequence[int], model: Sequence[int]
-) -> np.ndarray:
-    """(N, C) velocities of the stream's ``columns``: recorded, else central differences."""
+) -> tuple[np.ndarray, np.ndarray]:
+    """The (N, C) velocities of ``columns`` and the central differences of their positions.
+
+    The velocities are the recorded ones, else the differences.
+    """
     from dra_report.robot import joint_velocities_central_difference
 
-    if stream.qd_rad_s is not None:
-        return np.asarray(stream.qd_rad_s[:, list(columns)], dtype=np.float64)
     wraps = np.asarray(cell.robot.continuous_joints, dtype=bool)[list(model)]
-    return np.asarray(
+    differences = np.asarray(
         joint_velocities_central_difference(
             stream.t_s, stream.q_rad[:, list(columns)], unwrap=wraps
         )
     )
+    if stream.qd_rad_s is None:
+        return differences, differences
+    return np.asarray(stream.qd_rad_s[:, list(columns)], dtype=np.float64), differences
+
+
+def _velocity_in_degrees(
+    stream: RobotStream, qd: np.ndarray, differences: np.ndarray, bound: float
+) -> bool:
+    """Whether recorded velocities look like degrees per second.
+
+    They do when they fit the bound once divided by 180/pi and are about 180/pi times the
+    positions' differences (the positions, within their limits, being radians).
+    """
+    if stream.qd_rad_s is None or not np.all(np.abs(qd) / DEGREES_PER_RADIAN <= bound):
+        return False
+    moving = np.abs(differences) > 1e-9
+    if not moving.any():
+        return False
+    ratio = float(np.median(np.abs(qd[moving]) / np.abs(differences[moving])))
+    return 0.5 * DEGREES_PER_RADIAN <= ratio <= 2 * DEGREES_PER_RADIAN
 
 
 def scene_for_cell(cell: Cell, scene: Scene) -> Scene:

@@ -232,3 +232,252 @@ def test_rtde_log_with_one_row_names_the_file_and_row(tmp_path):
         read_rtde(path)
     message = str(info.value)
     assert str(path) in message and "row 2" in message and "at least two" in message
+
+
+# --------------------------------------------------------------------------- URDF joint limits
+
+
+@pytest.fixture(scope="module")
+def ur10():
+    from dra_report.cell import load_cell
+
+    return load_cell(EXAMPLE_CELL)
+
+
+def test_rtde_log_in_degrees_is_refused(tmp_path, capsys, ur10):
+    path = tmp_path / "robot.csv"
+    _, q_deg, _ = rtde_log(path, scale=180 / np.pi, velocities=False)
+    read_rtde(path)  # below 10 turns: the unit check of the reader alone lets it pass
+    code, _ = import_rtde(tmp_path, path)
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err
+    assert str(path) in err and "looks like degrees" in err
+    # the first joint beyond its limit, its first row (the header is row 1) and the limit
+    k = int(np.flatnonzero(np.abs(q_deg).max(axis=0) > 2 * np.pi + 0.1)[0])
+    name = ur10.robot.joint_names[k]
+    row = int(np.flatnonzero(np.abs(q_deg[:, k]) > 2 * np.pi + 0.1)[0]) + 2
+    assert f"row {row}, joint {name}: position" in err
+    assert f"limit {ur10.robot.upper_limits_rad[k]:.6g} rad" in err or "lower limit" in err
+    assert "robot.joint_limit_check" in err
+
+
+def test_velocity_beyond_the_limit_is_refused(tmp_path, capsys, ur10):
+    path = tmp_path / "robot.csv"
+    rtde_log(path)
+    lines = path.read_text().splitlines()
+    cols = lines[0].split()
+    fields = lines[6].split()
+    fields[cols.index("actual_qd_1")] = "40.0"
+    lines[6] = " ".join(fields)
+    path.write_text("\n".join(lines) + "\n")
+    code, _ = import_rtde(tmp_path, path)
+    err = capsys.readouterr().err
+    limit = ur10.robot.velocity_limits_rad_s[1]
+    assert code == 2
+    assert f"row 7, joint {UR[1]}: recorded velocity 40 rad/s" in err
+    assert f"velocity limit {limit:.6g} rad/s" in err and "looks like degrees" not in err
+
+
+def test_limit_tolerance_and_override(tmp_path, ur10):
+    from dra_report.cell import load_cell
+    from dra_report.recording import check_joint_limits
+    from dra_report.scene import RobotStream
+
+    upper = float(ur10.robot.upper_limits_rad[2])
+    q = np.zeros((3, 6))
+    q[1, 2] = upper + 0.05  # within the default tolerance of 0.1 rad
+
+    def stream(values):
+        # recorded velocities of 0: only the positions are beyond the limits
+        return RobotStream(
+            t_s=np.arange(3) * 0.1,
+            joint_names=UR,
+            q_rad=values.copy(),
+            qd_rad_s=np.zeros((3, 6)),
+        )
+
+    def row(i):
+        return f"row {i + 2}"
+
+    check_joint_limits(ur10, stream(q), source="rec", row=row)
+    q[1, 2] = upper + 0.2
+    with pytest.raises(InputError) as info:
+        check_joint_limits(ur10, stream(q), source="rec", row=row)
+    assert "row 3, joint elbow_joint: position" in str(info.value)
+    assert "tolerance 0.1 rad" in str(info.value)
+    text = EXAMPLE_CELL.read_text()
+    for setting in ("{position_tolerance_rad: 0.5}", "{enabled: false}"):
+        cell_path = tmp_path / "cell.yaml"
+        cell_path.write_text(
+            text.replace("  payload_kg: 10", f"  payload_kg: 10\n  joint_limit_check: {setting}")
+        )
+        cell = load_cell(cell_path)
+        check_joint_limits(cell, stream(q), source="rec", row=row)
+
+
+def test_scene_in_degrees_is_refused_by_assess(tmp_path, capsys):
+    from dra_report.cli import main
+    from tests.fuzz import tiny_scene_files, write_files
+
+    files: dict[str, str | bytes] = dict(tiny_scene_files())
+    robot = str(files["robot.csv"]).splitlines()
+    robot[1:] = [
+        ",".join(f"{float(v) * 180 / np.pi:.4f}" if k else v for k, v in enumerate(r.split(",")))
+        for r in robot[1:]
+    ]
+    files["robot.csv"] = "\n".join(robot) + "\n"
+    scene = write_files(tmp_path / "scene", files)
+    code = main(["assess", str(EXAMPLE_CELL), str(scene), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err
+    assert "scene/robot.csv: 6 problems" in err
+    assert "row 2, joint shoulder_lift_joint: position -68.7549 rad" in err
+    assert "looks like degrees" in err
+
+
+# --------------------------------------------------------------------------- Panda
+
+
+PANDA_URDF = "package://example-robot-data/robots/panda_description/urdf/panda.urdf"
+PANDA_ARM = tuple(f"panda_joint{i}" for i in range(1, 8))
+
+
+def panda_cell(tmp_path, fixed="  fixed_joints: {panda_finger_joint1: 0.02}\n"):
+    tmp_path.mkdir(parents=True, exist_ok=True)
+    text = EXAMPLE_CELL.read_text()
+    text = text.replace(
+        "package://example-robot-data/robots/ur_description/urdf/ur10_robot.urdf", PANDA_URDF
+    )
+    text = text.replace("base_frame: base ", "base_frame: panda_link0 ")
+    text = text.replace("tcp_frame: tool0", "tcp_frame: panda_hand_tcp")
+    text = text.replace("  payload_kg: 10\n", "  payload_kg: 1\n" + fixed)
+    path = tmp_path / "panda.yaml"
+    path.write_text(text)
+    return path
+
+
+def panda_bag(tmp_path):
+    """A bag whose joint states hold the seven arm joints only (no fingers)."""
+    bag = Bag(n_joint=60)
+    t = bag.t
+    pose = np.array([0.0, -0.3, 0.0, -2.0, 0.0, 1.8])
+    bag.q = pose + 0.2 * np.sin(t)[:, None]
+    bag.qd = 0.2 * np.cos(t)[:, None] * np.ones(6)
+    # write_bag fills joint i from column i % 6: panda_joint7 repeats panda_joint1
+    path, _ = write_bag(tmp_path / "rec", "sqlite3", bag, names=PANDA_ARM)
+    return path, bag
+
+
+def import_panda(tmp_path, cell_path, bag_path):
+    camera = tmp_path / "camera.yaml"
+    camera.write_text(CAMERA_YAML)
+    out = tmp_path / "scene"
+    code = run(
+        "import",
+        "rosbag",
+        bag_path,
+        "--cell",
+        cell_path,
+        "--transform",
+        camera,
+        "--out",
+        out,
+        "--force",
+    )
+    return code, out
+
+
+def test_panda_arm_only_recording_with_fixed_joints_assesses(tmp_path, capsys):
+    from dra_report.assessment import assess
+    from dra_report.cell import load_cell
+    from dra_report.recording import scene_for_cell
+    from dra_report.report.context.estimation import scene_context
+
+    cell_path = panda_cell(tmp_path)
+    bag_path, bag = panda_bag(tmp_path)
+    code, out = import_panda(tmp_path, cell_path, bag_path)
+    printed = capsys.readouterr().out
+    assert code == 0
+    assert "joint panda_finger_joint1 not recorded: held at 0.02 m" in printed
+    assert "joint panda_finger_joint2 not recorded: computed from panda_finger_joint1" in printed
+    scene = load_scene(out)
+    assert scene.robot.joint_names == PANDA_ARM  # robot.csv holds what was recorded
+    cell = load_cell(cell_path)
+    completed = scene_for_cell(cell, scene)
+    names = list(completed.robot.joint_names)
+    np.testing.assert_array_equal(
+        completed.robot.q_rad[:, names.index("panda_finger_joint1")], 0.02
+    )
+    np.testing.assert_array_equal(
+        completed.robot.q_rad[:, names.index("panda_finger_joint2")], 0.02
+    )
+    np.testing.assert_allclose(completed.robot.q_rad[:, names.index("panda_joint4")], bag.q[:, 3])
+    result = assess(cell, completed)
+    quality = " ".join(scene_context(result, [])["warnings"])
+    assert (
+        "panda_finger_joint1: not recorded: held at 0.02 m (the cell's robot.fixed_joints)"
+        in quality
+    )
+    assert "panda_finger_joint2: not recorded: computed from panda_finger_joint1" in quality
+    # the command line completes the scene as well
+    code = run("assess", cell_path, out, "--out", tmp_path / "out", "--no-report")
+    assert code == 0, capsys.readouterr().err
+
+
+def test_panda_without_fixed_joints_names_the_joints_and_the_key(tmp_path, capsys):
+    cell_path = panda_cell(tmp_path, fixed="")
+    bag_path, _ = panda_bag(tmp_path)
+    code, _ = import_panda(tmp_path, cell_path, bag_path)
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err
+    assert str(bag_path) in err
+    assert "joint 'panda_finger_joint1' of the URDF panda.urdf is in no message" in err
+    assert "panda_finger_joint2" not in err.split("joints of the URDF")[1]  # mimic: not asked
+    assert "robot.fixed_joints: {name: value}" in err
+    # a scene of the arm alone, assessed with that cell
+    ok_cell = panda_cell(tmp_path / "ok")
+    assert import_panda(tmp_path, ok_cell, bag_path)[0] == 0
+    capsys.readouterr()
+    code = run("assess", cell_path, tmp_path / "scene", "--out", tmp_path / "out", "--no-report")
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err
+    assert "robot.csv: joints: joint(s) of the URDF 'panda.urdf' not in the recording" in err
+    assert "panda_finger_joint1, panda_finger_joint2 (panda_finger_joint2 mimics" in err
+    assert "robot.fixed_joints: {panda_finger_joint1: VALUE_M}" in err
+
+
+def test_mimic_joint_follows_its_leader(tmp_path):
+    from dra_report.cell import load_cell
+    from dra_report.recording import complete_joints
+    from dra_report.scene import RobotStream
+
+    cell = load_cell(panda_cell(tmp_path, fixed=""))
+    q = np.zeros((4, 8))
+    q[:, 7] = [0.0, 0.01, 0.02, 0.03]
+    names = (*PANDA_ARM, "panda_finger_joint1")
+    stream, added = complete_joints(
+        cell,
+        RobotStream(t_s=np.arange(4) * 0.1, joint_names=names, q_rad=q, qd_rad_s=q * 2),
+        source="rec",
+    )
+    assert [n for n, _ in added] == ["panda_finger_joint2"]
+    np.testing.assert_array_equal(stream.q_rad[:, 8], q[:, 7])
+    np.testing.assert_array_equal(stream.qd_rad_s[:, 8], 2 * q[:, 7])
+
+
+@pytest.mark.parametrize(
+    ("fixed", "want"),
+    [
+        ("{panda_finger_joint1: 0.1}", "0.1 m is outside the joint's URDF limits [0, 0.04] m"),
+        ("{panda_fingers: 0.01}", "robot.fixed_joints.panda_fingers: unknown moving joint"),
+        ("{panda_finger_joint1: .nan}", "robot.fixed_joints.panda_finger_joint1"),
+        ("[0.01]", "robot.fixed_joints"),
+    ],
+)
+def test_fixed_joints_are_validated_against_the_urdf(tmp_path, fixed, want):
+    from dra_report.cell import load_cell
+    from dra_report.errors import CellError
+
+    with pytest.raises(CellError) as info:
+        load_cell(panda_cell(tmp_path, fixed=f"  fixed_joints: {fixed}\n"))
+    assert want in str(info.value)

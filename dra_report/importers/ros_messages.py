@@ -247,7 +247,14 @@ def _no_joints_error(
             f"topic {read.topic}",
             f"joint names in the bag: {', '.join(names_found) or 'none'}; joints of {model}: "
             f"{', '.join(target)} (joints are matched by name; is this the right robot or "
-            "cell?)",
+            "cell?"
+            + (
+                " A joint the recording leaves out, such as a gripper's, is given a fixed "
+                "value in the cell: robot.fixed_joints: {name: value}; URDF mimic joints are "
+                "computed and need no value)"
+                if model.startswith("the URDF")
+                else ")"
+            ),
         )
     )
     return InputError(read.source, problems)

@@ -372,7 +372,13 @@ def check_joint_names(
     ]
     if missing:
         problems.append(
-            Problem("header", f"joint(s) of {model} without a column: {', '.join(missing)}")
+            Problem(
+                "header",
+                f"joint(s) of {model} without a column: {', '.join(missing)} (joints a "
+                "recording leaves out are given in the cell's robot.fixed_joints, mimic joints "
+                "are computed from the URDF: dra_report.recording.scene_for_cell completes the "
+                "scene, as dra-report assess does)",
+            )
         )
     problems.append(
         Problem(
