@@ -2,7 +2,8 @@
 
 ``mutations(text, rng)`` turns a valid input file into a broken one: lines deleted,
 duplicated or swapped; values replaced by hostile tokens (``.inf``, ``-1``, ``""``, ``[]``,
-``{}``, words, very long numbers, bytes that are not UTF-8); CSV columns dropped. It knows
+``{}``, words, very long numbers, bytes that are not UTF-8); CSV columns dropped
+(``byte_mutations`` does the same to a binary file such as a bag). It knows
 nothing of the file's schema, so any text input (a cell, a scene, a risk register) can be fuzzed
 with it: write the mutated bytes, load the file, and accept only the project's own errors.
 
@@ -163,6 +164,41 @@ def mutations(
     if rng.random() < 0.05:
         data = b"\xef\xbb\xbf" + data.replace(b"\n", b"\r\n")
     return data
+
+
+def byte_mutations(data: bytes, rng: random.Random, *, n: int | None = None) -> bytes:
+    """A mutated copy of a binary file (a bag): bytes flipped, overwritten, cut or repeated.
+
+    Args:
+        data: the valid file's bytes.
+        rng: the random source (seed it for reproducible cases).
+        n: how many mutations to apply (1 to 3 when None).
+    """
+    out = bytearray(data)
+    for _ in range(n if n is not None else rng.randint(1, 3)):
+        if not out:
+            break
+        at = rng.randrange(len(out))
+        span = min(len(out) - at, rng.choice((1, 2, 4, 8, 64, 512)))
+        op = rng.randrange(7)
+        if op == 0:  # flip bits
+            for k in range(at, at + span):
+                out[k] ^= 1 << rng.randrange(8)
+        elif op == 1:  # overwrite with zeros or 0xff (lengths, counts, offsets)
+            out[at : at + span] = bytes([rng.choice((0x00, 0xFF))]) * span
+        elif op == 2:  # truncate
+            del out[at:]
+        elif op == 3:  # cut a slice out
+            del out[at : at + span]
+        elif op == 4:  # repeat a slice
+            out[at:at] = out[at : at + span]
+        elif op == 5:  # random bytes inserted
+            out[at:at] = bytes(rng.randrange(256) for _ in range(span))
+        else:  # a little-endian integer set to an extreme value
+            width = min(span, rng.choice((1, 2, 4, 8)))
+            value = rng.choice((0, 1, (1 << (8 * width)) - 1, 1 << (8 * width - 1)))
+            out[at : at + width] = value.to_bytes(8, "little")[:width]
+    return bytes(out)
 
 
 # --------------------------------------------------------------------------- a tiny scene
