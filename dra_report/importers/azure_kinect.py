@@ -24,6 +24,7 @@ at the first frame unless ``time_origin`` says otherwise.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,6 +49,8 @@ _HEAD_INDEX = AZURE_KINECT_JOINTS.index("HEAD")
 _PREFIX = "K4ABT_JOINT_"
 #: At most this many problems are listed for the frames of one file.
 _MAX_PROBLEMS = 10
+#: The largest timestamp_usec read: its nanoseconds still fit a signed 64-bit integer.
+_MAX_TIMESTAMP_US = (2**63 - 1) // 1000
 
 
 def _joint_map(path: Path, names: Any) -> np.ndarray:
@@ -194,11 +197,25 @@ def _parse(path: Path) -> _Bodies:
             problems.append(Problem(where, "each frame needs timestamp_usec and bodies"))
             continue
         stamp = frame["timestamp_usec"]
-        if not isinstance(stamp, int | float):
-            problems.append(Problem(f"{where}.timestamp_usec", f"'{stamp}' is not a number"))
+        if (
+            not isinstance(stamp, int | float)
+            or isinstance(stamp, bool)
+            or not math.isfinite(stamp)
+            or abs(stamp) > _MAX_TIMESTAMP_US
+        ):
+            problems.append(
+                Problem(
+                    f"{where}.timestamp_usec",
+                    f"'{str(stamp)[:40]}' is not a number of microseconds (finite, at most "
+                    f"{_MAX_TIMESTAMP_US:.0e})",
+                )
+            )
             continue
         frame_times.append(int(stamp))
         bodies = frame["bodies"] or []
+        if not isinstance(bodies, list):
+            problems.append(Problem(f"{where}.bodies", "must be a list of bodies"))
+            continue
         if not bodies:
             empty_frames += 1
         for j, body in enumerate(bodies):
@@ -207,8 +224,13 @@ def _parse(path: Path) -> _Bodies:
                 body_id = int(body["body_id"])
                 jp = body["joint_positions"]
                 jo = body.get("joint_orientations")
-            except (KeyError, TypeError, ValueError):
+            except (KeyError, TypeError, ValueError, OverflowError, AttributeError):
                 problems.append(Problem(bwhere, "needs body_id and joint_positions"))
+                continue
+            if not isinstance(jp, list) or not isinstance(jo, list | None):
+                problems.append(
+                    Problem(bwhere, "joint_positions and joint_orientations must be lists")
+                )
                 continue
             if len(jp) != n_joints or (jo is not None and len(jo) != n_joints):
                 problems.append(
@@ -232,7 +254,7 @@ def _parse(path: Path) -> _Bodies:
     try:
         xyz_mm = np.asarray(positions, dtype=np.float64)  # (B, J, 3)
         q = np.asarray(orientations, dtype=np.float64)  # (B, J, 4)
-    except ValueError as exc:
+    except (ValueError, TypeError, OverflowError) as exc:
         raise InputError(
             path, [Problem("joint_positions", f"not all [x, y, z] numbers: {exc}")]
         ) from None

@@ -103,8 +103,12 @@ def _read_errors() -> tuple[type[BaseException], ...]:
     from rosbags.serde import SerdeError
 
     # Truncated or corrupted files surface from rosbags as its own errors or as whatever the
-    # byte parsing hits first (struct, zstd/lz4, sqlite3, index errors).
+    # byte parsing hits first (struct, zstd/lz4, sqlite3, index errors). A corrupted record
+    # length makes rosbags ask for that many bytes at once: MemoryError, or OverflowError
+    # beyond an index-sized integer (found by the mutation fuzz of bag bytes).
     return (
+        MemoryError,
+        OverflowError,
         AnyReaderError,
         Reader1Error,
         Reader2Error,

@@ -25,7 +25,6 @@ subtracts that many seconds. On Unix time the origin is also kept in integer nan
 from __future__ import annotations
 
 import csv
-import io
 import math
 from collections.abc import Sequence
 from decimal import Decimal, InvalidOperation
@@ -56,6 +55,7 @@ UR_JOINT_NAMES: tuple[str, ...] = (
 _N_JOINTS = 6
 _Q_COLUMNS = tuple(f"actual_q_{i}" for i in range(_N_JOINTS))
 _QD_COLUMNS = tuple(f"actual_qd_{i}" for i in range(_N_JOINTS))
+_USED = frozenset({"timestamp", *_Q_COLUMNS, *_QD_COLUMNS})
 #: The RTDE Python client's ``record.py`` default frequency (its ``--frequency``), Hz.
 RECORD_PY_RATE_HZ = 125.0
 #: A first ``timestamp`` at or beyond this is Unix time (2001-09-09), not controller time: a
@@ -65,6 +65,14 @@ UNIX_TIME_MIN_S = 1e9
 
 def _detect_delimiter(header: str) -> str:
     return "," if "," in header else " "
+
+
+def _comma_fields(line: str) -> list[str]:
+    """The fields of a comma-delimited line, stripped; a trailing comma ends the line."""
+    fields = [f.strip() for f in line.split(",")]
+    if len(fields) > 1 and fields[-1] == "":
+        fields.pop()
+    return fields
 
 
 def read_rtde(
@@ -269,50 +277,32 @@ def _parse(path: Path, rate_hz: float | None) -> _Log:
     if not numbered:
         raise InputError(path, [Problem("", "no samples after the header")])
     row_lines = np.fromiter((n for n, _ in numbered), dtype=np.int64, count=len(numbered))
-    try:
-        frame = pd.read_csv(
-            io.StringIO("\n".join(line for _, line in numbered)),
-            sep="," if delimiter == "," else r"\s+",
-            header=None,
-            names=header,
-            engine="c",
-            dtype=str,
-            keep_default_na=False,
-            skip_blank_lines=False,
-            quoting=csv.QUOTE_NONE,
-            index_col=False,
-        )
-    except (pd.errors.ParserError, ValueError, csv.Error) as exc:
-        raise InputError(path, [Problem("", f"cannot parse: {exc} (corrupted row?)")]) from None
-    if len(frame) != len(numbered):
-        raise InputError(
-            path,
-            [
-                Problem(
-                    "",
-                    f"cannot parse: {len(numbered)} rows give {len(frame)} records (a row "
-                    "with a quote or line break in a field?); corrupted?",
-                )
-            ],
-        )
-    short = np.flatnonzero((frame.isna() | (frame == "")).to_numpy().any(axis=1))
-    if len(short):
-        i = int(short[0])
-        n_fields = int((frame.iloc[i].notna() & (frame.iloc[i] != "")).sum())
-        hint = (
-            "the last row is incomplete: truncated file? remove that row"
-            if i == len(frame) - 1
-            else "corrupted row?"
-        )
-        raise InputError(
-            path,
-            [
-                Problem(
-                    f"row {int(row_lines[i])}",
-                    f"{n_fields} fields; the header has {len(header)} ({hint})",
-                )
-            ],
-        )
+    width = len(header)
+    kept = [k for k, h in enumerate(header) if h in _USED]
+    columns: list[list[str]] = [[] for _ in kept]
+    for i, (line_number, line) in enumerate(numbered):
+        fields = line.split() if delimiter == " " else _comma_fields(line)
+        if len(fields) != width:
+            if len(fields) > width:
+                hint = "two rows run together? corrupted row?"
+            elif i == len(numbered) - 1:
+                hint = "the last row is incomplete: truncated file? remove that row"
+            else:
+                hint = "corrupted row?"
+            raise InputError(
+                path,
+                [
+                    Problem(
+                        f"row {line_number}",
+                        f"{len(fields)} fields; the header has {width} ({hint})",
+                    )
+                ],
+            )
+        for column, k in zip(columns, kept, strict=True):
+            column.append(fields[k])
+    frame = pd.DataFrame(
+        {header[k]: column for k, column in zip(kept, columns, strict=True)}, dtype=object
+    )
     names = [h.rsplit(" (", 1)[0] for h in header]
     repeated = [h for h, n in zip(header, names, strict=True) if names.count(n) > 1]
     return _Log(header, delimiter, frame, row_lines, warnings, repeated)
