@@ -97,6 +97,7 @@ def _format_kind(paths: Sequence[Path]) -> str:
 
 
 def _read_errors() -> tuple[type[BaseException], ...]:
+    import apsw
     from rosbags.highlevel import AnyReaderError
     from rosbags.rosbag1 import ReaderError as Reader1Error
     from rosbags.rosbag2 import ReaderError as Reader2Error
@@ -105,10 +106,15 @@ def _read_errors() -> tuple[type[BaseException], ...]:
     # Truncated or corrupted files surface from rosbags as its own errors or as whatever the
     # byte parsing hits first (struct, zstd/lz4, sqlite3, index errors). A corrupted record
     # length makes rosbags ask for that many bytes at once: MemoryError, or OverflowError
-    # beyond an index-sized integer (found by the mutation fuzz of bag bytes).
+    # beyond an index-sized integer; a metadata.yaml value of the wrong type (a list for a
+    # number) is a TypeError or AttributeError inside rosbags; a corrupted .db3 is an error of
+    # apsw, the SQLite binding rosbags reads it with (all found by the mutation fuzz of bags).
     return (
+        apsw.Error,
         MemoryError,
         OverflowError,
+        TypeError,
+        AttributeError,
         AnyReaderError,
         Reader1Error,
         Reader2Error,
