@@ -457,7 +457,7 @@ def _result(
         head=head,
         time_origin_ns=origin_ns if origin_ns >= 0 else None,
         robot_rows=joints.messages if joints is not None else None,
-        robot_row_name=f"topic {next(t for t, u in used.items() if u == 'robot')} message",
+        robot_row_name=f"topic {next((t for t, u in used.items() if u == 'robot'), '?')} message",
     )
 
 
