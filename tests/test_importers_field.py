@@ -107,6 +107,7 @@ def test_repeated_unused_column_is_a_warning_naming_it(tmp_path, capsys):
     captured = capsys.readouterr()
     assert code == 0
     assert "warning:" in captured.out and "target_current_3 appears 2 times" in captured.out
+    assert "dra-report: warning:" in captured.err and "target_current_3" in captured.err
 
 
 def test_repeated_used_column_is_refused_naming_it(tmp_path, capsys):
@@ -481,3 +482,20 @@ def test_fixed_joints_are_validated_against_the_urdf(tmp_path, fixed, want):
     with pytest.raises(CellError) as info:
         load_cell(panda_cell(tmp_path, fixed=f"  fixed_joints: {fixed}\n"))
     assert want in str(info.value)
+
+
+def test_bag_in_degrees_names_the_message(tmp_path, capsys):
+    bag = Bag(n_joint=40)
+    bag.q = bag.q * 180 / np.pi
+    bag.qd = bag.qd * 180 / np.pi
+    path, _ = write_bag(tmp_path / "rec", "sqlite3", bag)
+    camera = tmp_path / "camera.yaml"
+    camera.write_text(CAMERA_YAML)
+    out = tmp_path / "scene"
+    code = run(
+        "import", "rosbag", path, "--cell", EXAMPLE_CELL, "--transform", camera, "--out", out
+    )
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err and str(path) in err
+    assert "topic /joint_states message 1, joint" in err and "looks like degrees" in err
+    assert not out.exists() or not any(out.iterdir())

@@ -288,6 +288,9 @@ def cmd_import(args: argparse.Namespace) -> int:
         print(f"note: {note}")
     for joint, how in added:
         print(f"note: joint {joint} not recorded: {how}; robot.csv leaves it out, the cell adds it")
+    for result in dict.fromkeys(results.values()):
+        for text in result.report.warnings:
+            print(f"dra-report: warning: {text}", file=sys.stderr)
     for warning in warnings:
         print(f"dra-report: warning: {warning}", file=sys.stderr)
     folder = save_scene(scene, out, format=args.stream_format, overwrite=args.force)
