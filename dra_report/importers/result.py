@@ -179,7 +179,8 @@ class ImportResult:
             None.
         skeleton: the skeleton the keypoint names belong to.
         time_origin_ns: :attr:`time_origin_s` in integer nanoseconds when the source clock is
-            absolute (ROS time: since the Unix epoch) and the origin is not negative, else None;
+            absolute (ROS time, or an RTDE log's Unix time: since the Unix epoch) and the origin
+            is not negative, else None;
             it becomes ``scene.yaml`` ``source_time_origin_ns``.
         robot_rows: (N,) where each robot sample is in the source, as numbers named by
             :attr:`robot_row_name` (RTDE: the line of the file; bag: the message number on
