@@ -173,6 +173,26 @@ def bag_case(root: Path, seeds):
     return case
 
 
+def panda_cell_case(root: Path):
+    """A Panda cell with ``robot.fixed_joints`` and ``robot.joint_limit_check``, mutated."""
+    from dra_report.cell import load_cell
+    from tests.test_importers_field import panda_cell
+
+    text = panda_cell(
+        root / "panda",
+        fixed="  fixed_joints: {panda_finger_joint1: 0.02}\n"
+        "  joint_limit_check:\n    enabled: true\n    position_tolerance_rad: 0.1\n"
+        "    position_tolerance_m: 0.01\n    velocity_tolerance: 0.5\n",
+    ).read_text()
+
+    def case(rng: random.Random, i: int) -> None:
+        path = root / f"panda_{i}.yaml"
+        path.write_bytes(mutations(text, rng, csv=False))
+        load_cell(path)
+
+    return case
+
+
 def check(findings: list[str]) -> None:
     assert not findings, "\n".join(findings)
 
@@ -225,6 +245,14 @@ def test_fuzz_bag_bytes(tmp_path, seeds):
     assert done >= 5
 
 
+def test_fuzz_panda_cell_with_fixed_joints(tmp_path):
+    done, findings = run_cases(
+        500, 1, panda_cell_case(tmp_path), budget_s=1.0, expected=(DraError,)
+    )
+    check(findings)
+    assert done >= 3
+
+
 def test_byte_mutations_are_reproducible_and_varied():
     data = bytes(range(256)) * 8
     first = [byte_mutations(data, random.Random(i)) for i in range(50)]
@@ -261,6 +289,15 @@ def test_fuzz_azure_kinect_json_long(tmp_path, seeds):
 def test_fuzz_bag_bytes_long(tmp_path, seeds):
     done, findings = run_cases(
         20000, 2, bag_case(tmp_path, seeds), budget_s=SLOW_BUDGET_S, expected=(DraError,)
+    )
+    check(findings)
+    assert done >= 200
+
+
+@pytest.mark.slow
+def test_fuzz_panda_cell_with_fixed_joints_long(tmp_path):
+    done, findings = run_cases(
+        5000, 2, panda_cell_case(tmp_path), budget_s=SLOW_BUDGET_S / 2, expected=(DraError,)
     )
     check(findings)
     assert done >= 200
