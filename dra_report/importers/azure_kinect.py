@@ -290,7 +290,8 @@ def _metres(path: Path, bodies: _Bodies, transform: RigidTransform) -> np.ndarra
     """
     source = str(path)
     check_millimetres(source, "joint_positions", bodies.xyz_mm, what="the Body Tracking SDK")
-    xyz_m = transform.apply(bodies.xyz_mm / 1000.0)
+    with np.errstate(invalid="ignore"):  # a NaN or infinite joint: dropped, and said, below
+        xyz_m = transform.apply(bodies.xyz_mm / 1000.0)
     check_metres(source, "joint_positions", xyz_m)
     return xyz_m
 
