@@ -25,7 +25,7 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -634,7 +634,7 @@ def ssm_pfl_frames(
 
 def _separation_and_contact(
     d_h: FloatArray, v_app: FloatArray, point_speed: FloatArray, terms: SeparationTerms
-) -> dict[str, npt.NDArray[np.generic]]:
+) -> dict[str, Any]:
     """SSM quantities and the contact test of docs/method.md section 7, per frame.
 
     ``v_r = max(v_app, 0)``; ``S_s``, ``S_p``; ``m = d_H - S_p``; moving where the robot
@@ -669,7 +669,7 @@ def region_evidence(
     terms: SeparationTerms,
     pfl_limit_mps: npt.ArrayLike,
     qs_limit_mps: npt.ArrayLike,
-) -> dict[str, npt.NDArray[np.generic]]:
+) -> dict[str, Any]:
     """The ISO/TS 15066 quantities of body regions' own closest pairs (docs/method.md 7, 8).
 
     Per frame and region, from the region's closest pair: ``S_p``, the SSM margin, the flags

@@ -346,7 +346,7 @@ def scene_evidence(
     observed = ~np.isnan(distance)
     with np.errstate(invalid="ignore"):
         within_reach = (distance < d_reach_m) & moving
-    observed_frames = observed.any(axis=0)
+    observed_frames: NDArray[np.bool_] = np.asarray(observed.any(axis=0), dtype=bool)
 
     # the attention of each row's person in the row's frame
     r_phh = {p: _floats(tb, "r_phh") for p, tb in people.items()}

@@ -367,8 +367,8 @@ def _residual_statement(
         )
     if measures:
         parts.append("Measures: " + listed(m.id for m in measures))
-    for r in residual_risks:
-        parts.append(f"Remaining: {r.description} Information for use: {r.information_for_use}")
+    for rr in residual_risks:
+        parts.append(f"Remaining: {rr.description} Information for use: {rr.information_for_use}")
     return ". ".join(parts)
 
 
