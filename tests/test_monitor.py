@@ -38,6 +38,10 @@ def assert_same(monitor: Monitor, batch) -> None:
     pd.testing.assert_frame_equal(
         monitor.exceedances(), batch.exceedances, check_exact=False, rtol=0, atol=1e-9
     )
+    # the per-region evidence (docs/method.md section 8), frame by frame as in batch
+    pd.testing.assert_frame_equal(
+        monitor.assessment().regions, batch.regions, check_exact=False, rtol=0, atol=1e-9
+    )
 
 
 @pytest.mark.parametrize("compiled", [True, False], ids=["kernel", "numpy"])
@@ -234,6 +238,13 @@ def test_kernel_equals_numpy_per_frame(write_cell, changes):
     )
     pd.testing.assert_frame_equal(
         kernel.timeline(), numpy_path.timeline(), check_exact=False, rtol=0, atol=1e-9
+    )
+    pd.testing.assert_frame_equal(
+        kernel.assessment().regions,
+        numpy_path.assessment().regions,
+        check_exact=False,
+        rtol=0,
+        atol=1e-9,
     )
     assert kernel.assessment().per_person is not None
     pd.testing.assert_frame_equal(
