@@ -693,10 +693,11 @@ def region_evidence(
         :data:`dra_report.assessment.columns.REGION_TABLE_COLUMNS` they fill.
     """
     d_h = np.asarray(distance_m, dtype=np.float64)
+    unknown = np.isnan(d_h)  # the region's pair is unknown: so are its speeds
     frames = _separation_and_contact(
         d_h,
-        np.asarray(approach_speed, dtype=np.float64),
-        np.asarray(point_speed_mps, dtype=np.float64),
+        np.where(unknown, np.nan, np.asarray(approach_speed, dtype=np.float64)),
+        np.where(unknown, np.nan, np.asarray(point_speed_mps, dtype=np.float64)),
         terms,
     )
     v_r, moving, unavoidable = frames["closing"], frames["moving"], frames["unavoidable"]
