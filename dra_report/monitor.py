@@ -612,9 +612,8 @@ class Monitor:
         for c, name in enumerate(INT_COLUMNS[4:], start=4):
             frames.iso_f[name][:] = ints[:, :, c].T != 0
         frames.complete[:] = (ints[:, :, 2].T & 3) == 0  # neither no_person nor incomplete
-        own = self._raw_r[:n]  # (N, P, R, 4) -> (3, P, R, N) and (P, R, N)
-        frames.region_floats[:] = own[:, :, :, :3].transpose(3, 1, 2, 0)
-        frames.region_link[:] = own[:, :, :, 3].transpose(1, 2, 0)
+        own = self._raw_r[:n]  # (N, P, R, len(REGION_COLUMNS)), as assess keeps them
+        frames.region_pairs[:] = own
         return frames
 
     def timeline(self) -> pd.DataFrame:

@@ -91,8 +91,6 @@ TIMELINE_COLUMNS = (*INDICATOR_TIMELINE_COLUMNS, *ISO_TIMELINE_COLUMNS)
 #: closest pair (docs/method.md section 8, per-region evidence). The link index is stored as a
 #: float (-1: unknown).
 REGION_KERNEL_COLUMNS = ("distance_m", "approach_speed_mps", "point_speed_mps", "link_index")
-#: dtype of the per-region link indices kept per frame (-1: unknown); a URDF has fewer links.
-REGION_LINK_DTYPE = "int16"
 
 #: Columns of :attr:`dra_report.assessment.Assessment.regions` and ``regions.parquet``, one
 #: row per (frame, person, body region of the skeleton), in this order.

@@ -152,8 +152,7 @@ def _frames_kernel(
     complete: Any,
     covered: Any,
     head_covered: Any,
-    region_floats: Any,
-    region_link: Any,
+    region_pairs: Any,
 ) -> None:
     """Frames ``start:stop`` of ``t`` (analysis times), ``q``/``qd`` (joint states): their values.
 
@@ -161,9 +160,10 @@ def _frames_kernel(
     ``indices[:, p, i]`` (the first three :data:`INT_COLUMNS`), ``flags[:, p, i]`` (the rest,
     as booleans) and ``complete[p, i]`` (the blocks of :class:`_Frames`), ``tcp_speed[i]``,
     ``covered[:, i]`` (each keypoint track's frames with data) and ``head_covered[:, i]``;
-    with the per-region evidence (``region_floats`` ``(3, P, R, N)``, ``region_link`` ``(P,
-    R, N)``; ``R = 0`` without it) each body region's own closest pair: distance, approach
-    speed and speed of its robot point, and its link (:data:`~dra_report.kernels.REGION_COLUMNS`).
+    with the per-region evidence (``region_pairs`` ``(N, P, R, len(REGION_COLUMNS))``; ``R =
+    0`` without it) each body region's own closest pair: distance, approach speed and speed
+    of its robot point, and its link (:data:`~dra_report.kernels.REGION_COLUMNS`), written by
+    the kernel in place.
     Whole arrays and offsets rather than slices: every argument is C-contiguous, so there is
     one signature (the one :func:`warm_up` loads).
     """
@@ -178,8 +178,6 @@ def _frames_kernel(
         n_index, n_flags = indices.shape[0], flags.shape[0]
         row_f = np.empty((n_persons, floats.shape[0]))  # the kernel's rows of one frame
         row_i = np.empty((n_persons, n_index + n_flags), dtype=np.int64)
-        n_regions = region_floats.shape[2]
-        row_r = np.empty((n_persons, n_regions, 4))
         # Each track's searchsorted count at the previous frame, advanced frame by frame.
         cursor = np.zeros(n_tracks, dtype=np.int64)
         head_cursor = np.zeros(max(n_persons, 1), dtype=np.int64)
@@ -262,7 +260,16 @@ def _frames_kernel(
                 for p in range(n_persons):
                     complete[p, i] = known[p] == n_keypoints
                 tcp_speed[i] = _person_values(
-                    lane, kp, heads, has_heads, packed_f, packed_i, scratch, row_f, row_i, row_r
+                    lane,
+                    kp,
+                    heads,
+                    has_heads,
+                    packed_f,
+                    packed_i,
+                    scratch,
+                    row_f,
+                    row_i,
+                    region_pairs[i],
                 )
                 for p in range(n_persons):  # into the person-first blocks
                     for c in range(row_f.shape[1]):
@@ -271,10 +278,6 @@ def _frames_kernel(
                         indices[c, p, i] = row_i[p, c]
                     for c in range(n_flags):
                         flags[c, p, i] = row_i[p, n_index + c] != 0
-                    for r in range(n_regions):
-                        for c in range(3):
-                            region_floats[c, p, r, i] = row_r[p, r, c]
-                        region_link[p, r, i] = int(row_r[p, r, 3])
                 previous_t = ti
 
 
@@ -459,8 +462,7 @@ def evaluate(
                 frames.complete,
                 covered,
                 head_covered,
-                frames.region_floats,
-                frames.region_link,
+                frames.region_pairs,
             )
     finally:
         numba.set_num_threads(previous)
@@ -588,8 +590,7 @@ def warm_up() -> None:
         np.empty((1, 1), dtype=bool),  # complete
         np.empty((1, 1), dtype=bool),  # covered
         np.empty((1, 1), dtype=bool),  # head covered
-        np.empty((3, 1, 1, 1)),  # per-region floats
-        np.empty((1, 1, 1), dtype=np.int16),  # per-region links (REGION_LINK_DTYPE)
+        np.empty((1, 1, 1, len(REGION_COLUMNS))),  # per-region pairs
     )
     keypoints = values.reshape(1, 2, 3)
     heads = np.array([[1.0, 0.0, 0.0, 0.0]])

@@ -25,7 +25,6 @@ from dra_report.assessment.columns import (
     ISO_QUANTITIES,
     PER_PERSON_QUANTITIES,
     REGION_KERNEL_COLUMNS,
-    REGION_LINK_DTYPE,
 )
 from dra_report.assessment.persons import (
     _ClosestPairs,
@@ -298,8 +297,7 @@ def assess(
             frames.store(k, slice(start, stop), pf, surface, aligned.complete[k])
             if regions:
                 own = _region_frames(body, surface, kin, aligned.keypoints_m[k], len(BODY_REGIONS))
-                frames.region_floats[:, k, :, start:stop] = own[:3]
-                frames.region_link[k, :, start:stop] = own[3]
+                frames.region_pairs[start:stop, k] = own.transpose(2, 1, 0)
         return list(aligned.gaps)
 
     # Chunks are independent and numpy releases the GIL, so two threads use both cores (the
@@ -329,10 +327,9 @@ class _Frames:
     P, N)`` behind ``per`` and ``iso_q``; ``indices`` ``(3, P, N)`` behind ``human_idx``,
     ``link_idx`` and ``quality``; ``flags`` ``(1 + len(ISO_FLAGS), P, N)`` behind ``gated``
     and ``iso_f``. With the per-region evidence (docs/method.md section 8), each body
-    region's own closest pair per person and frame: ``region_floats`` ``(3, P, R, N)``
-    (:data:`~dra_report.assessment.columns.REGION_KERNEL_COLUMNS` but the link) and
-    ``region_link`` ``(P, R, N)`` (-1: unknown), ``R = len(BODY_REGIONS)``; ``R = 0``
-    without it.
+    region's own closest pair per frame and person: ``region_pairs`` ``(N, P, R,
+    len(REGION_KERNEL_COLUMNS))`` (the link index as a float, -1: unknown), frame-first as
+    the kernel writes it, ``R = len(BODY_REGIONS)``; ``R = 0`` without it.
     """
 
     t: np.ndarray
@@ -348,8 +345,7 @@ class _Frames:
     floats: np.ndarray
     indices: np.ndarray
     flags: np.ndarray
-    region_floats: np.ndarray
-    region_link: np.ndarray
+    region_pairs: np.ndarray
 
     @classmethod
     def empty(cls, n_p: int, n: int, *, filled: bool = True, regions: bool = True) -> _Frames:
@@ -370,8 +366,7 @@ class _Frames:
             indices[:2] = -1  # no human capsule, no link
         flags = full((1 + len(ISO_FLAGS), n_p, n), False, bool)
         n_r = len(BODY_REGIONS) if regions else 0
-        region_floats = full((len(REGION_KERNEL_COLUMNS) - 1, n_p, n_r, n), np.nan)
-        region_link = full((n_p, n_r, n), -1, REGION_LINK_DTYPE)
+        region_pairs = full((n, n_p, n_r, len(REGION_KERNEL_COLUMNS)), np.nan)
         return cls(
             t=np.empty(n),
             tcp_speed=full((n,), np.nan),
@@ -386,8 +381,7 @@ class _Frames:
             floats=floats,
             indices=indices,
             flags=flags,
-            region_floats=region_floats,
-            region_link=region_link,
+            region_pairs=region_pairs,
         )
 
     def store(
@@ -495,12 +489,11 @@ def _assessment(
         region_frames=(
             {
                 "persons": persons,
-                "floats": frames.region_floats,
-                "link": frames.region_link,
+                "pairs": frames.region_pairs,
                 "regions": tuple(sorted(set(body.region_index.tolist()))),
                 "link_names": tuple(cell.robot.link_names),
             }
-            if frames.region_floats.shape[2]
+            if frames.region_pairs.shape[2]
             else {}
         ),
     )

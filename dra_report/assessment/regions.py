@@ -47,8 +47,7 @@ def empty_region_table() -> pd.DataFrame:
 def region_table(
     t_s: np.ndarray,
     persons: Sequence[str],
-    floats: np.ndarray,
-    link: np.ndarray,
+    pairs: np.ndarray,
     link_names: Sequence[str],
     region_indices: Sequence[int],
     params: Parameters,
@@ -61,9 +60,10 @@ def region_table(
     Args:
         t_s: ``(N,)`` analysis times of the frames.
         persons: the persons, in the order of the arrays' second axis.
-        floats: ``(3, P, R, N)`` per region of :data:`BODY_REGIONS`: distance (m, NaN where
-            unknown), approach speed ``v_app`` and speed of its robot point (m/s).
-        link: ``(P, R, N)`` robot link index of each region's pair (-1: unknown).
+        pairs: ``(N, P, R, 4)`` per frame, person and region of :data:`BODY_REGIONS`
+            (:data:`~dra_report.assessment.columns.REGION_KERNEL_COLUMNS`): distance (m, NaN
+            where unknown), approach speed ``v_app`` and speed of its robot point (m/s),
+            robot link index (-1: unknown).
         link_names: the robot's link names (by index).
         region_indices: positions in :data:`BODY_REGIONS` of the skeleton's regions.
         params: the derived parameters (the ``S_p`` terms and the limits).
@@ -71,10 +71,9 @@ def region_table(
     regions = sorted(set(int(r) for r in region_indices))
     n, n_p, n_r = len(t_s), len(persons), len(regions)
     sel = np.asarray(regions, dtype=np.intp)
-    # (3, N, P, R_s) -> one row per (frame, person, region)
-    values = np.ascontiguousarray(floats[:, :, sel, :].transpose(0, 3, 1, 2)).reshape(3, -1)
-    links = np.asarray(link[:, sel, :]).transpose(2, 0, 1).reshape(-1).astype(np.int64)
-    distance, v_app, speed = values[0], values[1], values[2]
+    # (N, P, R_s, 4), frame-first: one row per (frame, person, region)
+    values = np.asarray(pairs)[:, :, sel, :].reshape(-1, pairs.shape[-1])
+    distance, v_app, speed, links = values[:, 0], values[:, 1], values[:, 2], values[:, 3]
     known = ~np.isnan(distance)
     names = tuple(BODY_REGIONS[r] for r in regions)
     pfl = np.asarray(params.pfl_speed_limits_mps, dtype=np.float64)[sel]
@@ -88,7 +87,7 @@ def region_table(
         pfl_limit_mps=np.tile(pfl, per_row),
         qs_limit_mps=np.tile(qs, per_row),
     )
-    link_code = np.where(known & (links >= 0), links, -1)
+    link_code = np.where(known & (links >= 0), links, -1.0).astype(np.int64)
     columns = {
         "t": np.repeat(np.asarray(t_s, dtype=np.float64), n_p * n_r),
         "person": pd.Categorical.from_codes(

@@ -208,10 +208,10 @@ class Assessment:
             (position in :data:`dra_report.iso15066.BODY_REGIONS` of the closest limb's
             region, -1 when unknown), and ``persons``; read by :meth:`iso15066_summary`.
         region_frames: each body region's own closest pair per person and frame, as the
-            kernel or the numpy path gave it (``floats`` ``(3, P, R, N)``: distance,
-            approach speed, speed of the robot point; ``link`` ``(P, R, N)``; ``regions``:
-            the skeleton's region indices; ``link_names``); empty without the per-region
-            evidence. Read by :attr:`regions`.
+            kernel or the numpy path gave it (``pairs`` ``(N, P, R, 4)``: distance,
+            approach speed, speed of the robot point, link index; ``persons``;
+            ``regions``: the skeleton's region indices; ``link_names``); empty without the
+            per-region evidence. Read by :attr:`regions`.
     """
 
     cell: Cell
@@ -248,8 +248,7 @@ class Assessment:
         return region_table(
             self.timeline["t"].to_numpy(dtype=np.float64),
             rf["persons"],
-            rf["floats"],
-            rf["link"],
+            rf["pairs"],
             rf["link_names"],
             rf["regions"],
             self.parameters,
