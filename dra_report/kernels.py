@@ -262,8 +262,11 @@ def _person_values(
     n_r = pi[4]
     with_regions = out_reg.shape[1] > 0
     n_slots = n_r if with_regions else 1
-    s_work, s_seeds, n_seeds = _seed_rows(pi, scratch)
+    s_bound, s_work, s_seeds, n_seeds = _seed_rows(pi, scratch)
     n_g = (n_c + _CAPSULE_GROUP - 1) // _CAPSULE_GROUP
+    for c in range(n_c):  # each capsule's bounding sphere: radius |b - a| / 2 + r
+        dx, dy, dz = fr[s_rd + 3 * c], fr[s_rd + 3 * c + 1], fr[s_rd + 3 * c + 2]
+        sc[s_bound + c, 0] = 0.5 * math.sqrt(dx * dx + dy * dy + dz * dz) + pf[f_cap_r + c]
     tpx, tpy, tpz = fr[s_tcp], fr[s_tcp + 1], fr[s_tcp + 2]
     tvx, tvy, tvz = fr[s_tcp + 3], fr[s_tcp + 4], fr[s_tcp + 5]
     tcp_speed = fr[s_tcp + 6]
@@ -293,11 +296,14 @@ def _person_values(
         # the pair's gap from below (0 for overlapping boxes, whatever the gap). A pair whose
         # boxes are farther apart than the best gap so far (with room for rounding) cannot be
         # closer and is skipped: first the limb against a group of capsules, then against
-        # each capsule of it; squared (no root per pair). A limb with a NaN keypoint has a
-        # NaN gap and is never chosen: it is skipped (and its region's values are unknown).
-        # The pairs are visited in order and a tie goes to the later pair, as in assess; the
-        # person's closest pair of the previous frame (its seed) is evaluated first, which
-        # changes no result. With the regions (docs/method.md section 8, per-region
+        # each capsule of it; squared (no root per pair). Then the bounding spheres (centre
+        # of the box, radius half the axis plus the radius): a pair whose centres are
+        # farther apart than the two radii and the best gap is skipped too. A limb with a
+        # NaN keypoint has a NaN gap and is never chosen: it is skipped (and its region's
+        # values are unknown). The pairs are visited in order and a tie goes to the later
+        # pair, as in assess; the person's closest pair of the previous frame (its seed) is
+        # evaluated first, which changes no result (at its place in the order the seed's
+        # values are taken again, not computed again). With the regions (docs/method.md section 8, per-region
         # evidence) each body region keeps its own best pair, pruned against its own best
         # gap; the person's closest pair is then the best of the regions' (a tie to the later
         # limb, as the visiting order gives it), the same pair as one search over every limb.
@@ -305,6 +311,7 @@ def _person_values(
             w = s_work + _REGION_WORK * r
             sc[w, 0], sc[w + 1, 0], sc[w + 2, 0] = math.inf, -1.0, -1.0
             sc[w + 3, 0], sc[w + 4, 0], sc[w + 5, 0], sc[w + 6, 0] = 0.0, 0.0, 0.0, 1.0
+            sc[w + 7, 0] = -1.0
         if p < n_seeds and detected:
             for r in range(n_slots):
                 z = s_seeds + 2 * (p * n_r + r)
@@ -317,6 +324,8 @@ def _person_values(
                     if gap <= sc[w, 0]:
                         sc[w, 0], sc[w + 1, 0], sc[w + 2, 0] = gap, h, c
                         sc[w + 3, 0], sc[w + 4, 0], sc[w + 5, 0] = s, tt, axis_m
+                        sc[w + 7, 0], sc[w + 8, 0], sc[w + 9, 0] = h * n_c + c, gap, s
+                        sc[w + 10, 0], sc[w + 11, 0] = tt, axis_m
         for h in range(n_h):
             f, t = pi[i_from + h], pi[i_to + h]
             w = s_work + _REGION_WORK * (pi[i_region + h] if with_regions else 0)
@@ -332,7 +341,13 @@ def _person_values(
                 continue
             best, bh, bc = sc[w, 0], int(sc[w + 1, 0]), int(sc[w + 2, 0])
             bs, bt, baxis = sc[w + 3, 0], sc[w + 4, 0], sc[w + 5, 0]
+            seed = int(sc[w + 7, 0]) - h * n_c  # the seed's capsule when it is this limb's
             h_radius = pf[f_hum_r + h]
+            hx = 0.5 * (kp[f, 0] + kp[t, 0])
+            hy = 0.5 * (kp[f, 1] + kp[t, 1])
+            hz = 0.5 * (kp[f, 2] + kp[t, 2])
+            ex, ey, ez = kp[t, 0] - kp[f, 0], kp[t, 1] - kp[f, 1], kp[t, 2] - kp[f, 2]
+            h_bound = 0.5 * math.sqrt(ex * ex + ey * ey + ez * ez) + h_radius
             x0, x1 = min(kp[f, 0], kp[t, 0]) - h_radius, max(kp[f, 0], kp[t, 0]) + h_radius
             y0, y1 = min(kp[f, 1], kp[t, 1]) - h_radius, max(kp[f, 1], kp[t, 1]) + h_radius
             z0, z1 = min(kp[f, 2], kp[t, 2]) - h_radius, max(kp[f, 2], kp[t, 2]) + h_radius
@@ -344,9 +359,24 @@ def _person_values(
                         fr, s_low + 3 * c, s_high + 3 * c, x0, x1, y0, y1, z0, z1, best + 1e-9
                     ):
                         continue
-                    dist2, s, tt = _pair_axis2(kp, f, t, fr, s_ra, s_rd, c)
-                    axis_m = math.sqrt(dist2)
-                    gap = axis_m - h_radius - pf[f_cap_r + c]
+                    if c == seed:  # the seed: its values again (the same arithmetic)
+                        gap, s, tt, axis_m = (
+                            sc[w + 8, 0],
+                            sc[w + 9, 0],
+                            sc[w + 10, 0],
+                            sc[w + 11, 0],
+                        )
+                    else:
+                        lo, hi = s_low + 3 * c, s_high + 3 * c
+                        cx = hx - 0.5 * (fr[lo] + fr[hi])
+                        cy = hy - 0.5 * (fr[lo + 1] + fr[hi + 1])
+                        cz = hz - 0.5 * (fr[lo + 2] + fr[hi + 2])
+                        reach = h_bound + sc[s_bound + c, 0] + best + 1e-9
+                        if reach < 0 or cx * cx + cy * cy + cz * cz > reach * reach:
+                            continue
+                        dist2, s, tt = _pair_axis2(kp, f, t, fr, s_ra, s_rd, c)
+                        axis_m = math.sqrt(dist2)
+                        gap = axis_m - h_radius - pf[f_cap_r + c]
                     if gap <= best:  # a tie goes to the later pair, as in assess
                         best, bh, bc, bs, bt, baxis = gap, h, c, s, tt, axis_m
             sc[w, 0], sc[w + 1, 0], sc[w + 2, 0] = best, bh, bc

@@ -31,8 +31,9 @@ _PACKED_HEADER = 12
 #: 12, 3.58 us with 3); the value changes only which pairs are pruned, never a number.
 _CAPSULE_GROUP = 6
 #: Work rows per body region in a scratch (:func:`_seed_rows`): the region's best gap, limb,
-#: capsule, segment parameters s and t, axis distance, keypoints known (1/0), one spare.
-_REGION_WORK = 8
+#: capsule, segment parameters s and t, axis distance, keypoints known (1/0); its seed pair
+#: (limb * capsules + capsule, -1 for none) and the seed's gap, s, t and axis distance.
+_REGION_WORK = 12
 
 
 @njit(cache=True, inline="always")
@@ -59,9 +60,10 @@ def _scratch_layout(packed_i: Any) -> tuple[int, ...]:
     the scratch's frames side by side in it (one column per frame, a lane): slots ``0..J``
     of rotation (9 rows each), origin, angular and linear velocity (3 each); per link frame
     its rotation and origin; the joint positions and rates (J each, written by the caller);
-    working rows of the kinematics (8); then, in lane 0, :data:`_REGION_WORK` rows per body
-    region (the best pair of the region's own search so far: gap, limb, capsule, ``s``,
-    ``t``, axis distance, whether every keypoint of its limbs is known) and two seeds per
+    working rows of the kinematics (8); then, in lane 0, one row per robot capsule (the radius
+    of its bounding sphere), :data:`_REGION_WORK` rows per body region (the best pair of
+    the region's own search so far: gap, limb, capsule, ``s``, ``t``, axis distance,
+    whether every keypoint of its limbs is known; the seed pair and its values) and two seeds per
     person and body region (the previous frame's closest limb and capsule of that region, or
     of the whole person in slot 0 when the regions are not evaluated; -1 for none), see
     :func:`_seed_rows`. ``frames`` holds one row per frame, what
@@ -111,23 +113,25 @@ def _new_scratch(packed_i: Any, n_persons: int, lanes: int) -> Any:
     layout = _scratch_layout(packed_i)
     s_seed, width = layout[9], layout[-1]
     n_r = packed_i[4]
-    rows = np.empty((s_seed + _REGION_WORK * n_r + 2 * n_r * n_persons, lanes))
+    rows = np.empty((s_seed + packed_i[2] + _REGION_WORK * n_r + 2 * n_r * n_persons, lanes))
     rows[s_seed:] = -1.0
     return rows, np.empty((lanes, width))
 
 
 @njit(cache=True, inline="always")
-def _seed_rows(packed_i: Any, scratch: Any) -> tuple[int, int, int]:
-    """The first work row, the first seed row and the persons with seeds in ``scratch``.
+def _seed_rows(packed_i: Any, scratch: Any) -> tuple[int, int, int, int]:
+    """Rows of ``scratch``'s lane 0: capsule bounds, work, seeds; the persons with seeds.
 
-    Work rows ``work + _REGION_WORK * r`` belong to body region ``r``; the seeds of person
-    ``p`` and region slot ``r`` are rows ``seeds + 2 * (p * R + r)`` (limb) and the next
-    (capsule), R the body regions (``packed_i[4]``).
+    Row ``bound + c`` holds capsule ``c``'s bounding-sphere radius; work rows ``work +
+    _REGION_WORK * r`` belong to body region ``r``; the seeds of person ``p`` and region
+    slot ``r`` are rows ``seeds + 2 * (p * R + r)`` (limb) and the next (capsule), R the
+    body regions (``packed_i[4]``).
     """
     n_r = packed_i[4]
-    work = _scratch_layout(packed_i)[9]
+    bound = _scratch_layout(packed_i)[9]
+    work = bound + packed_i[2]
     seeds = work + _REGION_WORK * n_r
-    return work, seeds, (scratch[0].shape[0] - seeds) // (2 * n_r)
+    return bound, work, seeds, (scratch[0].shape[0] - seeds) // (2 * n_r)
 
 
 @njit(cache=True, inline="always")

@@ -163,7 +163,7 @@ def test_seeds_change_no_number(kernel):
         np.testing.assert_array_equal(got[1], expected[1])
         np.testing.assert_array_equal(reg_got, reg_expected)
         # A seed from an unrelated frame (or out of range) still gives the same numbers.
-        _, s_seed, _ = _seed_rows.py_func(kernel.packed_i, stale)
+        _, _, s_seed, _ = _seed_rows.py_func(kernel.packed_i, stale)
         stale[0][s_seed:, 0] = rng.integers(-3, 40, len(stale[0]) - s_seed)
         assert _frame_core(q, qd, kp, heads, False, *packed(kernel), stale, *got, reg_got) == speed
         np.testing.assert_array_equal(got[0], expected[0])
