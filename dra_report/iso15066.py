@@ -647,8 +647,8 @@ def _separation_and_contact(
     s_p = terms.protective_distance_m(v_r)
     margin = d_h - s_p
     moving = point_speed >= terms.standstill_speed_mps
-    reach = v_r * terms.reaction_time_s + s_s + (
-        terms.sensor_uncertainty_m + terms.robot_uncertainty_m
+    reach = (
+        v_r * terms.reaction_time_s + s_s + (terms.sensor_uncertainty_m + terms.robot_uncertainty_m)
     )
     return {
         "closing": v_r,

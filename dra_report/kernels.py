@@ -249,7 +249,7 @@ def _person_values(
     standstill speed.
     """
     pf, pi = packed_f, packed_i
-    sc, fr = scratch[0], scratch[1][lane]
+    sc, fr, wk = scratch[0], scratch[1][lane], scratch[2]
     n_c, n_h = pi[2], pi[3]
     head_index, nose_index, ear_left, ear_right = pi[7], pi[8], pi[9], pi[10]
     use_quaternion = pi[11] != 0
@@ -266,7 +266,7 @@ def _person_values(
     n_g = (n_c + _CAPSULE_GROUP - 1) // _CAPSULE_GROUP
     for c in range(n_c):  # each capsule's bounding sphere: radius |b - a| / 2 + r
         dx, dy, dz = fr[s_rd + 3 * c], fr[s_rd + 3 * c + 1], fr[s_rd + 3 * c + 2]
-        sc[s_bound + c, 0] = 0.5 * math.sqrt(dx * dx + dy * dy + dz * dz) + pf[f_cap_r + c]
+        wk[s_bound + c] = 0.5 * math.sqrt(dx * dx + dy * dy + dz * dz) + pf[f_cap_r + c]
     tpx, tpy, tpz = fr[s_tcp], fr[s_tcp + 1], fr[s_tcp + 2]
     tvx, tvy, tvz = fr[s_tcp + 3], fr[s_tcp + 4], fr[s_tcp + 5]
     tcp_speed = fr[s_tcp + 6]
@@ -309,23 +309,23 @@ def _person_values(
         # limb, as the visiting order gives it), the same pair as one search over every limb.
         for r in range(n_slots):
             w = s_work + _REGION_WORK * r
-            sc[w, 0], sc[w + 1, 0], sc[w + 2, 0] = math.inf, -1.0, -1.0
-            sc[w + 3, 0], sc[w + 4, 0], sc[w + 5, 0], sc[w + 6, 0] = 0.0, 0.0, 0.0, 1.0
-            sc[w + 7, 0] = -1.0
+            wk[w], wk[w + 1], wk[w + 2] = math.inf, -1.0, -1.0
+            wk[w + 3], wk[w + 4], wk[w + 5], wk[w + 6] = 0.0, 0.0, 0.0, 1.0
+            wk[w + 7] = -1.0
         if p < n_seeds and detected:
             for r in range(n_slots):
                 z = s_seeds + 2 * (p * n_r + r)
-                h, c = int(sc[z, 0]), int(sc[z + 1, 0])
+                h, c = int(wk[z]), int(wk[z + 1])
                 if 0 <= h < n_h and 0 <= c < n_c:
                     w = s_work + _REGION_WORK * (pi[i_region + h] if with_regions else 0)
                     dist2, s, tt = _pair_axis2(kp, pi[i_from + h], pi[i_to + h], fr, s_ra, s_rd, c)
                     axis_m = math.sqrt(dist2)
                     gap = axis_m - pf[f_hum_r + h] - pf[f_cap_r + c]
-                    if gap <= sc[w, 0]:
-                        sc[w, 0], sc[w + 1, 0], sc[w + 2, 0] = gap, h, c
-                        sc[w + 3, 0], sc[w + 4, 0], sc[w + 5, 0] = s, tt, axis_m
-                        sc[w + 7, 0], sc[w + 8, 0], sc[w + 9, 0] = h * n_c + c, gap, s
-                        sc[w + 10, 0], sc[w + 11, 0] = tt, axis_m
+                    if gap <= wk[w]:
+                        wk[w], wk[w + 1], wk[w + 2] = gap, h, c
+                        wk[w + 3], wk[w + 4], wk[w + 5] = s, tt, axis_m
+                        wk[w + 7], wk[w + 8], wk[w + 9] = h * n_c + c, gap, s
+                        wk[w + 10], wk[w + 11] = tt, axis_m
         for h in range(n_h):
             f, t = pi[i_from + h], pi[i_to + h]
             w = s_work + _REGION_WORK * (pi[i_region + h] if with_regions else 0)
@@ -337,11 +337,11 @@ def _person_values(
                 or math.isnan(kp[t, 1])
                 or math.isnan(kp[t, 2])
             ):
-                sc[w + 6, 0] = 0.0
+                wk[w + 6] = 0.0
                 continue
-            best, bh, bc = sc[w, 0], int(sc[w + 1, 0]), int(sc[w + 2, 0])
-            bs, bt, baxis = sc[w + 3, 0], sc[w + 4, 0], sc[w + 5, 0]
-            seed = int(sc[w + 7, 0]) - h * n_c  # the seed's capsule when it is this limb's
+            best, bh, bc = wk[w], int(wk[w + 1]), int(wk[w + 2])
+            bs, bt, baxis = wk[w + 3], wk[w + 4], wk[w + 5]
+            seed = int(wk[w + 7]) - h * n_c  # the seed's capsule when it is this limb's
             h_radius = pf[f_hum_r + h]
             hx = 0.5 * (kp[f, 0] + kp[t, 0])
             hy = 0.5 * (kp[f, 1] + kp[t, 1])
@@ -361,17 +361,17 @@ def _person_values(
                         continue
                     if c == seed:  # the seed: its values again (the same arithmetic)
                         gap, s, tt, axis_m = (
-                            sc[w + 8, 0],
-                            sc[w + 9, 0],
-                            sc[w + 10, 0],
-                            sc[w + 11, 0],
+                            wk[w + 8],
+                            wk[w + 9],
+                            wk[w + 10],
+                            wk[w + 11],
                         )
                     else:
                         lo, hi = s_low + 3 * c, s_high + 3 * c
                         cx = hx - 0.5 * (fr[lo] + fr[hi])
                         cy = hy - 0.5 * (fr[lo + 1] + fr[hi + 1])
                         cz = hz - 0.5 * (fr[lo + 2] + fr[hi + 2])
-                        reach = h_bound + sc[s_bound + c, 0] + best + 1e-9
+                        reach = h_bound + wk[s_bound + c] + best + 1e-9
                         if reach < 0 or cx * cx + cy * cy + cz * cz > reach * reach:
                             continue
                         dist2, s, tt = _pair_axis2(kp, f, t, fr, s_ra, s_rd, c)
@@ -379,39 +379,39 @@ def _person_values(
                         gap = axis_m - h_radius - pf[f_cap_r + c]
                     if gap <= best:  # a tie goes to the later pair, as in assess
                         best, bh, bc, bs, bt, baxis = gap, h, c, s, tt, axis_m
-            sc[w, 0], sc[w + 1, 0], sc[w + 2, 0] = best, bh, bc
-            sc[w + 3, 0], sc[w + 4, 0], sc[w + 5, 0] = bs, bt, baxis
+            wk[w], wk[w + 1], wk[w + 2] = best, bh, bc
+            wk[w + 3], wk[w + 4], wk[w + 5] = bs, bt, baxis
         best, bh, bc, bs, bt, baxis = math.inf, -1, -1, 0.0, 0.0, 0.0
         for r in range(n_slots):
             w = s_work + _REGION_WORK * r
-            h = int(sc[w + 1, 0])
+            h = int(wk[w + 1])
             if p < n_seeds:
                 z = s_seeds + 2 * (p * n_r + r)
-                sc[z, 0], sc[z + 1, 0] = h, sc[w + 2, 0]
+                wk[z], wk[z + 1] = h, wk[w + 2]
             if h < 0:
                 continue
-            gap = sc[w, 0]
+            gap = wk[w]
             if gap < best or (gap == best and h > bh):
-                best, bh, bc = gap, h, int(sc[w + 2, 0])
-                bs, bt, baxis = sc[w + 3, 0], sc[w + 4, 0], sc[w + 5, 0]
+                best, bh, bc = gap, h, int(wk[w + 2])
+                bs, bt, baxis = wk[w + 3], wk[w + 4], wk[w + 5]
         if with_regions:  # each region's own closest pair: distance, v_app, |v_p|, link
             for r in range(n_r):
                 w = s_work + _REGION_WORK * r
-                h = int(sc[w + 1, 0])
+                h = int(wk[w + 1])
                 o = out_reg[p, r]
-                if h < 0 or sc[w + 6, 0] == 0.0:
+                if h < 0 or wk[w + 6] == 0.0:
                     o[0] = o[1] = o[2] = nan
                     o[3] = -1.0
                     continue
                 m = _pair_motion(
-                    kp, h, int(sc[w + 2, 0]), sc[w + 3, 0], sc[w + 4, 0], sc[w + 5, 0],
+                    kp, h, int(wk[w + 2]), wk[w + 3], wk[w + 4], wk[w + 5],
                     pf, pi, fr, sc, lane, i_from, i_to, i_cap_link, i_link_slot, f_hum_r,
                     f_cap_r, s_ra, s_rd, s_org, s_omega, s_lin,
                 )  # fmt: skip
                 ux, uy, uz, vpx, vpy, vpz = m[0], m[1], m[2], m[6], m[7], m[8]
                 v_speed = math.sqrt(vpx * vpx + vpy * vpy + vpz * vpz)
                 u_len = math.sqrt(ux * ux + uy * uy + uz * uz)
-                o[0] = max(sc[w, 0], 0.0)
+                o[0] = max(wk[w], 0.0)
                 o[1] = (vpx * ux + vpy * uy + vpz * uz) / u_len if u_len > 0 else v_speed
                 o[2] = v_speed
                 o[3] = m[9]

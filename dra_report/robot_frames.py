@@ -54,16 +54,17 @@ def _compose_lanes(sc: Any, at: int, left: int, pf: Any, right: int, lanes: int)
 
 @njit(cache=True, inline="always")
 def _scratch_layout(packed_i: Any) -> tuple[int, ...]:
-    """Where :func:`_frame_core` keeps what it computes: the scratch's two arrays.
+    """Where :func:`_frame_core` keeps what it computes: the scratch's arrays.
 
-    ``(lanes, frames)`` of :func:`_new_scratch`. ``lanes`` holds one row per quantity with
+    ``(lanes, frames, work)`` of :func:`_new_scratch`. ``lanes`` holds one row per quantity with
     the scratch's frames side by side in it (one column per frame, a lane): slots ``0..J``
     of rotation (9 rows each), origin, angular and linear velocity (3 each); per link frame
     its rotation and origin; the joint positions and rates (J each, written by the caller);
-    working rows of the kinematics (8); then, in lane 0, one row per robot capsule (the radius
-    of its bounding sphere), :data:`_REGION_WORK` rows per body region (the best pair of
-    the region's own search so far: gap, limb, capsule, ``s``, ``t``, axis distance,
-    whether every keypoint of its limbs is known; the seed pair and its values) and two seeds per
+    working rows of the kinematics (8). The search's values are a third, contiguous array
+    ``work`` (one entry per robot capsule: the radius of its bounding sphere;
+    :data:`_REGION_WORK` per body region: the best pair of the region's own search so far,
+    gap, limb, capsule, ``s``, ``t``, axis distance, whether every keypoint of its limbs is
+    known, the seed pair and its values; and two seeds per
     person and body region (the previous frame's closest limb and capsule of that region, or
     of the whole person in slot 0 when the regions are not evaluated; -1 for none), see
     :func:`_seed_rows`. ``frames`` holds one row per frame, what
@@ -72,8 +73,8 @@ def _scratch_layout(packed_i: Any) -> tuple[int, ...]:
     same corners of the box around each group of :data:`_CAPSULE_GROUP` consecutive
     capsules, the TCP's position, velocity and speed (7).
 
-    Returns the rows of ``lanes`` (rot, org, omega, lin, link rot, link origin, q, qd, work,
-    seeds), then the columns of ``frames`` (a, d, low, high, group low, group high, TCP) and
+    Returns the rows of ``lanes`` (rot, org, omega, lin, link rot, link origin, q, qd, work;
+    then the number of rows), then the columns of ``frames`` (a, d, low, high, group low, group high, TCP) and
     its width.
     """
     n_j, n_l, n_c = packed_i[0], packed_i[1], packed_i[2]
@@ -106,32 +107,32 @@ def _scratch_layout(packed_i: Any) -> tuple[int, ...]:
 def _new_scratch(packed_i: Any, n_persons: int, lanes: int) -> Any:
     """Scratch of :func:`_frame_core` for ``lanes`` frames, room for ``n_persons`` seeds, none set.
 
-    The tuple ``(lanes, frames)`` of :func:`_scratch_layout`. One per thread: the kernels
+    The tuple ``(lanes, frames, work)`` of :func:`_scratch_layout`; ``work`` starts at -1
+    (no seeds). One per thread: the kernels
     write into it. Persons beyond ``n_persons`` get no seed (the same numbers, a little
     slower).
     """
     layout = _scratch_layout(packed_i)
     s_seed, width = layout[9], layout[-1]
     n_r = packed_i[4]
-    rows = np.empty((s_seed + packed_i[2] + _REGION_WORK * n_r + 2 * n_r * n_persons, lanes))
-    rows[s_seed:] = -1.0
-    return rows, np.empty((lanes, width))
+    work = np.full(packed_i[2] + _REGION_WORK * n_r + 2 * n_r * n_persons, -1.0)
+    return np.empty((s_seed, lanes)), np.empty((lanes, width)), work
 
 
 @njit(cache=True, inline="always")
 def _seed_rows(packed_i: Any, scratch: Any) -> tuple[int, int, int, int]:
-    """Rows of ``scratch``'s lane 0: capsule bounds, work, seeds; the persons with seeds.
+    """Where the search's values are in ``scratch[2]``: bounds, work, seeds; persons seeded.
 
-    Row ``bound + c`` holds capsule ``c``'s bounding-sphere radius; work rows ``work +
-    _REGION_WORK * r`` belong to body region ``r``; the seeds of person ``p`` and region
-    slot ``r`` are rows ``seeds + 2 * (p * R + r)`` (limb) and the next (capsule), R the
-    body regions (``packed_i[4]``).
+    Entry ``bound + c`` holds capsule ``c``'s bounding-sphere radius; entries ``work +
+    _REGION_WORK * r`` onwards belong to body region ``r``; the seeds of person ``p`` and
+    region slot ``r`` are entries ``seeds + 2 * (p * R + r)`` (limb) and the next (capsule),
+    R the body regions (``packed_i[4]``).
     """
     n_r = packed_i[4]
-    bound = _scratch_layout(packed_i)[9]
+    bound = 0
     work = bound + packed_i[2]
     seeds = work + _REGION_WORK * n_r
-    return bound, work, seeds, (scratch[0].shape[0] - seeds) // (2 * n_r)
+    return bound, work, seeds, (scratch[2].shape[0] - seeds) // (2 * n_r)
 
 
 @njit(cache=True, inline="always")
@@ -201,7 +202,7 @@ def _robot_frames(packed_f: Any, packed_i: Any, scratch: Any, count: int) -> Non
     multiply-add: numba's default floating-point rules).
     """
     pf, pi, n = packed_f, packed_i, count
-    sc, fr = scratch
+    sc, fr = scratch[0], scratch[1]
     n_j, n_c, tcp_slot = pi[0], pi[2], pi[6]
     o_ = _offsets(pi)
     i_parent, i_kind, i_link_slot, i_cap_link = o_[0], o_[1], o_[2], o_[3]

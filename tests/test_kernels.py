@@ -164,13 +164,13 @@ def test_seeds_change_no_number(kernel):
         np.testing.assert_array_equal(reg_got, reg_expected)
         # A seed from an unrelated frame (or out of range) still gives the same numbers.
         _, _, s_seed, _ = _seed_rows.py_func(kernel.packed_i, stale)
-        stale[0][s_seed:, 0] = rng.integers(-3, 40, len(stale[0]) - s_seed)
+        stale[2][s_seed:] = rng.integers(-3, 40, len(stale[2]) - s_seed)
         assert _frame_core(q, qd, kp, heads, False, *packed(kernel), stale, *got, reg_got) == speed
         np.testing.assert_array_equal(got[0], expected[0])
         np.testing.assert_array_equal(got[1], expected[1])
         np.testing.assert_array_equal(reg_got, reg_expected)
         # without the regions too (the seeds of the whole person, in the first region slot)
-        stale[0][s_seed:, 0] = rng.integers(-3, 40, len(stale[0]) - s_seed)
+        stale[2][s_seed:] = rng.integers(-3, 40, len(stale[2]) - s_seed)
         assert (
             _frame_core(q, qd, kp, heads, False, *packed(kernel), stale, *got, _no_regions(n_p))
             == speed
@@ -179,7 +179,7 @@ def test_seeds_change_no_number(kernel):
         np.testing.assert_array_equal(got[1], expected[1])
         if i > 0:  # the seed of the closest limb's region is the closest pair just found
             region = kernel.hum_region[expected[1][0, 0]]
-            assert seeded[0][s_seed + 2 * region, 0] == expected[1][0, 0]
+            assert seeded[2][s_seed + 2 * region] == expected[1][0, 0]
 
 
 def packed(kernel):
