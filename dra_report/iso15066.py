@@ -25,7 +25,7 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -617,24 +617,36 @@ def ssm_pfl_frames(
         np.sqrt(np.einsum("ij,ij->i", v, v)),
         terms,
     )
-    rho = pfl_ratio(frames["closing"], limit)
+    rho = pfl_ratio(frames.closing, limit)
     return Iso15066Frames(
         approach_speed_mps=v_app,
-        stopping_distance_m=frames["stopping"],
-        protective_distance_m=frames["protective"],
-        ssm_margin_m=frames["margin"],
+        stopping_distance_m=frames.stopping,
+        protective_distance_m=frames.protective,
+        ssm_margin_m=frames.margin,
         pfl_limit_mps=limit,
         pfl_ratio=rho,
-        robot_moving=frames["moving"],
-        contact_unavoidable=frames["unavoidable"],
-        ssm_violation=frames["ssm_violation"],
-        pfl_violation=(rho > 1) & frames["unavoidable"] & frames["moving"],
+        robot_moving=frames.moving,
+        contact_unavoidable=frames.unavoidable,
+        ssm_violation=frames.ssm_violation,
+        pfl_violation=(rho > 1) & frames.unavoidable & frames.moving,
     )
+
+
+class _Separation(NamedTuple):
+    """Per-frame SSM quantities and the contact test (:func:`_separation_and_contact`)."""
+
+    closing: FloatArray
+    stopping: FloatArray
+    protective: FloatArray
+    margin: FloatArray
+    moving: BoolArray
+    ssm_violation: BoolArray
+    unavoidable: BoolArray
 
 
 def _separation_and_contact(
     d_h: FloatArray, v_app: FloatArray, point_speed: FloatArray, terms: SeparationTerms
-) -> dict[str, npt.NDArray[np.generic]]:
+) -> _Separation:
     """SSM quantities and the contact test of docs/method.md section 7, per frame.
 
     ``v_r = max(v_app, 0)``; ``S_s``, ``S_p``; ``m = d_H - S_p``; moving where the robot
@@ -645,20 +657,20 @@ def _separation_and_contact(
     v_r = np.maximum(v_app, 0.0)  # propagates NaN
     s_s = stopping_distance_m(v_r, terms.stopping_time_s, terms.stopping_distance_m)
     s_p = terms.protective_distance_m(v_r)
-    margin = d_h - s_p
-    moving = point_speed >= terms.standstill_speed_mps
+    margin = np.asarray(d_h - s_p, dtype=np.float64)
+    moving = np.asarray(point_speed >= terms.standstill_speed_mps, dtype=bool)
     reach = (
         v_r * terms.reaction_time_s + s_s + (terms.sensor_uncertainty_m + terms.robot_uncertainty_m)
     )
-    return {
-        "closing": v_r,
-        "stopping": s_s,
-        "protective": s_p,
-        "margin": margin,
-        "moving": moving,
-        "ssm_violation": moving & (margin < 0),
-        "unavoidable": d_h <= reach,
-    }
+    return _Separation(
+        closing=np.asarray(v_r, dtype=np.float64),
+        stopping=s_s,
+        protective=s_p,
+        margin=margin,
+        moving=moving,
+        ssm_violation=np.asarray(moving & (margin < 0), dtype=bool),
+        unavoidable=np.asarray(d_h <= reach, dtype=bool),
+    )
 
 
 def region_evidence(
@@ -700,18 +712,18 @@ def region_evidence(
         np.where(unknown, np.nan, np.asarray(point_speed_mps, dtype=np.float64)),
         terms,
     )
-    v_r, moving, unavoidable = frames["closing"], frames["moving"], frames["unavoidable"]
+    v_r, moving, unavoidable = frames.closing, frames.moving, frames.unavoidable
     contact = unavoidable & moving
     pfl = np.broadcast_to(np.asarray(pfl_limit_mps, dtype=np.float64), d_h.shape)
     qs = np.broadcast_to(np.asarray(qs_limit_mps, dtype=np.float64), d_h.shape)
     rho = pfl_ratio(v_r, pfl)
     rho_qs = pfl_ratio(v_r, qs)
     return {
-        "protective_distance_m": frames["protective"],
-        "ssm_margin_m": frames["margin"],
+        "protective_distance_m": frames.protective,
+        "ssm_margin_m": frames.margin,
         "robot_moving": moving,
-        "within_sp": frames["ssm_violation"],
-        "ssm_violation": frames["ssm_violation"],
+        "within_sp": frames.ssm_violation,
+        "ssm_violation": frames.ssm_violation,
         "contact_unavoidable": unavoidable,
         "pfl_limit_mps": pfl,
         "pfl_ratio": rho,

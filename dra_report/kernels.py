@@ -303,10 +303,11 @@ def _person_values(
         # values are unknown). The pairs are visited in order and a tie goes to the later
         # pair, as in assess; the person's closest pair of the previous frame (its seed) is
         # evaluated first, which changes no result (at its place in the order the seed's
-        # values are taken again, not computed again). With the regions (docs/method.md section 8, per-region
-        # evidence) each body region keeps its own best pair, pruned against its own best
-        # gap; the person's closest pair is then the best of the regions' (a tie to the later
-        # limb, as the visiting order gives it), the same pair as one search over every limb.
+        # values are taken again, not computed again). With the regions (docs/method.md
+        # section 8, per-region evidence) each body region keeps its own best pair, pruned
+        # against its own best gap, with its own seed; the person's closest pair is then the
+        # best of the regions' (a tie to the later limb, as the visiting order gives it), the
+        # same pair as one search over every limb.
         for r in range(n_slots):
             w = s_work + _REGION_WORK * r
             wk[w], wk[w + 1], wk[w + 2] = math.inf, -1.0, -1.0

@@ -74,8 +74,8 @@ def _scratch_layout(packed_i: Any) -> tuple[int, ...]:
     capsules, the TCP's position, velocity and speed (7).
 
     Returns the rows of ``lanes`` (rot, org, omega, lin, link rot, link origin, q, qd, work;
-    then the number of rows), then the columns of ``frames`` (a, d, low, high, group low, group high, TCP) and
-    its width.
+    then the number of rows), then the columns of ``frames`` (a, d, low, high, group low,
+    group high, TCP) and its width.
     """
     n_j, n_l, n_c = packed_i[0], packed_i[1], packed_i[2]
     n_g = (n_c + _CAPSULE_GROUP - 1) // _CAPSULE_GROUP

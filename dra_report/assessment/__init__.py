@@ -50,8 +50,8 @@ Timeline columns (one row per robot sample):
                            permitted), from ``person_pfl``
 ``pfl_ratio``              rho = max(v_app, 0) / v_PFL of ``person_pfl`` (``inf`` where
                            v_PFL = 0 < v_app)
-``pfl_violation``          rho > 1, contact unavoidable (d_H <= S_s + Z_d + Z_r) and the
-                           robot moving, for ``person_pfl``
+``pfl_violation``          rho > 1, contact unavoidable (d_H <= v_r T_r + S_s + Z_d +
+                           Z_r) and the robot moving, for ``person_pfl``
 ``pfl_region``             ISO/TS 15066 body region of the closest limb of ``person_pfl``
 ``person_pfl``             the person with the largest ratio among those in PFL violation
                            (among all when nobody is; a tie to the smaller d_H)
@@ -73,6 +73,11 @@ every person's own ISO/TS 15066 values (and ``contact_unavoidable``), and
 :meth:`Assessment.iso15066_summary` the figures per scene and body region. SSM and PFL
 violations join the exceedance table as indicators ``ssm`` and ``pfl`` (level ``critical``).
 
+:attr:`Assessment.regions` (``regions.parquet``) holds, per frame, person and ISO/TS 15066
+body region of the skeleton, that region's own closest pair and its ISO/TS 15066 values
+(:data:`~dra_report.assessment.columns.REGION_TABLE_COLUMNS`, docs/method.md section 8): a
+head within S_p counts while a hand is closer (:mod:`~dra_report.assessment.regions`).
+
 Because r_D falls with d_H, r_PHH rises with PHH and r_V rises with speed and cos theta, each
 raw column is exactly the input of its indicator column, so every number is traceable.
 """
@@ -87,6 +92,7 @@ from dra_report.assessment.columns import (
     PER_PERSON_QUANTITIES,
     PERSON_COLUMNS,
     QUALITY_FLAGS,
+    REGION_TABLE_COLUMNS,
     TIMELINE_COLUMNS,
 )
 from dra_report.assessment.pipeline import DEFAULT_CHUNK_FRAMES, assess
@@ -114,6 +120,7 @@ __all__ = [
     "PER_PERSON_QUANTITIES",
     "QUALITY_FLAGS",
     "REGION_SUMMARY_COLUMNS",
+    "REGION_TABLE_COLUMNS",
     "SPEED_TOLERANCE",
     "TIMELINE_COLUMNS",
     "Assessment",
