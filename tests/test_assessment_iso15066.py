@@ -169,8 +169,11 @@ def test_face_ahead_has_no_permitted_speed_and_gives_a_pfl_exceedance(cell, robo
     assert (tl.pfl_region == "face").all() and (tl.pfl_limit_mps == 0).all()
     approaching = tl.approach_speed_mps > 0
     assert np.isinf(tl.pfl_ratio[approaching]).all()
-    # Violation where contact can no longer be avoided: d_H <= S_s + Z_d + Z_r.
-    unavoidable = tl.distance_m <= tl.stopping_distance_m + 0.03
+    # Violation where contact can no longer be avoided: d_H <= v_r T_r + S_s + Z_d + Z_r.
+    t_r = a.parameters.separation_terms().reaction_time_s
+    assert t_r > 0  # the v_r T_r term matters here
+    v_r = tl.approach_speed_mps.clip(lower=0)
+    unavoidable = tl.distance_m <= v_r * t_r + tl.stopping_distance_m + 0.03
     np.testing.assert_array_equal(tl.pfl_violation, approaching & unavoidable & tl.robot_moving)
     assert tl.pfl_violation.any()
     ex = a.exceedances[a.exceedances.indicator == "pfl"]
