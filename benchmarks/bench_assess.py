@@ -168,17 +168,24 @@ def time_assess(cell, scene, repeat: int = 2, compiled: bool = True) -> float:
 
 
 def times_assess(
-    cell, scene, repeat: int, compiled: bool = True, regions: bool = True
+    cell, scene, repeat: int, compiled: bool = True, regions: bool = True, cpu: list | None = None
 ) -> list[float]:
-    """Seconds of ``repeat`` ``assess`` calls after a warm-up call, in order."""
+    """Seconds of ``repeat`` ``assess`` calls after a warm-up call, in order.
+
+    ``cpu``, when given, receives each call's CPU seconds (user and system, every thread of
+    this process): on a machine shared with other work the wall time says little, and the CPU
+    time over the cores used is the wall time the call would take with those cores free.
+    """
     from dra_report.assessment import assess
 
     assess(cell, scene, compiled=compiled, regions=regions)  # warm-up: caches, kernel
     times = []
     for _ in range(repeat):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         assess(cell, scene, compiled=compiled, regions=regions)
         times.append(time.perf_counter() - start)
+        if cpu is not None:
+            cpu.append(time.process_time() - start_cpu)
     return times
 
 
@@ -442,16 +449,21 @@ def main() -> None:
             )
         return
     compiled = not args.numpy
+    from dra_report.assessment.pipeline import _WORKERS
+
     path = "numpy path" if args.numpy else "compiled path"
     for label, kind in (
         ("500 Hz robot, people at 30 Hz", tiled_scene(args.frames, robot_rate_hz=500.0)),
         ("people at the robot's rate (125 Hz)", same_rate_scene(args.frames)),
     ):
         for with_regions in (True, False):
+            cpu: list[float] = []
             times = times_assess(
-                cell, kind, THROUGHPUT_CALLS, compiled=compiled, regions=with_regions
+                cell, kind, THROUGHPUT_CALLS, compiled=compiled, regions=with_regions, cpu=cpu
             )
             best, median = min(times), float(np.median(times))
+            cores = _WORKERS
+            free = min(cpu) / cores  # the wall time with the cores free
             evidence = "with" if with_regions else "without"
             target = REGIONS_TARGET_FPS if with_regions and "500 Hz" in label else None
             target = target or THROUGHPUT_TARGET_FPS
@@ -459,7 +471,9 @@ def main() -> None:
                 f"capsule mode, {path}, {label}, {evidence} the per-region evidence: "
                 f"{args.frames} frames in {best:.2f} s = {args.frames / best:,.0f} frames/s, "
                 f"fastest of {THROUGHPUT_CALLS} calls (median {median:.2f} s = "
-                f"{args.frames / median:,.0f} frames/s; target >= {target:,})"
+                f"{args.frames / median:,.0f} frames/s; target >= {target:,}); CPU "
+                f"{min(cpu):.2f} s on {cores} threads = {args.frames / free:,.0f} frames/s "
+                "with the cores free"
             )
         del kind
     fixed = fixed_cost_s(cell, compiled=compiled, rounds=3)
