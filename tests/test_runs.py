@@ -47,3 +47,26 @@ def test_sweep_from_python(tmp_path):
     for name, folders in result.scene_folders.items():
         assert folders == (f"{name}/collaboration_non_dangerous",)
         assert (out / folders[0] / "timeline.parquet").is_file()
+
+
+def test_manifest_lists_the_files_the_run_wrote_not_a_scan(tmp_path, monkeypatch):
+    """A file another process puts into the folder during the run is not certified."""
+    from dra_report import outputs
+    from dra_report.provenance import read_manifest, verify
+
+    out = tmp_path / "out"
+    write_assessment = outputs.write_assessment
+
+    def and_a_stranger(result, folder):
+        written = write_assessment(result, folder)
+        (out / "stranger.csv").write_text("a\n1\n")  # another run's table, say
+        return written
+
+    monkeypatch.setattr(outputs, "write_assessment", and_a_stranger)
+    result = runs.assess(EXAMPLE_CELL, [SCENE], runs.Output(out, report=False))
+    listed = [o["path"] for o in read_manifest(out)["outputs"]]
+    assert listed == sorted(p.relative_to(out).as_posix() for p in result.files)
+    assert "stranger.csv" not in listed
+    monkeypatch.undo()
+    found = {(d.kind, d.file) for d in verify(out, rerun=False).differences}
+    assert found == {("output not in manifest", "stranger.csv")}

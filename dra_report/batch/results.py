@@ -9,7 +9,7 @@
   all succeeded;
 - ``batch.html`` and ``batch.pdf``: the batch report (``templates/batch.html.j2``);
 - ``manifest.json``: the batch manifest (:class:`BatchManifest`): the plan, cells and scene
-  files, every item with its manifest's SHA-256, every file of the folder;
+  files, every item with its manifest's SHA-256, the files of the batch (not a scan);
 - one entry in the assessment log (kind ``batch``).
 
 The datasets ``timelines``, ``exceedances`` and ``summaries`` are written by the items
@@ -44,7 +44,7 @@ from dra_report.provenance.manifest import (
     InputEntry,
     OutputEntry,
     input_entries,
-    output_entries,
+    written_entries,
 )
 from dra_report.schema import StrictModel
 
@@ -253,7 +253,8 @@ class BatchManifest(_Strict):
         items: every item, in plan order.
         inputs: the plan, the cell files, the scene files and the register.
         software: the software versions.
-        outputs: every file of the folder except this manifest (and the log when kept there).
+        outputs: the files of the batch (:func:`_batch_files`): the plan record, the
+            batch-level files and every item's files.
         log: the assessment log the batch was appended to.
     """
 
@@ -279,8 +280,32 @@ def _input_entries(plan: Plan, folder: Path) -> list[InputEntry]:
     return input_entries(found, folder)
 
 
+def _batch_files(folder: Path, items: Sequence[ItemResult], files: Sequence[Path]) -> list[Path]:
+    """The files of this batch: the plan record, the batch-level files and every item's files.
+
+    Each item's files are those its item manifest lists (an item resumed from an earlier run
+    of the same plan included), so a file another process put in the folder is not listed.
+    """
+    from dra_report.batch.item import read_item_manifest
+    from dra_report.batch.run import PLAN_RECORD
+
+    paths = [folder / PLAN_RECORD, *files]
+    for r in items:
+        where = item_folder(r.cell, r.scene)
+        item = read_item_manifest(folder, where) if r.status == "ok" else None
+        if item is not None:
+            paths.append(folder / ITEMS_DIR / where / ITEM_MANIFEST)
+            paths += [folder / e.path for e in item.outputs]
+    return [p for p in paths if p.is_file()]
+
+
 def _write_manifest(
-    folder: Path, plan: Plan, items: Sequence[ItemResult], output: Output, log: Path
+    folder: Path,
+    plan: Plan,
+    items: Sequence[ItemResult],
+    output: Output,
+    log: Path,
+    files: Sequence[Path],
 ) -> Path:
     from dra_report.provenance._json import json_safe, utc_now
 
@@ -305,7 +330,7 @@ def _write_manifest(
         ],
         inputs=_input_entries(plan, folder),
         software=software_versions(),
-        outputs=output_entries(folder, [log]),
+        outputs=written_entries(folder, _batch_files(folder, items, files)),
         log=path_ref(log, folder),
     )
     data = manifest.model_dump(mode="json")
@@ -371,7 +396,7 @@ def write_batch_outputs(
         )
         files += [p for p in (rendered.html_path, rendered.pdf_path) if p is not None]
     log = Path(output.log_path) if output.log_path is not None else default_log_path(folder)
-    manifest = _write_manifest(folder, plan, items, output, log)
+    manifest = _write_manifest(folder, plan, items, output, log, files)
     cells = list(dict.fromkeys((r.cell_id or r.cell, r.revision) for r in items))
     append_log_entry(
         log, kind="batch", cells=cells, output_dir=folder, manifest_sha256=sha256_file(manifest)

@@ -36,9 +36,9 @@ Manifest layout (schema version 1)::
     }
 
 ``cells[].key`` labels a cell within the run (the cell id for ``assess``); ``scenes[].output``
-is the folder of that scene's tables. ``outputs`` lists every file of the folder except
-``manifest.json`` (and the log, when kept there); ``log`` is where the run was logged (absent
-when the run was not logged).
+is the folder of that scene's tables. ``outputs`` lists the files the run wrote (not a scan of
+the folder: a file another process put there is not certified as this run's); ``log`` is where
+the run was logged (absent when the run was not logged).
 """
 
 from __future__ import annotations
@@ -92,6 +92,7 @@ __all__ = [
     "output_entries",
     "read_manifest",
     "write_manifest",
+    "written_entries",
 ]
 
 FORMAT: Final = "dra_report manifest"
@@ -454,10 +455,33 @@ def _dumps_manifest(manifest: Manifest) -> str:
     return json.dumps(data, sort_keys=True, indent=2, ensure_ascii=False, allow_nan=False) + "\n"
 
 
-def write_manifest(output_dir: Path, manifest: Manifest, *, log_path: Path | None = None) -> Path:
-    """Hash every output file now in ``output_dir`` and write ``manifest.json`` there.
+def written_entries(output_dir: Path, written: Sequence[Path]) -> list[OutputEntry]:
+    """The entries of the files a run wrote into ``output_dir``, each once, sorted by path.
 
-    Call it after every output is written: the manifest itself is the only file not listed.
+    Raises:
+        ValueError: a file lies outside ``output_dir`` or does not exist (a programming error
+            of the run, not an input error).
+    """
+    folder = Path(output_dir).absolute()
+    seen: dict[str, Path] = {}
+    for p in written:
+        path = Path(p).absolute()
+        if not path.is_file():
+            raise ValueError(f"output {path} was not written")
+        seen[path.relative_to(folder).as_posix()] = path
+    return [OutputEntry.of(seen[rel], folder) for rel in sorted(seen)]
+
+
+def write_manifest(
+    output_dir: Path,
+    manifest: Manifest,
+    *,
+    log_path: Path | None = None,
+    written: Sequence[Path] | None = None,
+) -> Path:
+    """Hash the run's output files and write ``manifest.json`` into ``output_dir``.
+
+    Call it after every output is written.
 
     Args:
         output_dir: the output folder.
@@ -465,6 +489,8 @@ def write_manifest(output_dir: Path, manifest: Manifest, *, log_path: Path | Non
         log_path: the assessment log the run will be appended to; recorded as ``log`` so that
             :func:`~dra_report.provenance.verify.verify` finds the run's entry (and not listed
             as an output when it is kept in the folder).
+        written: the files the run wrote (:func:`written_entries`); None lists every file now
+            in the folder but the manifest and the log (:func:`output_entries`).
 
     Returns:
         The manifest's path.
@@ -475,7 +501,11 @@ def write_manifest(output_dir: Path, manifest: Manifest, *, log_path: Path | Non
     if log_path is not None:
         update["log"] = path_ref(Path(log_path), output_dir)
         exclude.append(Path(log_path))
-    update["outputs"] = output_entries(output_dir, exclude)
+    update["outputs"] = (
+        output_entries(output_dir, exclude)
+        if written is None
+        else written_entries(output_dir, written)
+    )
     text = _dumps_manifest(manifest.model_copy(update=update))
     path = output_dir / MANIFEST_NAME
     fd, tmp = tempfile.mkstemp(dir=output_dir, prefix=".manifest-", suffix=".tmp")

@@ -30,10 +30,11 @@ def record_run(
     log_path: Path | None = None,
     scene_outputs_by_cell: Mapping[str, Sequence[str]] | None = None,
     register_path: Path | None = None,
+    written: Sequence[Path] | None = None,
 ) -> Path:
     """Write the run's ``manifest.json`` and append the run to the assessment log.
 
-    Call it once every output of the run is written (the manifest hashes the folder's files).
+    Call it once every output of the run is written (the manifest hashes them).
 
     Args:
         kind: ``assess``, ``demo``, ``compare`` or ``sweep``.
@@ -50,6 +51,8 @@ def record_run(
             (default: as ``assess`` lays them out, see
             :func:`~dra_report.provenance.manifest.default_scene_outputs`).
         register_path: the run's risk register file (an input of role ``register``), if any.
+        written: the files the run wrote, listed as its outputs (None: every file of the
+            folder, :func:`~dra_report.provenance.manifest.write_manifest`).
 
     Returns:
         The manifest's path.
@@ -71,7 +74,7 @@ def record_run(
         scene_outputs_by_cell=scene_outputs_by_cell,
         register_path=register_path,
     )
-    path = write_manifest(output_dir, manifest, log_path=log)
+    path = write_manifest(output_dir, manifest, log_path=log, written=written)
     append_log_entry(
         log,
         kind=kind,

@@ -131,6 +131,8 @@ def finish(
 
     files, rendered = written
     cell_paths, scene_paths = inputs
+    report_files = [] if rendered is None else [rendered.html_path, rendered.pdf_path]
+    files = files + [p for p in report_files if p is not None]
     manifest = record_run(
         kind=kind,
         argv=list(output.argv),
@@ -143,12 +145,12 @@ def finish(
         log_path=output.log_path,
         scene_outputs_by_cell=None if kind in ("assess", "demo") else scene_folders,
         register_path=None if register is None else register.path,
+        written=files,
     )
-    report_files = [] if rendered is None else [rendered.html_path, rendered.pdf_path]
     return RunResult(
         kind=kind,
         output_dir=Path(output.folder),
-        files=tuple(files + [p for p in report_files if p is not None]),
+        files=tuple(files),
         manifest_path=manifest,
         assessments={label: tuple(row) for label, row in rows.items()},
         scene_folders={label: tuple(f) for label, f in scene_folders.items()},
