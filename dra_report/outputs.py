@@ -6,44 +6,14 @@ output folder is never overwritten unless the caller says so.
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import pandas as pd
 
-from dra_report.errors import InputError, Problem
 
 if TYPE_CHECKING:
     from dra_report.assessment import Assessment
-
-
-def prepare_output_dir(path: Path, *, force: bool) -> Path:
-    """Create ``path`` for new outputs; refuse an existing non-empty folder unless ``force``.
-
-    With ``force`` the folder's previous content is removed first, so that no stale file of an
-    earlier run is mistaken for a result of this one.
-
-    Raises:
-        InputError: the folder exists and is not empty, or is a file.
-    """
-    if path.exists() and not path.is_dir():
-        raise InputError(path, [Problem("--out", "exists and is not a folder")])
-    if path.is_dir() and any(path.iterdir()):
-        if not force:
-            raise InputError(
-                path,
-                [
-                    Problem(
-                        "--out",
-                        "folder exists and is not empty; choose another folder or "
-                        "pass --force to replace its content",
-                    )
-                ],
-            )
-        shutil.rmtree(path)
-    path.mkdir(parents=True, exist_ok=True)
-    return path
 
 
 def write_table(table: pd.DataFrame, stem: Path) -> list[Path]:
@@ -73,12 +43,15 @@ def write_assessment(assessment: Assessment, folder: Path) -> list[Path]:
     return written
 
 
-def scene_output_names(names: list[str]) -> list[str]:
-    """Folder name per scene: the scene's name, made unique with a suffix where repeated."""
-    seen: dict[str, int] = {}
-    out = []
-    for name in names:
-        safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in name) or "scene"
-        seen[safe] = seen.get(safe, 0) + 1
-        out.append(safe if seen[safe] == 1 else f"{safe}_{seen[safe]}")
-    return out
+def scene_output_names(names: list[str], what: str = "scene") -> list[str]:
+    """Folder name per scene (or cell label), unique, inside the output folder.
+
+    :func:`dra_report.runs.folder.output_names`: ``a, a_2, a`` become ``a, a_2, a_3``; a
+    name of dots only, with a path separator or too long is refused.
+
+    Raises:
+        InputError: a name cannot be a folder name (names it).
+    """
+    from dra_report.runs.folder import output_names
+
+    return output_names(names, what)

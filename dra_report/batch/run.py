@@ -19,7 +19,6 @@ import importlib
 import json
 import logging
 import os
-import shutil
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -33,6 +32,7 @@ from dra_report.errors import DraError, InputError, Problem
 if TYPE_CHECKING:
     from dra_report.report.render import RenderedReport
     from dra_report.runs import Output
+    from dra_report.runs.folder import OutputFolder
 
 __all__ = ["PLAN_RECORD", "BatchProgress", "BatchResult", "dask_client", "run_batch"]
 
@@ -170,24 +170,34 @@ def _read_record(folder: Path) -> dict[str, Any] | None:
     return data if isinstance(data, dict) else None
 
 
-def prepare_batch_dir(folder: Path, plan: Plan, *, force: bool) -> bool:
-    """Create the output folder, or take up an earlier run of the same plan there.
+def prepare_batch_dir(
+    folder: Path, plan: Plan, *, force: bool, log: Path | None = None
+) -> tuple[OutputFolder, bool]:
+    """Create and lock the output folder, or take up an earlier run of the same plan there.
+
+    The folder is claimed as every run's (:func:`dra_report.runs.folder.claim_output_dir`):
+    never an input of the plan, with ``force`` only what dra-report wrote there is replaced.
 
     Returns:
-        True when an earlier run of the same plan is resumed.
+        The folder, locked until released, and True when an earlier run of the same plan is
+        resumed.
 
     Raises:
         InputError: the folder holds something else (another plan's results, other files)
-            and ``force`` is not given.
+            and ``force`` is not given, or it cannot be claimed.
     """
     from dra_report.provenance._json import utc_now
+    from dra_report.runs.folder import LOCK_NAME, claim_output_dir
 
+    inputs = [plan.path, *plan.cells, *plan.scenes, *([plan.register] if plan.register else [])]
     if folder.exists() and not folder.is_dir():
         raise InputError(folder, [Problem("--out", "exists and is not a folder")])
-    if folder.is_dir() and any(folder.iterdir()) and not force:
+    held = folder.is_dir() and any(p.name != LOCK_NAME for p in folder.iterdir())
+    if held and not force:
         record = _read_record(folder)
         if record is not None and record.get("plan_sha256") == plan.sha256:
-            return True
+            claim = claim_output_dir(folder, force=False, inputs=inputs, log=log, keep=True)
+            return claim, True
         what = (
             f"holds the results of another plan ({record.get('plan', '?')}, SHA-256 "
             f"{str(record.get('plan_sha256', '?'))[:12]}...)"
@@ -198,12 +208,14 @@ def prepare_batch_dir(folder: Path, plan: Plan, *, force: bool) -> bool:
             folder,
             [Problem("--out", f"{what}; choose another folder or pass --force to replace it")],
         )
-    if folder.is_dir() and force:
-        shutil.rmtree(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    claim = claim_output_dir(folder, force=force, inputs=inputs, log=log)
     record = {"plan": plan.path.name, "plan_sha256": plan.sha256, "created_utc": utc_now()}
-    (folder / PLAN_RECORD).write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
-    return False
+    try:
+        (folder / PLAN_RECORD).write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    except BaseException:
+        claim.release()
+        raise
+    return claim, False
 
 
 def _tasks(plan: Plan, folder: Path, output: Output) -> list[ItemTask]:
@@ -337,43 +349,44 @@ def run_batch(
     output = out if isinstance(out, Output) else Output(Path(out))
     plan = load_plan(Path(plan_path))
     folder = Path(output.folder)
-    resumed = prepare_batch_dir(folder, plan, force=output.force)
-    batch_results.remove_batch_outputs(folder)
-    tasks = _tasks(plan, folder, output)
-    results: list[ItemResult | None] = [None] * len(tasks)
-    pending: list[tuple[int, ItemTask]] = []
-    for i, task in enumerate(tasks):
-        done = verified_item(task, expected_outputs=_outputs_per_item(task)) if resumed else None
-        if done is None:
-            pending.append((i, task))
-        results[i] = done
-    n_resumed = len(tasks) - len(pending)
-    started = time.perf_counter()
-    n_workers = 0
+    claim, resumed = prepare_batch_dir(folder, plan, force=output.force, log=output.log_path)
+    with claim:
+        batch_results.remove_batch_outputs(folder)
+        tasks = _tasks(plan, folder, output)
+        results: list[ItemResult | None] = [None] * len(tasks)
+        pending: list[tuple[int, ItemTask]] = []
+        for i, task in enumerate(tasks):
+            done = verified_item(task, expected_outputs=_outputs_per_item(task)) if resumed else None
+            if done is None:
+                pending.append((i, task))
+            results[i] = done
+        n_resumed = len(tasks) - len(pending)
+        started = time.perf_counter()
+        n_workers = 0
 
-    def report_progress() -> None:
-        if progress is None:
-            return
-        finished = [r for r in results if r is not None]
-        ran = len(finished) - n_resumed
-        elapsed = time.perf_counter() - started
-        left = elapsed / ran * (len(tasks) - len(finished)) if ran else None
-        failed = sum(1 for r in finished if r.status != "ok")
-        progress(BatchProgress(len(finished), failed, len(tasks), n_resumed, elapsed, left))
+        def report_progress() -> None:
+            if progress is None:
+                return
+            finished = [r for r in results if r is not None]
+            ran = len(finished) - n_resumed
+            elapsed = time.perf_counter() - started
+            left = elapsed / ran * (len(tasks) - len(finished)) if ran else None
+            failed = sum(1 for r in finished if r.status != "ok")
+            progress(BatchProgress(len(finished), failed, len(tasks), n_resumed, elapsed, left))
 
-    if pending:
-        with dask_client(scheduler, workers) as client:
-            n_workers = len(client.nthreads())
-            client.run(_warm_up)  # imports in every worker at once, not in the first items
-            started = time.perf_counter()
+        if pending:
+            with dask_client(scheduler, workers) as client:
+                n_workers = len(client.nthreads())
+                client.run(_warm_up)  # imports in every worker at once, not in the first items
+                started = time.perf_counter()
+                report_progress()
+                _run_pending(client, pending, results, report_progress)
+                items_s = time.perf_counter() - started  # the cluster's shutdown is not item work
+        else:
             report_progress()
-            _run_pending(client, pending, results, report_progress)
-            items_s = time.perf_counter() - started  # the cluster's shutdown is not item work
-    else:
-        report_progress()
-        items_s = 0.0
-    finished = tuple(r for r in results if r is not None)
-    files, manifest_path, rendered = batch_results.write_batch_outputs(
-        folder, plan, finished, output
-    )
-    return BatchResult(folder, finished, tuple(files), manifest_path, rendered, items_s, n_workers)
+            items_s = 0.0
+        finished = tuple(r for r in results if r is not None)
+        files, manifest_path, rendered = batch_results.write_batch_outputs(
+            folder, plan, finished, output
+        )
+        return BatchResult(folder, finished, tuple(files), manifest_path, rendered, items_s, n_workers)

@@ -63,8 +63,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except DraError as exc:
         print_error(str(exc))
         return EXIT_INPUT
+    except BrokenPipeError:
+        return EXIT_OK
+    except OSError as exc:  # a file the run could not write or read: named, no traceback
+        where = f"{exc.filename}: " if exc.filename else ""
+        print_error(f"{where}{exc.strerror or exc}")
+        return EXIT_INPUT
     except KeyboardInterrupt:
         print_error("interrupted")
         return 130
-    except BrokenPipeError:
-        return EXIT_OK
+

@@ -350,7 +350,9 @@ def file_differences(
         diff = _check_file(folder / out.path, out.size_bytes, out.sha256, out.path, "output")
         if diff is not None:
             differences.append(diff)
-    listed = {o.path for o in outputs} | {MANIFEST_NAME}
+    from dra_report.runs.folder import TOOL_FILES
+
+    listed = {o.path for o in outputs} | {MANIFEST_NAME, *TOOL_FILES}
     log_path = _log_of(log, folder)
     for path in sorted(folder.rglob("*")):
         rel = path.relative_to(folder).as_posix()

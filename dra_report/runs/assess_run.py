@@ -38,7 +38,8 @@ def assess(
     """
     from dra_report import assessment
     from dra_report.cell import load_cell
-    from dra_report.outputs import prepare_output_dir, scene_output_names, write_assessment
+    from dra_report.outputs import scene_output_names, write_assessment
+    from dra_report.runs.folder import claim_output_dir
     from dra_report.parameters import derive_parameters
     from dra_report.retiming.outputs import replay_runs
     from dra_report.scene import load_scene
@@ -48,56 +49,62 @@ def assess(
     params = derive_parameters(cell)
     scenes = [load_scene(Path(p)) for p in scene_paths]  # every input checked before writing
     register = load_checked_register(register_path, scenes)
-    folder = prepare_output_dir(output.folder, force=output.force)
     names = scene_output_names([s.meta.name for s in scenes])
-    files: list[Path] = []
-    warnings: list[str] = []
-    results = []
-    for scene, name in zip(scenes, names, strict=True):
-        warnings += [str(w) for w in scene.warnings]
-        on_frames = None if progress is None else _progress_of(progress, name)
-        result = assessment.assess(cell, scene, parameters=params, progress=on_frames)
-        warnings += recording_warning(result)
-        files += write_assessment(result, folder / name)
-        if output.mcap:
-            from dra_report.export.mcap import HAZARD_MCAP, write_hazard_mcap
-
-            files.append(write_hazard_mcap(result, folder / name / HAZARD_MCAP))
-        results.append(result)
-    replays, replay_files = replay_runs(cell, results, [folder / n for n in names])
-    files += replay_files
-    risk, risk_files = write_risk(register, results, folder)
-    files += risk_files
-    rendered = None
-    if output.report:
-        from dra_report.provenance import default_log_path, history
-        from dra_report.report import write_report
-
-        rendered = write_report(
-            folder,
-            cell,
-            params,
-            results,
-            meta=output.meta,
-            pdf=output.pdf,
-            progress=report_progress,
-            history=history(output.log_path or default_log_path(folder), cell.id),
-            risk=risk,
-            replays=replays,
-        )
-    return finish(
-        kind,
-        output,
-        (files, rendered),
-        ([Path(cell_path)], [Path(p) for p in scene_paths]),
-        {cell.id: results},
-        {cell.id: params},
-        {cell.id: names},
-        warnings,
-        register,
-        risk={} if risk is None else {cell.id: risk},
-        replays={cell.id: tuple(replays)} if replays else {},
+    claim = claim_output_dir(
+        output.folder,
+        force=output.force,
+        inputs=[cell_path, *scene_paths, *([] if register_path is None else [register_path])],
+        log=output.log_path,
     )
+    with claim as folder:
+        files: list[Path] = []
+        warnings: list[str] = []
+        results = []
+        for scene, name in zip(scenes, names, strict=True):
+            warnings += [str(w) for w in scene.warnings]
+            on_frames = None if progress is None else _progress_of(progress, name)
+            result = assessment.assess(cell, scene, parameters=params, progress=on_frames)
+            warnings += recording_warning(result)
+            files += write_assessment(result, folder / name)
+            if output.mcap:
+                from dra_report.export.mcap import HAZARD_MCAP, write_hazard_mcap
+
+                files.append(write_hazard_mcap(result, folder / name / HAZARD_MCAP))
+            results.append(result)
+        replays, replay_files = replay_runs(cell, results, [folder / n for n in names])
+        files += replay_files
+        risk, risk_files = write_risk(register, results, folder)
+        files += risk_files
+        rendered = None
+        if output.report:
+            from dra_report.provenance import default_log_path, history
+            from dra_report.report import write_report
+
+            rendered = write_report(
+                folder,
+                cell,
+                params,
+                results,
+                meta=output.meta,
+                pdf=output.pdf,
+                progress=report_progress,
+                history=history(output.log_path or default_log_path(folder), cell.id),
+                risk=risk,
+                replays=replays,
+            )
+        return finish(
+            kind,
+            output,
+            (files, rendered),
+            ([Path(cell_path)], [Path(p) for p in scene_paths]),
+            {cell.id: results},
+            {cell.id: params},
+            {cell.id: names},
+            warnings,
+            register,
+            risk={} if risk is None else {cell.id: risk},
+            replays={cell.id: tuple(replays)} if replays else {},
+        )
 
 
 def _progress_of(progress: Progress, name: str) -> Callable[[int, int], None]:

@@ -43,7 +43,8 @@ def compare(
     """
     from dra_report import comparison
     from dra_report.cell import load_cell
-    from dra_report.outputs import prepare_output_dir, scene_output_names, write_table
+    from dra_report.outputs import scene_output_names, write_table
+    from dra_report.runs.folder import claim_output_dir
     from dra_report.scene import load_scene
 
     output = as_output(out)
@@ -51,56 +52,64 @@ def compare(
     scenes = [load_scene(Path(p)) for p in scene_paths]
     register = load_checked_register(register_path, scenes)
     result = comparison.compare(cells, scenes)  # derivation errors surface before writing
-    folder = prepare_output_dir(output.folder, force=output.force)
-    files = write_table(_uniform_columns(result.differences), folder / "differences")
-    files += write_table(result.figures, folder / "key_figures")
-    files += write_table(result.exceedances, folder / "exceedance_counts")
     labels = list(result.labels)
-    rows = dict(zip(labels, result.assessments, strict=True))
-    written, scene_outputs = write_rows(
-        folder, rows, scene_output_names(labels), scene_output_names(result.scene_names)
+    cell_dirs = scene_output_names(labels, "cell")
+    scene_dirs = scene_output_names(list(result.scene_names))
+    claim = claim_output_dir(
+        output.folder,
+        force=output.force,
+        inputs=[*cell_paths, *scene_paths, *([] if register_path is None else [register_path])],
+        log=output.log_path,
     )
-    files += written
-    replays, tradeoff, replay_files = _compare_replays(folder, result, scene_outputs)
-    files += replay_files
-    risks: dict[str, RiskAssessment] = {}
-    for (label, row), cell_dir in zip(rows.items(), scene_output_names(labels), strict=True):
-        risk, risk_files = write_risk(register, row, folder / cell_dir)
-        files += risk_files
-        if risk is not None:
-            risks[label] = risk
-    rendered = None
-    if output.report:
-        from dra_report.report import write_comparison_report
-
-        rendered = write_comparison_report(
-            folder,
-            result,
-            meta=output.meta,
-            pdf=output.pdf,
-            risks=risks,
-            tradeoff=tradeoff,
-            replays=replays,
+    with claim as folder:
+        files = write_table(_uniform_columns(result.differences), folder / "differences")
+        files += write_table(result.figures, folder / "key_figures")
+        files += write_table(result.exceedances, folder / "exceedance_counts")
+        rows = dict(zip(labels, result.assessments, strict=True))
+        written, scene_outputs = write_rows(
+            folder, rows, cell_dirs, scene_dirs
         )
-    return finish(
-        "compare",
-        output,
-        (files, rendered),
-        (dict(zip(labels, map(Path, cell_paths), strict=True)), [Path(p) for p in scene_paths]),
-        rows,
-        dict(zip(labels, result.parameters, strict=True)),
-        scene_outputs,
-        [
-            f"{c}: {s}: {m}"
-            for c, s, m in result.recording_warnings()
-            if not enforces_speed_limit(result.cells[result.labels.index(c)])
-        ],
-        register,
-        comparison=result,
-        risk=risks,
-        replays=replays,
-        tradeoff=tradeoff,
-    )
+        files += written
+        replays, tradeoff, replay_files = _compare_replays(folder, result, scene_outputs)
+        files += replay_files
+        risks: dict[str, RiskAssessment] = {}
+        for (label, row), cell_dir in zip(rows.items(), cell_dirs, strict=True):
+            risk, risk_files = write_risk(register, row, folder / cell_dir)
+            files += risk_files
+            if risk is not None:
+                risks[label] = risk
+        rendered = None
+        if output.report:
+            from dra_report.report import write_comparison_report
+
+            rendered = write_comparison_report(
+                folder,
+                result,
+                meta=output.meta,
+                pdf=output.pdf,
+                risks=risks,
+                tradeoff=tradeoff,
+                replays=replays,
+            )
+        return finish(
+            "compare",
+            output,
+            (files, rendered),
+            (dict(zip(labels, map(Path, cell_paths), strict=True)), [Path(p) for p in scene_paths]),
+            rows,
+            dict(zip(labels, result.parameters, strict=True)),
+            scene_outputs,
+            [
+                f"{c}: {s}: {m}"
+                for c, s, m in result.recording_warnings()
+                if not enforces_speed_limit(result.cells[result.labels.index(c)])
+            ],
+            register,
+            comparison=result,
+            risk=risks,
+            replays=replays,
+            tradeoff=tradeoff,
+        )
 
 
 def _uniform_columns(table: pd.DataFrame) -> pd.DataFrame:

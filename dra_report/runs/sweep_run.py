@@ -74,7 +74,8 @@ def sweep(
     from dra_report import assessment
     from dra_report.cell import load_cell
     from dra_report.comparison import Sweep, parse_set, sweep_table, sweep_variants
-    from dra_report.outputs import prepare_output_dir, scene_output_names, write_table
+    from dra_report.outputs import scene_output_names, write_table
+    from dra_report.runs.folder import claim_output_dir
     from dra_report.parameters import derive_parameters
     from dra_report.retiming.outputs import replay_runs
     from dra_report.retiming.tradeoff import Configurations, add_replay_columns
@@ -85,55 +86,59 @@ def sweep(
     axes = [parse_set(text) for text in settings]
     scenes: list[Scene] = [load_scene(Path(p)) for p in scene_paths]
     sweep_variants(base, axes, (output.folder / "variants").absolute())  # checks the keys
-    folder = prepare_output_dir(output.folder, force=output.force)
-    variant_dir = folder / "variants"
-    variant_dir.mkdir()
-    variants = sweep_variants(base, axes, variant_dir)
-    variant_paths, cells = _write_variants(base, variants, variant_dir)
-    rows: dict[str, list[Assessment]] = {}
-    warnings: list[str] = []
-    for v, cell in zip(variants, cells, strict=True):
-        params = derive_parameters(cell)
-        rows[v.name] = [assessment.assess(cell, s, parameters=params) for s in scenes]
-        warnings += [w for a in rows[v.name] for w in recording_warning(a, v.name)]
-    files, scene_outputs = write_rows(  # a variant's name is a folder name already
-        folder, rows, list(rows), scene_output_names([s.meta.name for s in scenes])
+    scene_dirs = scene_output_names([s.meta.name for s in scenes])
+    claim = claim_output_dir(
+        output.folder, force=output.force, inputs=[cell_path, *scene_paths], log=output.log_path
     )
-    replays: dict[str, tuple[ReplayRun, ...]] = {}
-    for (name, row), cell, folders in zip(rows.items(), cells, scene_outputs.values(), strict=True):
-        runs_of, written = replay_runs(cell, row, [folder / f for f in folders])
-        files += written
-        if runs_of:
-            replays[name] = tuple(runs_of)
-    table = sweep_table(variants, list(rows.values()))
-    if replays:
-        table = add_replay_columns(
-            table, Configurations(list(rows), cells, list(rows.values()), replays)
+    with claim as folder:
+        variant_dir = folder / "variants"
+        variant_dir.mkdir()
+        variants = sweep_variants(base, axes, variant_dir)
+        variant_paths, cells = _write_variants(base, variants, variant_dir)
+        rows: dict[str, list[Assessment]] = {}
+        warnings: list[str] = []
+        for v, cell in zip(variants, cells, strict=True):
+            params = derive_parameters(cell)
+            rows[v.name] = [assessment.assess(cell, s, parameters=params) for s in scenes]
+            warnings += [w for a in rows[v.name] for w in recording_warning(a, v.name)]
+        files, scene_outputs = write_rows(  # a variant's name is a folder name already
+            folder, rows, list(rows), scene_dirs
         )
-    files = variant_paths + files + write_table(table, folder / "sweep")
-    rendered = None
-    if output.report:
-        from dra_report.report import write_sweep_report
+        replays: dict[str, tuple[ReplayRun, ...]] = {}
+        for (name, row), cell, folders in zip(rows.items(), cells, scene_outputs.values(), strict=True):
+            runs_of, written = replay_runs(cell, row, [folder / f for f in folders])
+            files += written
+            if runs_of:
+                replays[name] = tuple(runs_of)
+        table = sweep_table(variants, list(rows.values()))
+        if replays:
+            table = add_replay_columns(
+                table, Configurations(list(rows), cells, list(rows.values()), replays)
+            )
+        files = variant_paths + files + write_table(table, folder / "sweep")
+        rendered = None
+        if output.report:
+            from dra_report.report import write_sweep_report
 
-        results = Sweep(
-            base=base,
-            keys=tuple(a.key for a in axes),
-            variants=tuple(variants),
-            variant_files=tuple(f"variants/{p.name}" for p in variant_paths),
-            cells=tuple(cells),
-            table=table,
-            assessments=tuple(tuple(row) for row in rows.values()),
+            results = Sweep(
+                base=base,
+                keys=tuple(a.key for a in axes),
+                variants=tuple(variants),
+                variant_files=tuple(f"variants/{p.name}" for p in variant_paths),
+                cells=tuple(cells),
+                table=table,
+                assessments=tuple(tuple(row) for row in rows.values()),
+            )
+            rendered = write_sweep_report(folder, results, meta=output.meta, pdf=output.pdf)
+        return finish(
+            "sweep",
+            output,
+            (files, rendered),
+            (dict(zip(rows, variant_paths, strict=True)), [Path(p) for p in scene_paths]),
+            rows,
+            {name: row[0].parameters for name, row in rows.items()},
+            scene_outputs,
+            warnings,
+            sweep_table=table,
+            replays=replays,
         )
-        rendered = write_sweep_report(folder, results, meta=output.meta, pdf=output.pdf)
-    return finish(
-        "sweep",
-        output,
-        (files, rendered),
-        (dict(zip(rows, variant_paths, strict=True)), [Path(p) for p in scene_paths]),
-        rows,
-        {name: row[0].parameters for name, row in rows.items()},
-        scene_outputs,
-        warnings,
-        sweep_table=table,
-        replays=replays,
-    )
