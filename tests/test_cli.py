@@ -138,10 +138,16 @@ def test_assess_writes_tables_and_refuses_to_overwrite(capsys, tmp_path):
     marker.write_text("user data")
     code, _, err = run(capsys, "assess", EXAMPLE_CELL, example_scene(), "--out", out, "--no-report")
     assert code == 2 and "--force" in err and marker.read_text() == "user data"
+    # --force replaces only what dra-report wrote there (the manifest's outputs)
+    code, _, err = run(
+        capsys, "assess", EXAMPLE_CELL, example_scene(), "--out", out, "--no-report", "--force"
+    )
+    assert code == 2 and "mine.txt" in err and marker.read_text() == "user data"
+    marker.unlink()
     code, _, _ = run(
         capsys, "assess", EXAMPLE_CELL, example_scene(), "--out", out, "--no-report", "--force"
     )
-    assert code == 0 and not marker.exists()
+    assert code == 0
 
 
 def test_assess_bad_scene_is_exit_2_and_writes_nothing(capsys, tmp_path):
