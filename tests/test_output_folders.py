@@ -96,8 +96,16 @@ def test_compare_with_a_cell_id_dot_dot_is_exit_2(capsys, tree):
     (tree / "other.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
     out = tree / "runs" / "out"
     code = main(
-        ["compare", str(tree / "cell.yaml"), str(tree / "other.yaml"), "--scene"]
-        + [str(tree / "scene"), "--out", str(out), "--no-report"]
+        [
+            "compare",
+            str(tree / "cell.yaml"),
+            str(tree / "other.yaml"),
+            "--scene",
+            str(tree / "scene"),
+            "--out",
+            str(out),
+            "--no-report",
+        ]
     )
     err = capsys.readouterr().err
     assert code == 2 and "'..'" in err and "Traceback" not in err, err
@@ -137,9 +145,10 @@ def test_force_refuses_a_log_inside_the_output_folder(capsys, tree):
     assert assess(capsys, tree, "--out", str(out), "--log", str(out / "runs.jsonl"))[0] == 0
     code, err = assess(capsys, tree, "--out", str(out), "--log", str(out / "runs.jsonl"), "--force")
     assert code == 2 and "assessment log" in err
-    assert verify_log(out / "runs.jsonl") == [] and len(
-        (out / "runs.jsonl").read_text().splitlines()
-    ) == 1
+    assert (
+        verify_log(out / "runs.jsonl") == []
+        and len((out / "runs.jsonl").read_text().splitlines()) == 1
+    )
 
 
 def test_force_replaces_only_what_dra_report_wrote(capsys, tree):

@@ -15,6 +15,7 @@ URDF loading and the derivation are paid once per worker and cell, not once per 
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -316,11 +317,13 @@ def run_item(task: ItemTask) -> ItemResult:
         _clear(out, task.folder)
         return _run(task, out)
     except DraError as exc:
-        return ItemResult(task.cell, task.scene, "failed", error=str(exc))
+        error = str(exc)
     except Exception as exc:  # a bug must not stop the other items; its place is kept
         where = traceback.extract_tb(exc.__traceback__)[-1]
         error = f"{type(exc).__name__}: {exc} ({Path(where.filename).name}:{where.lineno})"
-        return ItemResult(task.cell, task.scene, "failed", error=error)
+    with contextlib.suppress(OSError):  # a failed item leaves no partial table
+        _clear(out, task.folder)
+    return ItemResult(task.cell, task.scene, "failed", error=error)
 
 
 def _run(task: ItemTask, out: Path) -> ItemResult:

@@ -356,7 +356,9 @@ def run_batch(
         results: list[ItemResult | None] = [None] * len(tasks)
         pending: list[tuple[int, ItemTask]] = []
         for i, task in enumerate(tasks):
-            done = verified_item(task, expected_outputs=_outputs_per_item(task)) if resumed else None
+            done = (
+                verified_item(task, expected_outputs=_outputs_per_item(task)) if resumed else None
+            )
             if done is None:
                 pending.append((i, task))
             results[i] = done
@@ -389,4 +391,6 @@ def run_batch(
         files, manifest_path, rendered = batch_results.write_batch_outputs(
             folder, plan, finished, output
         )
-        return BatchResult(folder, finished, tuple(files), manifest_path, rendered, items_s, n_workers)
+        return BatchResult(
+            folder, finished, tuple(files), manifest_path, rendered, items_s, n_workers
+        )

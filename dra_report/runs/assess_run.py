@@ -39,9 +39,9 @@ def assess(
     from dra_report import assessment
     from dra_report.cell import load_cell
     from dra_report.outputs import scene_output_names, write_assessment
-    from dra_report.runs.folder import claim_output_dir
     from dra_report.parameters import derive_parameters
     from dra_report.retiming.outputs import replay_runs
+    from dra_report.runs.folder import claim_output_dir
     from dra_report.scene import load_scene
 
     output = as_output(out)

@@ -66,9 +66,7 @@ def compare(
         files += write_table(result.figures, folder / "key_figures")
         files += write_table(result.exceedances, folder / "exceedance_counts")
         rows = dict(zip(labels, result.assessments, strict=True))
-        written, scene_outputs = write_rows(
-            folder, rows, cell_dirs, scene_dirs
-        )
+        written, scene_outputs = write_rows(folder, rows, cell_dirs, scene_dirs)
         files += written
         replays, tradeoff, replay_files = _compare_replays(folder, result, scene_outputs)
         files += replay_files

@@ -21,7 +21,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path, PurePosixPath
 from typing import IO
 
@@ -77,7 +77,7 @@ RESERVED_NAMES = frozenset(
 
 
 def folder_name(name: str, what: str = "scene") -> str:
-    """The folder name of a scene name or cell label, or an error naming it.
+    r"""The folder name of a scene name or cell label, or an error naming it.
 
     Raises:
         InputError: the name is empty, dots only (``.``, ``..``), holds a path separator
@@ -358,7 +358,9 @@ def _replace_previous(path: Path, *, force: bool) -> None:
     if not force:  # written there between the check and the lock
         raise _refused(path, "folder exists and is not empty; choose another folder")
     if foreign:
-        shown = ", ".join(foreign[:5]) + (f" and {len(foreign) - 5} more" if len(foreign) > 5 else "")
+        shown = ", ".join(foreign[:5]) + (
+            f" and {len(foreign) - 5} more" if len(foreign) > 5 else ""
+        )
         raise _refused(
             path,
             f"holds {len(foreign)} file(s) that the folder's manifest.json does not list as "

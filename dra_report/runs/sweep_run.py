@@ -75,10 +75,10 @@ def sweep(
     from dra_report.cell import load_cell
     from dra_report.comparison import Sweep, parse_set, sweep_table, sweep_variants
     from dra_report.outputs import scene_output_names, write_table
-    from dra_report.runs.folder import claim_output_dir
     from dra_report.parameters import derive_parameters
     from dra_report.retiming.outputs import replay_runs
     from dra_report.retiming.tradeoff import Configurations, add_replay_columns
+    from dra_report.runs.folder import claim_output_dir
     from dra_report.scene import load_scene
 
     output = as_output(out)
@@ -105,7 +105,9 @@ def sweep(
             folder, rows, list(rows), scene_dirs
         )
         replays: dict[str, tuple[ReplayRun, ...]] = {}
-        for (name, row), cell, folders in zip(rows.items(), cells, scene_outputs.values(), strict=True):
+        for (name, row), cell, folders in zip(
+            rows.items(), cells, scene_outputs.values(), strict=True
+        ):
             runs_of, written = replay_runs(cell, row, [folder / f for f in folders])
             files += written
             if runs_of:
