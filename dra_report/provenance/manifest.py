@@ -32,13 +32,16 @@ Manifest layout (schema version 1)::
                   "size_bytes": 166367, "sha256": "..."}],
       "software": {"dra_report": ..., "Python": ..., "numpy": ..., ...},
       "outputs": [{"path": "scene/timeline.csv", "size_bytes": ..., "sha256": "..."}],
-      "log": "../audit.jsonl"
+      "log": "../audit.jsonl",
+      "report_meta": {"project": ..., "date": "2025-05-17", "command_line": ..., ...}
     }
 
 ``cells[].key`` labels a cell within the run (the cell id for ``assess``); ``scenes[].output``
 is the folder of that scene's tables. ``outputs`` lists the files the run wrote (not a scan of
 the folder: a file another process put there is not certified as this run's); ``log`` is where
-the run was logged (absent when the run was not logged).
+the run was logged (absent when the run was not logged); ``report_meta`` the report's cover
+fields as printed, the date resolved (absent without a report), so that ``dra-report verify``
+renders the report again and compares its text.
 """
 
 from __future__ import annotations
@@ -280,6 +283,7 @@ class Manifest(_Strict):
     software: dict[str, str]
     outputs: list[OutputEntry]
     log: str | None = None
+    report_meta: dict[str, str] | None = None
 
 
 # --------------------------------------------------------------------------- build and write
@@ -342,6 +346,7 @@ def build_manifest(
     cwd: Path | None = None,
     created_utc: str | None = None,
     register_path: Path | None = None,
+    report_meta: Mapping[str, str] | None = None,
 ) -> Manifest:
     """The manifest of one run, without its ``outputs`` (:func:`write_manifest` adds them).
 
@@ -365,6 +370,8 @@ def build_manifest(
         created_utc: the time of the run (default: now), ISO 8601 UTC.
         register_path: the run's risk register file, an input of role ``register`` (the
             rerun of ``dra-report verify`` evaluates it again).
+        report_meta: the report's cover fields as printed (the date resolved), recorded so
+            that ``dra-report verify`` renders the report again; None without a report.
 
     Returns:
         The manifest, with no outputs and no log yet.
@@ -436,6 +443,7 @@ def build_manifest(
         inputs=_input_entries(found, output_dir),
         software=software_versions(),
         outputs=[],
+        report_meta=None if report_meta is None else {k: str(v) for k, v in report_meta.items()},
     )
 
 
@@ -451,7 +459,8 @@ def output_entries(output_dir: Path, exclude: Sequence[Path] = ()) -> list[Outpu
 
 def _dumps_manifest(manifest: Manifest) -> str:
     """The manifest's JSON: sorted keys, two-space indentation, one trailing newline."""
-    data = manifest.model_dump(mode="json", exclude={"log"} if manifest.log is None else None)
+    exclude = {k for k in ("log", "report_meta") if getattr(manifest, k) is None}
+    data = manifest.model_dump(mode="json", exclude=exclude or None)
     return json.dumps(data, sort_keys=True, indent=2, ensure_ascii=False, allow_nan=False) + "\n"
 
 

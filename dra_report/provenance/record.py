@@ -31,6 +31,7 @@ def record_run(
     scene_outputs_by_cell: Mapping[str, Sequence[str]] | None = None,
     register_path: Path | None = None,
     written: Sequence[Path] | None = None,
+    report_meta: Mapping[str, str] | None = None,
 ) -> Path:
     """Write the run's ``manifest.json`` and append the run to the assessment log.
 
@@ -53,6 +54,7 @@ def record_run(
         register_path: the run's risk register file (an input of role ``register``), if any.
         written: the files the run wrote, listed as its outputs (None: every file of the
             folder, :func:`~dra_report.provenance.manifest.write_manifest`).
+        report_meta: the report's cover fields as printed (None without a report).
 
     Returns:
         The manifest's path.
@@ -73,6 +75,7 @@ def record_run(
         options=options,
         scene_outputs_by_cell=scene_outputs_by_cell,
         register_path=register_path,
+        report_meta=report_meta,
     )
     path = write_manifest(output_dir, manifest, log_path=log, written=written)
     append_log_entry(

@@ -141,6 +141,8 @@ def _rerun(
     with tempfile.TemporaryDirectory(prefix="dra-verify-") as tmp:
         for index, entry in enumerate(manifest.cells):
             results = []
+            replays: list[Any] = []
+            risk = None
             try:
                 cell = load_cell(resolve_ref(entry.path, folder))
                 params = derive_parameters(cell)
@@ -185,7 +187,8 @@ def _rerun(
                 differences += recorded.compare(written, run.output)
                 if replay_active(cell):
                     try:
-                        _, replayed = write_replay(cell, result, target, parameters=params)
+                        replay, replayed = write_replay(cell, result, target, parameters=params)
+                        replays.append(replay)
                     except DraError as exc:
                         differences.append(Difference("rerun failed", run.path, str(exc)))
                         continue
@@ -195,23 +198,189 @@ def _rerun(
                 parent = PurePosixPath(entry.scenes[0].output).parent.as_posix()
                 target = Path(tmp) / str(index) / parent
                 try:
-                    written = _rerun_register(registers[0].path, folder, results, target)
+                    risk, written = _rerun_register(registers[0].path, folder, results, target)
                 except DraError as exc:
                     differences.append(Difference("rerun failed", registers[0].path, str(exc)))
                     continue
                 compared += len(written)
                 differences += recorded.compare(written, parent)
+            rendered = _rerun_report(
+                manifest, folder, recorded, (cell, params, results, risk, replays), Path(tmp)
+            )
+            if rendered is not None:
+                compared += 1
+                differences += rendered
     return differences, compared
 
 
-def _rerun_register(ref: str, folder: Path, results: list[Any], target: Path) -> list[Path]:
-    """Evaluate the recorded risk register over the rerun's assessments; the files written."""
+#: The report an ``assess`` or ``demo`` folder holds, rendered again by the rerun.
+REPORT_HTML = "report.html"
+
+
+def report_text(html: str) -> list[str]:
+    """The report's visible text, one line per text node, spaces collapsed.
+
+    Styles and scripts are left out, and so are the figures (images): the numbers, tables,
+    verdicts and names of the report are compared, not the pixels of its plots.
+    """
+    from html.parser import HTMLParser
+
+    lines: list[str] = []
+
+    class _Text(HTMLParser):
+        skip = 0
+
+        def handle_starttag(self, tag: str, attrs: Any) -> None:
+            self.skip += tag in ("style", "script")
+
+        def handle_endtag(self, tag: str) -> None:
+            self.skip -= tag in ("style", "script") and self.skip > 0
+
+        def handle_data(self, data: str) -> None:
+            if not self.skip and data.strip():
+                lines.append(" ".join(data.split()))
+
+    _Text(convert_charrefs=True).feed(html)
+    return lines
+
+
+def _placeless(lines: list[str]) -> list[str]:
+    """The lines with each absolute file path cut to its file name.
+
+    The report names the input files where the run found them; a folder copied or moved
+    with its inputs is reran from elsewhere. The files' contents are checked by their
+    SHA-256, printed next to them.
+    """
+    return [
+        "<file " + PurePosixPath(line.replace("\\", "/")).name + ">"
+        if line.startswith("/") or (len(line) > 2 and line[1] == ":" and line[2] in "\\/")
+        else line
+        for line in lines
+    ]
+
+
+def _recorded_history(manifest: Manifest, folder: Path, cell_id: str) -> list[Any] | None:
+    """The cell's runs logged before this one (the report's revision history at the run).
+
+    None when the log or the run's entry in it cannot be found.
+    """
+    from dra_report.provenance.log import history
+
+    log_path = _log_of(manifest.log, folder)
+    if log_path is None or not log_path.is_file():
+        return None
+    sha = sha256_file(folder / MANIFEST_NAME)
+    try:
+        entries = log_entries(log_path)
+    except LogError:
+        return None
+    lines = [n for n, e in enumerate(entries, 1) if e and e.get("manifest_sha256") == sha]
+    if not lines:
+        return None
+    return [h for h in history(log_path, cell_id) if h.line < lines[0]]
+
+
+def recorded_meta(manifest: Manifest) -> Any:
+    """The report's cover fields as the run printed them (date resolved).
+
+    From the manifest's ``report_meta``; for a manifest without it, from the command's
+    options (``--project``, ``--date``, ...) and the day of ``created_utc``.
+    """
+    from dra_report.report.context.common import ReportMeta
+
+    fields = ("project", "assessor", "revision", "status", "date", "command_line")
+    if manifest.report_meta is not None:
+        return ReportMeta(**{k: str(manifest.report_meta.get(k, "")) for k in fields})
+    opts = manifest.command.options
+    return ReportMeta(
+        project=str(opts.get("project") or ""),
+        assessor=str(opts.get("assessor") or ""),
+        revision=str(opts.get("revision") or ""),
+        status=str(opts.get("status") or ""),
+        date=str(opts.get("date") or manifest.created_utc[:10]),
+        command_line=manifest.command.command_line,
+    )
+
+
+def _rerun_report(
+    manifest: Manifest,
+    folder: Path,
+    recorded: RecordedOutputs,
+    rerun: tuple[Any, Any, list[Any], Any, list[Any]],
+    tmp: Path,
+) -> list[Difference] | None:
+    """Render ``report.html`` again from the rerun and compare its text with the recorded one.
+
+    Only for ``assess`` and ``demo`` (one cell, the report at the top of the folder), when the
+    run wrote a report and every scene was rerun. None when the report is not compared (then
+    it is only re-hashed).
+    """
+    from dra_report.report import write_report
+
+    cell, params, results, risk, replays = rerun
+    entry = manifest.cells[0]
+    if (
+        manifest.command.kind not in ("assess", "demo")
+        or REPORT_HTML not in recorded.sha256
+        or len(results) != len(entry.scenes)
+        or not (folder / REPORT_HTML).is_file()
+    ):
+        return None
+    history = _recorded_history(manifest, folder, cell.id)
+    if history is None:
+        recorded.unchecked.append(f"{REPORT_HTML}: its revision history needs the run's log entry")
+        return None
+    target = tmp / "report"
+    target.mkdir(parents=True, exist_ok=True)
+    try:
+        rendered = write_report(
+            target,
+            cell,
+            params,
+            results,
+            meta=recorded_meta(manifest),
+            pdf=False,
+            history=history,
+            risk=risk,
+            replays=replays,
+        )
+        again = _placeless(report_text(rendered.html_path.read_text(encoding="utf-8")))
+        then = _placeless(report_text((folder / REPORT_HTML).read_text(encoding="utf-8")))
+    except (DraError, OSError, UnicodeDecodeError) as exc:
+        return [Difference("rerun failed", REPORT_HTML, str(exc))]
+    if again == then:
+        return []
+    import difflib
+
+    changed = [
+        line
+        for line in difflib.unified_diff(then, again, lineterm="", n=0)
+        if line[:1] in "+-" and not line.startswith(("+++", "---"))
+    ]
+    shown = "; ".join(
+        f"recorded {line[1:]!r}" if line[0] == "-" else f"rerun {line[1:]!r}"
+        for line in changed[:4]
+    )
+    more = f"; and {len(changed) - 4} more line(s)" if len(changed) > 4 else ""
+    return [
+        Difference(
+            "rerun differs",
+            REPORT_HTML,
+            f"the report's text differs from the rerun's: {shown}{more}",
+        )
+    ]
+
+
+def _rerun_register(
+    ref: str, folder: Path, results: list[Any], target: Path
+) -> tuple[Any, list[Path]]:
+    """Evaluate the recorded risk register over the rerun's assessments; risk and files."""
     from dra_report.register import check_register_against, load_register
     from dra_report.runs.steps import write_risk
 
     register = load_register(resolve_ref(ref, folder))
     check_register_against(register, [a.scene.meta.name for a in results])
-    return write_risk(register, results, target)[1]
+    return write_risk(register, results, target)
 
 
 @dataclass
@@ -233,6 +402,7 @@ class RecordedOutputs:
     folder: Path
     sha256: dict[str, str]
     near: list[tuple[str, float]] = field(default_factory=list)
+    unchecked: list[str] = field(default_factory=list)
 
     def _table_changes(self, path: Path, rel: str) -> list[str] | None:
         """The recorded table's changes in the rerun; None when they cannot be compared."""
@@ -282,12 +452,13 @@ class RecordedOutputs:
 
     def note(self) -> list[str]:
         """The note on the tables equal to 1e-9 but not bit for bit (none when there are none)."""
+        notes = [f"not rerun, only re-hashed: {u}" for u in self.unchecked]
         if not self.near:
-            return []
+            return notes
         names = [rel for rel, _ in self.near]
         shown = ", ".join(names[:4]) + (f" and {len(names) - 4} more" if len(names) > 4 else "")
         largest = max(d for _, d in self.near)
-        return [
+        return notes + [
             f"{len(names)} rerun table(s) equal the recorded ones to 1e-9 but not bit for bit "
             f"(largest difference {largest:.2g}; another processor or numerical library, "
             f"docs/architecture.md): {shown}"

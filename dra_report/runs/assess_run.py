@@ -8,7 +8,13 @@ from pathlib import Path
 
 from dra_report.errors import DraError
 from dra_report.runs.output import Output, Progress, RunResult, as_output
-from dra_report.runs.steps import finish, load_checked_register, recording_warning, write_risk
+from dra_report.runs.steps import (
+    finish,
+    load_checked_register,
+    printed_meta,
+    recording_warning,
+    write_risk,
+)
 
 
 def assess(
@@ -56,6 +62,7 @@ def assess(
         inputs=[cell_path, *scene_paths, *([] if register_path is None else [register_path])],
         log=output.log_path,
     )
+    meta = printed_meta(output)
     with claim as folder:
         files: list[Path] = []
         warnings: list[str] = []
@@ -85,7 +92,7 @@ def assess(
                 cell,
                 params,
                 results,
-                meta=output.meta,
+                meta=meta,
                 pdf=output.pdf,
                 progress=report_progress,
                 history=history(output.log_path or default_log_path(folder), cell.id),
@@ -102,6 +109,7 @@ def assess(
             {cell.id: names},
             warnings,
             register,
+            report_meta=meta,
             risk={} if risk is None else {cell.id: risk},
             replays={cell.id: tuple(replays)} if replays else {},
         )

@@ -7,6 +7,8 @@ the assessment log.
 
 from __future__ import annotations
 
+import dataclasses
+import datetime as _dt
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -19,9 +21,16 @@ if TYPE_CHECKING:
     from dra_report.cell import Cell
     from dra_report.parameters import Parameters
     from dra_report.register import Register
+    from dra_report.report.context.common import ReportMeta
     from dra_report.report.render import RenderedReport
     from dra_report.risk import RiskAssessment
     from dra_report.scene import Scene
+
+
+def printed_meta(output: Output) -> ReportMeta:
+    """The report's cover fields as the run prints them: the date resolved (today if none)."""
+    meta = output.meta
+    return dataclasses.replace(meta, date=meta.date or _dt.date.today().isoformat())
 
 
 def recording_warning(assessment: Assessment, label: str = "") -> list[str]:
@@ -111,6 +120,7 @@ def finish(
     scene_folders: Mapping[str, Sequence[str]],
     warnings: Sequence[str],
     register: Register | None = None,
+    report_meta: ReportMeta | None = None,
     **extra: Any,
 ) -> RunResult:
     """Record the run (manifest and log) once every output is written; the run's result.
@@ -125,6 +135,8 @@ def finish(
         scene_folders: per cell, the folder of each assessment's tables.
         warnings: the run's warnings.
         register: the run's risk register (an input of the manifest), if any.
+        report_meta: the report's cover fields as printed (:func:`printed_meta`), recorded
+            so that ``dra-report verify`` renders the report again (None: no report).
         **extra: the kind's own fields of :class:`RunResult`.
     """
     from dra_report.provenance import record_run
@@ -146,6 +158,9 @@ def finish(
         scene_outputs_by_cell=None if kind in ("assess", "demo") else scene_folders,
         register_path=None if register is None else register.path,
         written=files,
+        report_meta=None
+        if report_meta is None or rendered is None
+        else dataclasses.asdict(report_meta),
     )
     return RunResult(
         kind=kind,
