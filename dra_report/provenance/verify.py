@@ -458,10 +458,11 @@ class RecordedOutputs:
         names = [rel for rel, _ in self.near]
         shown = ", ".join(names[:4]) + (f" and {len(names) - 4} more" if len(names) > 4 else "")
         largest = max(d for _, d in self.near)
-        return notes + [
+        return [
+            *notes,
             f"{len(names)} rerun table(s) equal the recorded ones to 1e-9 but not bit for bit "
             f"(largest difference {largest:.2g}; another processor or numerical library, "
-            f"docs/architecture.md): {shown}"
+            f"docs/architecture.md): {shown}",
         ]
 
 
