@@ -68,3 +68,43 @@ def test_a_falsified_number_in_a_resealed_report_is_found(copy, capsys):
     printed = capsys.readouterr().out
     assert code == 3
     assert "rerun differs: report.html" in printed and new in printed and old in printed
+
+
+def test_an_edited_capsule_cache_is_not_trusted(tmp_path, monkeypatch, capsys):
+    """Shrunk radii in the cached fit: the run refits (and says so); verify fits afresh."""
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("DRA_REPORT_CACHE_DIR", str(cache))
+    out = tmp_path / "out"
+    argv = ["assess", str(EXAMPLE_CELL), str(EXAMPLE_SCENES / SCENE), "--no-report"]
+    assert main([*argv, "--out", str(out)]) == 0
+    capsys.readouterr()
+    (cached,) = cache.glob("robot_capsules-*.json")
+    honest = json.loads(cached.read_text())
+    recorded = read_manifest(out)["cells"][0]["geometry"]["capsules_sha256"]
+    assert recorded == honest["capsules_sha256"]
+
+    shrunk = json.loads(cached.read_text())
+    for c in shrunk["capsules"]["capsules"]:
+        c["radius_m"] *= 0.5
+    cached.write_text(json.dumps(shrunk))  # edited, its recorded SHA-256 left
+    assert main([*argv, "--out", str(tmp_path / "again")]) == 0
+    assert "does not match its recorded fit" in capsys.readouterr().err
+    assert json.loads(cached.read_text())["capsules"] == honest["capsules"]  # rewritten
+
+    # an edit that also rewrites the cache's own SHA-256 is used by the run ...
+    from dra_report.geometry.capsules import CapsuleSet
+    from dra_report.geometry.robot_fit import capsules_sha256
+
+    shrunk["capsules_sha256"] = capsules_sha256(CapsuleSet.from_json(shrunk["capsules"]))
+    cached.write_text(json.dumps(shrunk))
+    tampered = tmp_path / "tampered"
+    assert main([*argv, "--out", str(tampered)]) == 0
+    capsys.readouterr()
+    assert read_manifest(tampered)["cells"][0]["geometry"]["capsules_sha256"] != recorded
+    # ... but verify fits afresh and finds the capsules and the tables differ
+    result = verify(tampered)
+    kinds = {(d.kind, d.file.rsplit("/", 1)[-1]) for d in result.differences}
+    assert ("rerun differs", "ur10_cell.yaml") in kinds
+    assert any("capsule cache" in d.detail for d in result.differences)
+    assert ("rerun differs", "timeline.csv") in kinds
+    assert verify(out).ok  # the honest run verifies

@@ -2,7 +2,11 @@
 
 :func:`robot_capsules` fits the capsules of a pinocchio GeometryModel (no I/O);
 :func:`fit_robot_capsules` builds the models from a URDF and keeps the result in a cache file
-keyed by the SHA-256 of the URDF, of every mesh and of the fit's parameters.
+keyed by the SHA-256 of the URDF, of every mesh and of the fit's parameters. The cache file
+also records the SHA-256 of its capsules (:func:`capsules_sha256`); a file whose capsules do
+not match it is not trusted: the URDF is fitted again, the file rewritten, and
+:func:`take_cache_notes` says so. :func:`used_capsules_sha256` gives the SHA-256 of the
+capsules a fit returned in this process, which the manifest records.
 """
 
 from __future__ import annotations
@@ -22,11 +26,42 @@ from dra_report.geometry.capsules import CapsuleSet, FloatArray, IntArray
 from dra_report.geometry.fit import fit_capsules
 from dra_report.provenance.files import sha256_bytes, sha256_file
 
-__all__ = ["FIT_VERSION", "CapsuleFit", "cache_dir", "fit_robot_capsules", "robot_capsules"]
+__all__ = [
+    "FIT_VERSION",
+    "CapsuleFit",
+    "cache_dir",
+    "capsules_sha256",
+    "fit_robot_capsules",
+    "robot_capsules",
+    "take_cache_notes",
+    "used_capsules_sha256",
+]
 
 #: Version of the fitting algorithm; part of the cache key, bump it when the fit changes.
 FIT_VERSION = 1
 _CACHE_FORMAT = "dra_report.robot_capsules"
+#: SHA-256 of the capsules each fit key gave in this process (:func:`used_capsules_sha256`).
+_USED: dict[str, str] = {}
+#: Cache files found not to match their recorded capsules, not yet reported.
+_NOTES: list[str] = []
+
+
+def capsules_sha256(capsules: CapsuleSet) -> str:
+    """SHA-256 of a capsule set's content: its canonical JSON (sorted keys, no spaces)."""
+    text = json.dumps(capsules.to_json(), sort_keys=True, separators=(",", ":"))
+    return sha256_bytes(text.encode("utf-8"))
+
+
+def used_capsules_sha256(key: str) -> str | None:
+    """SHA-256 of the capsules the fit ``key`` gave in this process (None: not fitted here)."""
+    return _USED.get(key)
+
+
+def take_cache_notes() -> list[str]:
+    """The cache files refused since the last call (each a sentence naming the file)."""
+    notes = list(dict.fromkeys(_NOTES))
+    _NOTES.clear()
+    return notes
 
 
 # ---------------------------------------------------------------------------------------------
@@ -234,8 +269,9 @@ def fit_robot_capsules(
     """Capsules for every collision geometry of a URDF, cached on disk.
 
     The cache file ``robot_capsules-KEY.json`` in :func:`cache_dir` holds the capsules, the key
-    and the SHA-256 of the URDF and each mesh file. A cache file that cannot be read, or that
-    does not match the key, is ignored and rewritten.
+    and the SHA-256 of the URDF, of each mesh file and of the capsules. A cache file that
+    cannot be read, that does not match the key, or whose capsules do not match their
+    recorded SHA-256 (edited), is ignored and rewritten (:func:`take_cache_notes`).
 
     Args:
         urdf_path: the URDF file.
@@ -273,12 +309,22 @@ def fit_robot_capsules(
             if data.get("format") != _CACHE_FORMAT or data.get("key") != key:
                 raise ValueError("cache file does not match")
             capsules = CapsuleSet.from_json(data["capsules"])
+            if "capsules_sha256" not in data:
+                raise ValueError("written by an earlier dra_report: fit again")
+            if data["capsules_sha256"] != capsules_sha256(capsules):
+                _NOTES.append(
+                    f"capsule cache {path} does not match its recorded fit (edited?): "
+                    "not used, the URDF was fitted again"
+                )
+                raise ValueError("capsules do not match their SHA-256")
+            _USED[key] = capsules_sha256(capsules)
             return CapsuleFit(capsules, key, urdf_sha, mesh_sha, path, from_cache=True)
         except (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError):
-            pass  # missing or corrupt: fit again and rewrite
+            pass  # missing, corrupt or edited: fit again and rewrite
     capsules = robot_capsules(
         geometry_model, model, max_capsules=max_capsules, split_gain=split_gain, source=urdf_path
     )
+    _USED[key] = capsules_sha256(capsules)
     if not use_cache:
         return CapsuleFit(capsules, key, urdf_sha, mesh_sha, None, from_cache=False)
     record = {
@@ -296,6 +342,7 @@ def fit_robot_capsules(
         ],
         **{k: v for k, v in key_data.items() if k in ("version", "params")},
         "capsules": capsules.to_json(),
+        "capsules_sha256": capsules_sha256(capsules),
     }
     try:
         path.parent.mkdir(parents=True, exist_ok=True)

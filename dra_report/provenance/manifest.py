@@ -2,7 +2,7 @@
 
 Every output folder of ``dra-report assess``, ``demo``, ``compare`` and ``sweep`` holds a
 ``manifest.json`` that says what produced it: the command, every input file with its size and
-SHA-256 and a path to find it again, the derived parameters, the capsule fit key, the software
+SHA-256 and a path to find it again, the derived parameters, the capsule fit key and the SHA-256 of the capsules used, the software
 versions, and every output file with its size and SHA-256
 (:func:`dra_report.provenance.verify.verify` checks them).
 
@@ -332,6 +332,17 @@ def default_scene_outputs(
     return out
 
 
+def _geometry_record(geometry: Mapping[str, Any]) -> dict[str, Any]:
+    """The geometry's provenance, with the SHA-256 of the capsules used (when fitted here)."""
+    from dra_report.geometry.robot_fit import used_capsules_sha256
+
+    record = json_safe(dict(geometry))
+    sha = used_capsules_sha256(str(geometry.get("capsule_fit_key", "")))
+    if sha is not None:
+        record["capsules_sha256"] = sha
+    return record
+
+
 def build_manifest(
     *,
     kind: str,
@@ -426,7 +437,7 @@ def build_manifest(
                 revision=str(opts.get("revision") or cell.spec.cell.revision or ""),
                 path=path_ref(paths[key], output_dir),
                 parameters=json_safe(params_by_cell[key].to_dict()),
-                geometry=json_safe(assessments[0].geometry),
+                geometry=_geometry_record(assessments[0].geometry),
                 scenes=scenes,
             )
         )

@@ -8,8 +8,10 @@ replayed scene and its assessment and compares them (docs/method.md section 9).
 
 from __future__ import annotations
 
+import contextlib
+import os
 import tempfile
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Any, Literal, Protocol
@@ -138,7 +140,10 @@ def _rerun(
     differences: list[Difference] = []
     compared = 0
     registers = [i for i in manifest.inputs if i.role == "register"]
-    with tempfile.TemporaryDirectory(prefix="dra-verify-") as tmp:
+    with (
+        tempfile.TemporaryDirectory(prefix="dra-verify-") as tmp,
+        _fresh_capsules(Path(tmp)),
+    ):
         for index, entry in enumerate(manifest.cells):
             results = []
             replays: list[Any] = []
@@ -169,6 +174,7 @@ def _rerun(
                     continue
                 results.append(result)
                 if i == 0:
+                    differences += _capsule_differences(entry.path, entry.geometry, result)
                     key = entry.geometry.get("capsule_fit_key")
                     if key != result.geometry.get("capsule_fit_key"):
                         differences.append(
@@ -369,6 +375,44 @@ def _rerun_report(
             f"the report's text differs from the rerun's: {shown}{more}",
         )
     ]
+
+
+def _capsule_differences(
+    cell_ref: str, recorded: Mapping[str, Any], result: Any
+) -> list[Difference]:
+    """The capsules the run used against those fitted afresh by the rerun."""
+    from dra_report.geometry.robot_fit import used_capsules_sha256
+
+    sha = recorded.get("capsules_sha256")
+    now = used_capsules_sha256(str(result.geometry.get("capsule_fit_key", "")))
+    if sha is None or now is None or sha == now:
+        return []
+    return [
+        Difference(
+            "rerun differs",
+            cell_ref,
+            f"the run used capsules with SHA-256 {_short(str(sha))}..., a fresh fit of the URDF "
+            f"gives {_short(now)}... (an edited capsule cache?)",
+        )
+    ]
+
+
+@contextlib.contextmanager
+def _fresh_capsules(tmp: Path) -> Iterator[None]:
+    """Fit the robot's capsules afresh: an empty capsule cache for the rerun."""
+    from dra_report.report.snapshot import _fitted
+
+    old = os.environ.get("DRA_REPORT_CACHE_DIR")
+    os.environ["DRA_REPORT_CACHE_DIR"] = str(tmp / "cache")
+    _fitted.cache_clear()
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop("DRA_REPORT_CACHE_DIR", None)
+        else:
+            os.environ["DRA_REPORT_CACHE_DIR"] = old
+        _fitted.cache_clear()
 
 
 def _rerun_register(

@@ -162,6 +162,8 @@ def finish(
         if report_meta is None or rendered is None
         else dataclasses.asdict(report_meta),
     )
+    from dra_report.geometry.robot_fit import take_cache_notes
+
     return RunResult(
         kind=kind,
         output_dir=Path(output.folder),
@@ -170,6 +172,6 @@ def finish(
         assessments={label: tuple(row) for label, row in rows.items()},
         scene_folders={label: tuple(f) for label, f in scene_folders.items()},
         report=rendered,
-        warnings=tuple(warnings),
+        warnings=tuple([*warnings, *take_cache_notes()]),
         **extra,
     )
