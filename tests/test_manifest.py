@@ -194,6 +194,16 @@ def _recorded_elsewhere(out: Path, rel: str, column: str, row: int, delta: float
     entry["sha256"] = hashlib.sha256(path.read_bytes()).hexdigest()
     entry["size_bytes"] = path.stat().st_size
     (out / MANIFEST_NAME).write_text(json.dumps(data, indent=2), encoding="utf-8")
+    from dra_report.provenance import append_log_entry
+
+    (out / data["log"]).unlink()
+    append_log_entry(  # that machine logged its run, in its own log
+        out / data["log"],
+        kind="assess",
+        cells=[(c["id"], c["revision"]) for c in data["cells"]],
+        output_dir=out,
+        manifest_sha256=hashlib.sha256((out / MANIFEST_NAME).read_bytes()).hexdigest(),
+    )
 
 
 def test_rerun_table_equal_to_1e_9_but_not_bit_for_bit_matches_with_a_note(copy_of, capsys):
@@ -323,11 +333,13 @@ def test_run_is_logged(tree, capsys):
     assert history(log, "OTHER") == []
 
 
-def test_verify_notes_a_removed_log_entry(copy_of):
+def test_verify_finds_a_removed_log_entry(copy_of):
     assert verify(copy_of / "out", rerun=False).notes == ()
-    (copy_of / "audit.jsonl").write_text("")
-    (note,) = verify(copy_of / "out", rerun=False).notes
-    assert "has no entry for this manifest" in note
+    (copy_of / "audit.jsonl").write_text("")  # the log's last line removed
+    result = verify(copy_of / "out", rerun=False)
+    (found,) = result.differences
+    assert found.kind == "log entry missing" and "has no entry for this manifest" in found.detail
+    assert not result.ok
 
 
 def _log(tmp_path: Path, n: int = 4) -> tuple[Path, list[bytes]]:

@@ -21,9 +21,11 @@ def cmd_verify(args: argparse.Namespace) -> int:
 
     Re-hash every input and output file listed in DIR/manifest.json, rerun the assessment from
     the recorded inputs and compare its timelines and exceedances with the recorded ones. DIR
-    may be a run's output folder or a batch folder (every item is assessed again). Reports
-    are re-hashed only (they hold the date). Exit code 0 when everything matches, 3 when
-    anything differs, 2 when the manifest is unreadable.
+    may be a run's output folder or a batch folder (every item is assessed again). The robot's
+    capsules are fitted afresh (a capsule cache is not trusted); the report of assess and demo
+    is rendered again and its text compared (other reports are re-hashed only); the run's
+    entry must be in its log. Exit code 0 when everything matches, 3 when anything differs, 2
+    when the manifest is unreadable.
     """
     from dra_report.batch.verify import is_batch_folder, verify_batch
 

@@ -2,8 +2,9 @@
 
 Every output folder of ``dra-report assess``, ``demo``, ``compare`` and ``sweep`` holds a
 ``manifest.json`` that says what produced it: the command, every input file with its size and
-SHA-256 and a path to find it again, the derived parameters, the capsule fit key and the SHA-256 of the capsules used, the software
-versions, and every output file with its size and SHA-256
+SHA-256 and a path to find it again, the derived parameters, the capsule fit key and the
+SHA-256 of the capsules used, the software versions, and every output file with its size and
+SHA-256
 (:func:`dra_report.provenance.verify.verify` checks them).
 
 :class:`Manifest` is the schema: :func:`build_manifest` builds it, :func:`write_manifest`

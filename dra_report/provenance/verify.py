@@ -48,6 +48,8 @@ DifferenceKind = Literal[
     "output not in manifest",
     "rerun differs",
     "rerun failed",
+    "log entry missing",
+    "signature",
 ]
 
 
@@ -250,19 +252,21 @@ def report_text(html: str) -> list[str]:
     return lines
 
 
-def _placeless(lines: list[str]) -> list[str]:
-    """The lines with each absolute file path cut to its file name.
+def _placeless(lines: list[str], inputs: Sequence[InputEntry]) -> list[str]:
+    """The lines naming an input file cut to the file's name.
 
-    The report names the input files where the run found them; a folder copied or moved
-    with its inputs is reran from elsewhere. The files' contents are checked by their
-    SHA-256, printed next to them.
+    The report names the input files as the run was given them (relative to where it was
+    started, or absolute); the rerun finds them through the manifest, maybe elsewhere (a
+    folder copied with its inputs). Their contents are checked by their SHA-256.
     """
-    return [
-        "<file " + PurePosixPath(line.replace("\\", "/")).name + ">"
-        if line.startswith("/") or (len(line) > 2 and line[1] == ":" and line[2] in "\\/")
-        else line
-        for line in lines
-    ]
+    names = {PurePosixPath(i.name.replace("\\", "/")).name for i in inputs}
+    names |= {PurePosixPath(i.path.replace("\\", "/")).name for i in inputs}
+    out = []
+    for line in lines:
+        name = PurePosixPath(line.replace("\\", "/")).name
+        is_path = line == name or "/" in line or "\\" in line
+        out.append(f"<file {name}>" if name in names and is_path else line)
+    return out
 
 
 def _recorded_history(manifest: Manifest, folder: Path, cell_id: str) -> list[Any] | None:
@@ -350,8 +354,9 @@ def _rerun_report(
             risk=risk,
             replays=replays,
         )
-        again = _placeless(report_text(rendered.html_path.read_text(encoding="utf-8")))
-        then = _placeless(report_text((folder / REPORT_HTML).read_text(encoding="utf-8")))
+        again = report_text(rendered.html_path.read_text(encoding="utf-8"))
+        then = report_text((folder / REPORT_HTML).read_text(encoding="utf-8"))
+        again, then = _placeless(again, manifest.inputs), _placeless(then, manifest.inputs)
     except (DraError, OSError, UnicodeDecodeError) as exc:
         return [Difference("rerun failed", REPORT_HTML, str(exc))]
     if again == then:
@@ -535,6 +540,15 @@ def _log_notes(log: str | None, manifest_path: Path, log_path: Path | None) -> l
     return [f"assessment log {log} has no entry for this manifest (SHA-256 {_short(sha)}...)"]
 
 
+def _log_entry_differences(log: str | None, manifest_path: Path) -> list[Difference]:
+    """The run's entry missing from a log that is there (its last lines removed, say)."""
+    log_path = _log_of(log, manifest_path.parent)
+    if log is None or log_path is None or not log_path.is_file():
+        return []
+    notes = _log_notes(log, manifest_path, log_path)
+    return [Difference("log entry missing", log, note) for note in notes]
+
+
 def file_differences(
     inputs: Sequence[InputEntry],
     outputs: Sequence[OutputEntry],
@@ -585,7 +599,12 @@ def provenance_notes(
     software: Mapping[str, str], log: str | None, manifest_path: Path
 ) -> list[str]:
     """Notes on the log entry of the manifest and on software that differs from the recorded."""
-    notes = _log_notes(log, manifest_path, _log_of(log, manifest_path.parent))
+    log_path = _log_of(log, manifest_path.parent)
+    notes = (
+        _log_notes(log, manifest_path, log_path)
+        if log is not None and (log_path is None or not log_path.is_file())
+        else []
+    )
     current = software_versions()
     changed = _dict_changes(software, current)
     if changed:
@@ -605,8 +624,12 @@ def verify(output_dir: Path, *, rerun: bool = True) -> VerifyResult:
     manifest does not list, and (with ``rerun``) assesses every recorded scene again from the
     recorded paths, writes its tables into a temporary folder and compares their SHA-256 with
     the recorded outputs; a table whose bytes differ matches when its values equal the
-    recorded file's to 1e-9 (:class:`RecordedOutputs`, named in a note). Reports (HTML, PDF)
-    hold the date: they are re-hashed, not rerun.
+    recorded file's to 1e-9 (:class:`RecordedOutputs`, named in a note). The rerun fits the
+    robot's capsules afresh (an empty capsule cache) and compares their SHA-256 with the
+    recorded one; for ``assess`` and ``demo`` it renders ``report.html`` again (with the
+    recorded cover fields and the revision history the log held before the run) and compares
+    its text (:func:`report_text`: the figures are not compared). Other reports and the PDF
+    are re-hashed only. A log that is there but lacks the run's entry is a difference.
 
     Args:
         output_dir: the output folder (or its ``manifest.json``).
@@ -657,6 +680,7 @@ def verify_recorded(
     """
     folder = manifest_path.parent
     differences = file_differences(manifest.inputs, manifest.outputs, folder, manifest.log)
+    differences += _log_entry_differences(manifest.log, manifest_path)
     differences += checks
     recorded = RecordedOutputs(folder, {o.path: o.sha256 for o in manifest.outputs})
     compared = 0
