@@ -396,9 +396,21 @@ def write_batch_outputs(
         )
         files += [p for p in (rendered.html_path, rendered.pdf_path) if p is not None]
     log = Path(output.log_path) if output.log_path is not None else default_log_path(folder)
+    key = None
+    if output.sign_key is not None:
+        from dra_report.provenance.signing import load_private_key, sign_manifest
+
+        key = load_private_key(output.sign_key)
     manifest = _write_manifest(folder, plan, items, output, log, files)
+    if key is not None:
+        sign_manifest(folder, key)
     cells = list(dict.fromkeys((r.cell_id or r.cell, r.revision) for r in items))
     append_log_entry(
-        log, kind="batch", cells=cells, output_dir=folder, manifest_sha256=sha256_file(manifest)
+        log,
+        kind="batch",
+        cells=cells,
+        output_dir=folder,
+        manifest_sha256=sha256_file(manifest),
+        sign_key=key,
     )
     return files, manifest, rendered

@@ -96,6 +96,13 @@ def add_output_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--force", action="store_true", help="replace the content of an existing output folder"
     )
+    p.add_argument(
+        "--sign-key",
+        type=Path,
+        metavar="FILE",
+        help="Ed25519 private key (dra-report keys new): sign manifest.json (manifest.json.sig) "
+        "and the log entry",
+    )
     p.add_argument("--no-pdf", action="store_true", help="write report.html only")
     p.add_argument("--no-report", action="store_true", help="write the tables only, no report")
     g = p.add_argument_group("report metadata (default: the cell file's cell: section)")
@@ -140,6 +147,10 @@ def output_of(args: argparse.Namespace) -> Output:
         date=args.date or "",
         command_line=shlex.join(["dra-report", *args.argv]),
     )
+    if args.sign_key is not None:  # a key that cannot sign is refused before anything is written
+        from dra_report.provenance.signing import load_private_key
+
+        load_private_key(args.sign_key)
     options: dict[str, Any] = {k: v for k, v in sorted(vars(args).items()) if k not in _NOT_OPTIONS}
     return Output(
         folder=args.out,
@@ -151,6 +162,7 @@ def output_of(args: argparse.Namespace) -> Output:
         argv=tuple(args.argv),
         options=options,
         mcap=bool(getattr(args, "mcap", False)),
+        sign_key=args.sign_key,
     )
 
 

@@ -15,11 +15,17 @@ import os
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any, Literal
+from typing import IO, TYPE_CHECKING, Any, Literal
 
 from dra_report.errors import InputError, Problem
 from dra_report.provenance._json import utc_now
 from dra_report.provenance.files import posix_relpath, sha256_bytes
+
+if TYPE_CHECKING:
+    from cryptography.hazmat.primitives.asymmetric.ed25519 import (
+        Ed25519PrivateKey,
+        Ed25519PublicKey,
+    )
 
 __all__ = [
     "LOG_NAME",
@@ -39,7 +45,9 @@ LOG_NAME = "audit.jsonl"
 #: ``prev_sha256`` of the first log entry.
 ZERO_HASH = "0" * 64
 
-LogProblemKind = Literal["malformed", "edited", "removed", "reordered", "chain broken"]
+LogProblemKind = Literal[
+    "malformed", "edited", "removed", "reordered", "chain broken", "unsigned", "bad signature"
+]
 
 
 class LogError(InputError):
@@ -111,6 +119,7 @@ def append_log_entry(
     manifest_sha256: str,
     time_utc: str | None = None,
     user: str | None = None,
+    sign_key: Ed25519PrivateKey | None = None,
 ) -> dict[str, Any]:
     """Append one run to the assessment log (created when missing); never rewrites a line.
 
@@ -122,6 +131,9 @@ def append_log_entry(
         manifest_sha256: SHA-256 of the run's ``manifest.json``.
         time_utc: the time of the entry (default: now), ISO 8601 UTC.
         user: who ran it (default: the login name, ``unknown`` when there is none).
+        sign_key: sign the entry (:func:`dra_report.provenance.signing.sign_entry`); a signed
+            entry also records ``log_bytes``, the log's length before it, so that a line
+            removed or inserted before it is found even with the hash chain recomputed.
 
     Raises:
         LogError: the log cannot be created or appended to.
@@ -150,9 +162,15 @@ def append_log_entry(
                 "manifest_sha256": manifest_sha256,
                 "prev_sha256": sha256_bytes(last) if last is not None else ZERO_HASH,
             }
+            partial = bool(data) and not data.endswith(b"\n")
+            if sign_key is not None:
+                from dra_report.provenance.signing import sign_entry
+
+                entry["log_bytes"] = len(data) + int(partial)
+                sign_entry(entry, sign_key)
             entry["entry_sha256"] = entry_hash(entry)
             line = _dumps_line(entry).encode("utf-8") + b"\n"
-            if data and not data.endswith(b"\n"):
+            if partial:
                 line = b"\n" + line  # a partial last line stays a line of its own
             fh.write(line)
             fh.flush()
@@ -231,7 +249,7 @@ def _label(n: int, entry: Mapping[str, Any] | None) -> str:
     return f"line {n}" if entry is None else f"line {n}, {_describe(entry)}"
 
 
-def verify_log(path: Path) -> list[LogProblem]:
+def verify_log(path: Path, public_key: Ed25519PublicKey | None = None) -> list[LogProblem]:
     """Check an assessment log's hash chain.
 
     Finds a malformed line, an entry edited in place (its content no longer matches its
@@ -240,8 +258,15 @@ def verify_log(path: Path) -> list[LogProblem]:
     longer matches). Removing the last entries leaves no trace in the log itself;
     :func:`verify` notes an output folder whose run has no entry in its log.
 
+    With ``public_key`` every entry must also carry a valid signature of that key
+    (``unsigned``, ``bad signature``), and its ``log_bytes`` must be where the entry now
+    starts (``removed``: lines before it were removed or inserted, the chain recomputed).
+    Removing whole entries from the end leaves a shorter log that holds; ``dra-report verify``
+    of the run whose entry was removed finds it.
+
     Args:
         path: the JSON Lines log.
+        public_key: the key the entries were signed with (None: the chain only).
 
     Returns:
         Every problem found, in line order; empty when the log is intact.
@@ -337,7 +362,36 @@ def verify_log(path: Path) -> list[LogProblem]:
                 "it: one of them was rewritten with a recomputed entry hash"
             )
         problems.append(LogProblem(max(n - 1, 1), "chain broken", message))
+    if public_key is not None:
+        problems += _signature_problems(lines, entries, public_key)
     return sorted(problems, key=lambda p: p.line)
+
+
+def _signature_problems(
+    lines: Sequence[bytes], entries: Sequence[dict[str, Any] | None], key: Ed25519PublicKey
+) -> list[LogProblem]:
+    from dra_report.provenance.signing import entry_signature_problem
+
+    problems = []
+    offset = 0
+    for n, (raw, entry) in enumerate(zip(lines, entries, strict=True), start=1):
+        here, offset = offset, offset + len(raw) + 1
+        if entry is None:
+            continue
+        problem = entry_signature_problem(entry, key)
+        if problem is not None:
+            kind: LogProblemKind = "unsigned" if problem == "not signed" else "bad signature"
+            problems.append(LogProblem(n, kind, f"{_describe(entry)}: {problem}"))
+        elif entry.get("log_bytes") != here:
+            problems.append(
+                LogProblem(
+                    n,
+                    "removed",
+                    f"{_describe(entry)}: signed when the log held {entry.get('log_bytes')} "
+                    f"bytes before it, now {here}: lines before it were removed or inserted",
+                )
+            )
+    return problems
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,7 @@ def record_run(
     register_path: Path | None = None,
     written: Sequence[Path] | None = None,
     report_meta: Mapping[str, str] | None = None,
+    sign_key: Path | None = None,
 ) -> Path:
     """Write the run's ``manifest.json`` and append the run to the assessment log.
 
@@ -55,6 +56,8 @@ def record_run(
         written: the files the run wrote, listed as its outputs (None: every file of the
             folder, :func:`~dra_report.provenance.manifest.write_manifest`).
         report_meta: the report's cover fields as printed (None without a report).
+        sign_key: the Ed25519 private key file that signs the manifest (``manifest.json.sig``)
+            and the log entry (:mod:`dra_report.provenance.signing`); None: unsigned.
 
     Returns:
         The manifest's path.
@@ -77,12 +80,22 @@ def record_run(
         register_path=register_path,
         report_meta=report_meta,
     )
+    key = None
+    if sign_key is not None:
+        from dra_report.provenance.signing import load_private_key
+
+        key = load_private_key(sign_key)
     path = write_manifest(output_dir, manifest, log_path=log, written=written)
+    if key is not None:
+        from dra_report.provenance.signing import sign_manifest
+
+        sign_manifest(output_dir, key)
     append_log_entry(
         log,
         kind=kind,
         cells=[(c.id, c.revision) for c in manifest.cells],
         output_dir=output_dir,
         manifest_sha256=sha256_file(path),
+        sign_key=key,
     )
     return path

@@ -26,6 +26,7 @@ from pathlib import Path, PurePosixPath
 from typing import IO
 
 from dra_report.errors import InputError, Problem
+from dra_report.provenance.signing import SIGNATURE_NAME
 
 __all__ = [
     "LOCK_NAME",
@@ -42,8 +43,6 @@ __all__ = [
 
 #: The lock file a run holds in its output folder while it writes (removed at the end).
 LOCK_NAME = ".dra-report.lock"
-#: The signature of ``manifest.json`` (:mod:`dra_report.provenance.signing`).
-SIGNATURE_NAME = "manifest.json.sig"
 #: Files of an output folder that dra-report writes besides the outputs its manifest lists.
 TOOL_FILES = ("manifest.json", SIGNATURE_NAME, LOCK_NAME)
 #: Longest folder name made from a scene name or a cell label (file systems allow 255 bytes).

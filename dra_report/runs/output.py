@@ -48,6 +48,8 @@ class Output:
         options: the options recorded in the manifest (default: these fields).
         mcap: also write ``hazard.mcap`` (indicators, exceedances and the scene for Foxglove,
             :mod:`dra_report.export.mcap`) into each scene's folder (``assess``, ``demo``).
+        sign_key: an Ed25519 private key file (``dra-report keys new``): the run signs its
+            ``manifest.json`` (``manifest.json.sig``) and its log entry.
     """
 
     folder: Path
@@ -59,6 +61,7 @@ class Output:
     argv: tuple[str, ...] = ()
     options: Mapping[str, Any] | None = None
     mcap: bool = False
+    sign_key: Path | None = None
 
     def recorded_options(self) -> dict[str, Any]:
         """The options the manifest records: :attr:`options`, else these fields."""
@@ -71,6 +74,7 @@ class Output:
             "pdf": self.pdf,
             "log": None if self.log_path is None else str(self.log_path),
             "mcap": self.mcap,
+            "sign_key": None if self.sign_key is None else str(self.sign_key),
         }
 
 

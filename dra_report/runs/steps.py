@@ -161,6 +161,7 @@ def finish(
         report_meta=None
         if report_meta is None or rendered is None
         else dataclasses.asdict(report_meta),
+        sign_key=output.sign_key,
     )
     from dra_report.geometry.robot_fit import take_cache_notes
 
