@@ -108,3 +108,144 @@ def test_an_edited_capsule_cache_is_not_trusted(tmp_path, monkeypatch, capsys):
     assert any("capsule cache" in d.detail for d in result.differences)
     assert ("rerun differs", "timeline.csv") in kinds
     assert verify(out).ok  # the honest run verifies
+
+
+# --------------------------------------------------------------------------- signed trail
+
+
+@pytest.fixture(scope="module")
+def signed(tmp_path_factory):
+    """A key pair and one signed assess run (tables only), logged beside the folder."""
+    root = tmp_path_factory.mktemp("signed")
+    assert main(["keys", "new", str(root / "keys")]) == 0
+    key = root / "keys" / "dra-report-signing.key"
+    out = root / "out"
+    argv = ["assess", str(EXAMPLE_CELL), str(EXAMPLE_SCENES / SCENE), "--out", str(out)]
+    assert main([*argv, "--no-report", "--sign-key", str(key)]) == 0
+    return root
+
+
+@pytest.fixture
+def signed_copy(signed, tmp_path):
+    shutil.copytree(signed, tmp_path / "s")
+    return tmp_path / "s"
+
+
+def verify_cli(capsys, *argv):
+    code = main(list(map(str, argv)))
+    return code, capsys.readouterr().out
+
+
+def test_keys_new_writes_a_private_key_only_its_owner_reads(signed, capsys):
+    key = signed / "keys" / "dra-report-signing.key"
+    assert (key.stat().st_mode & 0o777) == 0o600
+    assert b"PRIVATE KEY" in key.read_bytes()
+    assert b"PUBLIC KEY" in (signed / "keys" / "dra-report-signing.pub").read_bytes()
+    assert main(["keys", "new", str(signed / "keys")]) == 2  # never replaced
+    assert "exists already" in capsys.readouterr().err
+
+
+def test_a_signed_run_verifies_with_its_public_key(signed_copy, capsys):
+    pub = signed_copy / "keys" / "dra-report-signing.pub"
+    assert (signed_copy / "out" / "manifest.json.sig").is_file()
+    code, out = verify_cli(capsys, "verify", signed_copy / "out", "--no-rerun", "--public-key", pub)
+    assert code == 0 and "signature valid" in out
+    code, out = verify_cli(
+        capsys, "log", "verify", signed_copy / "audit.jsonl", "--public-key", pub
+    )
+    assert code == 0 and "every entry signed" in out
+    entry = json.loads((signed_copy / "audit.jsonl").read_text().splitlines()[-1])
+    assert entry["log_bytes"] == 0 and entry["signature"]
+
+
+def test_without_a_key_verify_says_an_unsigned_folder_can_be_resealed(copy, capsys):
+    code, out = verify_cli(capsys, "verify", copy / "out", "--no-rerun")
+    assert code == 0 and "not signed" in out and "re-seal" in out
+
+
+def test_a_resealed_table_fails_with_the_public_key(signed_copy, capsys):
+    out = signed_copy / "out"
+    table = out / SCENE / "summary.csv"
+    table.write_text(table.read_text().replace("0.", "0.0", 1))
+    reseal(out, signed_copy / "audit.jsonl")
+    pub = signed_copy / "keys" / "dra-report-signing.pub"
+    assert verify(out, rerun=False).ok  # the hashes match: only the key tells
+    code, printed = verify_cli(capsys, "verify", out, "--no-rerun", "--public-key", pub)
+    assert code == 3
+    assert "signature: manifest.json.sig: " in printed and "manifest was changed" in printed
+    assert "the run's entry: not signed" in printed
+    code, printed = verify_cli(
+        capsys, "log", "verify", signed_copy / "audit.jsonl", "--public-key", pub
+    )
+    assert code == 3 and "unsigned" in printed
+
+
+def test_a_missing_signature_fails_with_the_public_key(signed_copy, capsys):
+    (signed_copy / "out" / "manifest.json.sig").unlink()
+    pub = signed_copy / "keys" / "dra-report-signing.pub"
+    code, printed = verify_cli(
+        capsys, "verify", signed_copy / "out", "--no-rerun", "--public-key", pub
+    )
+    assert code == 3 and "manifest.json.sig missing" in printed
+
+
+def test_another_key_fails(signed_copy, capsys):
+    assert main(["keys", "new", str(signed_copy / "other")]) == 0
+    pub = signed_copy / "other" / "dra-report-signing.pub"
+    code, printed = verify_cli(
+        capsys, "verify", signed_copy / "out", "--no-rerun", "--public-key", pub
+    )
+    assert code == 3 and "another key" in printed
+
+
+def test_a_forged_log_entry_fails(signed_copy, capsys):
+    log = signed_copy / "audit.jsonl"
+    lines = log.read_text().splitlines()
+    entry = json.loads(lines[-1])
+    entry["user"] = "someone else"  # edited, its hash recomputed, the signature kept
+    from dra_report.provenance import entry_hash
+
+    entry["entry_sha256"] = entry_hash(entry)
+    log.write_text(json.dumps(entry, sort_keys=True, separators=(",", ":")) + "\n")
+    assert verify_log(log) == []  # the plain chain holds
+    pub = signed_copy / "keys" / "dra-report-signing.pub"
+    code, printed = verify_cli(capsys, "log", "verify", log, "--public-key", pub)
+    assert code == 3 and "bad signature" in printed and "forged or edited" in printed
+
+
+def test_a_truncated_log_fails(signed_copy, capsys):
+    """Two signed runs; the first's entry cut out and the chain recomputed, or the last cut."""
+    key = signed_copy / "keys" / "dra-report-signing.key"
+    pub = signed_copy / "keys" / "dra-report-signing.pub"
+    second = signed_copy / "second"
+    argv = ["assess", str(EXAMPLE_CELL), str(EXAMPLE_SCENES / SCENE), "--out", str(second)]
+    assert main([*argv, "--no-report", "--sign-key", str(key)]) == 0
+    log = signed_copy / "audit.jsonl"
+    first_line, last_line = log.read_bytes().splitlines(keepends=True)
+
+    log.write_bytes(first_line)  # the last entry removed
+    assert verify_log(log, None) == []
+    code, printed = verify_cli(capsys, "verify", second, "--no-rerun", "--public-key", pub)
+    assert code == 3 and "holds no entry for this manifest" in printed
+
+    # the first entry removed, the second renumbered and rechained by hand: its signature
+    # (which covers seq, prev_sha256 and log_bytes) no longer holds
+    entry = json.loads(last_line)
+    entry.update(seq=1, prev_sha256="0" * 64)
+    from dra_report.provenance import entry_hash
+
+    entry["entry_sha256"] = entry_hash(entry)
+    log.write_text(json.dumps(entry, sort_keys=True, separators=(",", ":")) + "\n")
+    assert verify_log(log) == []
+    code, printed = verify_cli(capsys, "log", "verify", log, "--public-key", pub)
+    assert code == 3 and "bad signature" in printed
+
+
+def test_a_bad_key_file_is_exit_2_before_anything_is_written(tmp_path, capsys):
+    bad = tmp_path / "bad.key"
+    bad.write_text("not a key")
+    out = tmp_path / "out"
+    argv = ["assess", str(EXAMPLE_CELL), str(EXAMPLE_SCENES / SCENE), "--out", str(out)]
+    assert main([*argv, "--no-report", "--sign-key", str(bad)]) == 2
+    assert "not a PEM private key" in capsys.readouterr().err and not out.exists()
+    assert main(["verify", str(tmp_path), "--public-key", str(bad)]) == 2
