@@ -232,13 +232,45 @@ class UniqueKeyLoader(_SAFE_LOADER):  # type: ignore[valid-type,misc]
         return super().construct_mapping(node, deep=deep)
 
 
+class UnreadableYAML(yaml.YAMLError):
+    """YAML that parses but cannot be built: a value too large, nesting too deep.
+
+    Attributes:
+        problem: what is wrong, as :func:`yaml_error_problem` reports it.
+    """
+
+    def __init__(self, problem: str):
+        super().__init__(problem)
+        self.problem = problem
+
+
 def load_yaml(text: str) -> Any:
     """Parse YAML text with :class:`UniqueKeyLoader` (safe loading, duplicate keys refused).
 
+    A value Python refuses to build (an integer of more than 4,300 digits, a number out of
+    range), nesting too deep for the parser or a document too large for memory is an
+    :class:`UnreadableYAML`, not a traceback.
+
     Raises:
-        yaml.YAMLError: syntax errors and :class:`DuplicateKeyError`.
+        yaml.YAMLError: syntax errors, :class:`DuplicateKeyError` and :class:`UnreadableYAML`.
     """
-    return yaml.load(text, Loader=UniqueKeyLoader)  # a SafeLoader subclass: safe
+    try:
+        return yaml.load(text, Loader=UniqueKeyLoader)  # a SafeLoader subclass: safe
+    except yaml.YAMLError:
+        raise
+    except (ValueError, OverflowError) as exc:
+        raise UnreadableYAML(f"a value cannot be read: {_short_text(exc)}") from None
+    except RecursionError:
+        raise UnreadableYAML(
+            "nested too deeply to read (lists or mappings inside each other)"
+        ) from None
+    except MemoryError:
+        raise UnreadableYAML("too large to read into memory") from None
+
+
+def _short_text(exc: BaseException, limit: int = 200) -> str:
+    text = str(exc)
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def yaml_error_problem(exc: yaml.YAMLError) -> Problem:
@@ -289,6 +321,10 @@ def not_utf8_problem(path: Path, *, line_word: str = "line") -> Problem:
     return Problem("", "not UTF-8 text; save the file as UTF-8")
 
 
+#: Largest YAML input file read (cell, scene, skeleton, register, plan, transform files).
+MAX_YAML_BYTES = 64 * 1024 * 1024
+
+
 def read_yaml_mapping(
     path: Path, error: type[InputError] = InputError, *, expected: str = ""
 ) -> dict[str, Any]:
@@ -308,6 +344,12 @@ def read_yaml_mapping(
     """
     if not path.is_file():
         raise error(path, [Problem("", "file not found")])
+    size = path.stat().st_size
+    if size > MAX_YAML_BYTES:
+        raise error(
+            path,
+            [Problem("", f"{size} bytes; a YAML input file may hold at most {MAX_YAML_BYTES}")],
+        )
     try:
         data = load_yaml(path.read_text(encoding="utf-8-sig"))
     except yaml.YAMLError as exc:

@@ -102,9 +102,50 @@ def find_stream(folder: Path, stem: str, *, required: bool) -> Path | None:
     return found[0]
 
 
+#: Most data rows a stream file may hold (robot.csv at 500 Hz: 2.2 hours; split a longer
+#: recording into scenes). A longer file is refused before it is read, naming the bound.
+MAX_INPUT_ROWS = 4_000_000
+
+
+def _too_many_rows(path: Path, rows: int) -> SceneError:
+    counted = f"{rows:,}" if path.suffix == ".parquet" else f"{rows:,} or more"
+    return SceneError(
+        path,
+        [
+            Problem(
+                "",
+                f"{counted} data rows; a stream file may hold at most {MAX_INPUT_ROWS:,} rows: "
+                "split the recording into several scenes",
+            )
+        ],
+    )
+
+
+def _check_csv_rows(path: Path) -> None:
+    """Refuse a CSV file of more than :data:`MAX_INPUT_ROWS` data rows (counted in blocks)."""
+    lines = 0
+    with path.open("rb") as handle:
+        while block := handle.read(1 << 24):
+            lines += block.count(b"\n")
+            if lines > MAX_INPUT_ROWS + 1:
+                raise _too_many_rows(path, lines - 1)
+
+
 def read_table(path: Path, text_columns: Sequence[str]) -> Table:
-    """Read a CSV or Parquet stream file; numeric columns are left to :func:`numeric`."""
+    """Read a CSV or Parquet stream file; numeric columns are left to :func:`numeric`.
+
+    Raises:
+        SceneError: the file cannot be read, or holds more than :data:`MAX_INPUT_ROWS` rows.
+    """
     if path.suffix == ".parquet":
+        try:
+            import pyarrow.parquet as pq
+
+            rows = pq.ParquetFile(path).metadata.num_rows
+        except Exception as exc:  # pyarrow raises several unrelated types for broken files
+            raise SceneError(path, [Problem("", f"cannot read Parquet file: {exc}")]) from None
+        if rows > MAX_INPUT_ROWS:
+            raise _too_many_rows(path, rows)
         try:
             data = pd.read_parquet(path)
         except Exception as exc:  # pyarrow raises several unrelated types for broken files
@@ -135,6 +176,7 @@ def read_table(path: Path, text_columns: Sequence[str]) -> Table:
         raise SceneError(
             path, [Problem("row 1", f"duplicated column(s) {', '.join(duplicates)} in the header")]
         )
+    _check_csv_rows(path)
     dtypes = {c: str for c in text_columns if c in header}
     try:
         with warnings.catch_warnings():
@@ -160,6 +202,8 @@ def read_table(path: Path, text_columns: Sequence[str]) -> Table:
         raise SceneError(path, [problem]) from None
     except (ValueError, OverflowError, csv.Error) as exc:
         raise SceneError(path, [Problem("", f"cannot read CSV: {exc}")]) from None
+    except MemoryError:
+        raise SceneError(path, [Problem("", "too large to read into memory")]) from None
     table = Table(path.name, data, is_csv=True)
     blank = data.isna().all(axis=1).to_numpy()
     if blank.any():
