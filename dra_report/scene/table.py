@@ -141,7 +141,7 @@ def read_table(path: Path, text_columns: Sequence[str]) -> Table:
         try:
             import pyarrow.parquet as pq
 
-            rows = pq.ParquetFile(path).metadata.num_rows
+            rows = pq.read_metadata(path).num_rows
         except Exception as exc:  # pyarrow raises several unrelated types for broken files
             raise SceneError(path, [Problem("", f"cannot read Parquet file: {exc}")]) from None
         if rows > MAX_INPUT_ROWS:
