@@ -48,6 +48,22 @@ _HEAD_INDEX = AZURE_KINECT_JOINTS.index("HEAD")
 _PREFIX = "K4ABT_JOINT_"
 #: At most this many problems are listed for the frames of one file.
 _MAX_PROBLEMS = 10
+#: Largest body tracking file read (about 3 hours of one person at 30 Hz).
+MAX_JSON_BYTES = 1 << 30
+#: Most bodies (one person in one frame) a file may hold.
+MAX_BODIES = 2_000_000
+#: Largest ``timestamp_usec`` accepted (about 3,000 years).
+MAX_TIMESTAMP_USEC = 10**17
+
+
+def _constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a number JSON allows")
+
+
+def _integer(text: str) -> int:
+    if len(text.lstrip("-")) > 19:
+        raise ValueError(f"an integer of {len(text.lstrip('-'))} digits is out of range")
+    return int(text)
 
 
 def _joint_map(path: Path, names: Any) -> np.ndarray:
@@ -141,9 +157,19 @@ def _load(path: Path) -> dict[str, Any]:
     Raises:
         InputError: not JSON (truncated?), not text, or no ``frames``.
     """
+    size = path.stat().st_size
+    if size > MAX_JSON_BYTES:
+        raise InputError(
+            path,
+            [Problem("", f"{size} bytes; a body tracking file may hold at most {MAX_JSON_BYTES}")],
+        )
     try:
         with path.open("rb") as handle:
-            document = json.load(handle)
+            document = json.load(handle, parse_constant=_constant, parse_int=_integer)
+    except RecursionError:
+        raise InputError(path, [Problem("", "nested too deeply to read; corrupted?")]) from None
+    except MemoryError:
+        raise InputError(path, [Problem("", "too large to read into memory")]) from None
     except json.JSONDecodeError as exc:
         truncated = exc.pos >= path.stat().st_size - 2
         hint = " (the file ends early: truncated?)" if truncated else " (corrupted?)"
@@ -153,6 +179,8 @@ def _load(path: Path) -> dict[str, Any]:
         ) from None
     except UnicodeDecodeError as exc:
         raise InputError(path, [Problem("", f"not a text file ({exc}); corrupted?")]) from None
+    except ValueError as exc:  # NaN, Infinity, an integer out of range
+        raise InputError(path, [Problem("", f"not valid JSON here: {exc}")]) from None
     if not isinstance(document, dict) or "frames" not in document:
         keys = ", ".join(document) if isinstance(document, dict) else type(document).__name__
         raise InputError(
@@ -194,21 +222,50 @@ def _parse(path: Path) -> _Bodies:
             problems.append(Problem(where, "each frame needs timestamp_usec and bodies"))
             continue
         stamp = frame["timestamp_usec"]
-        if not isinstance(stamp, int | float):
+        if not isinstance(stamp, int | float) or isinstance(stamp, bool):
             problems.append(Problem(f"{where}.timestamp_usec", f"'{stamp}' is not a number"))
+            continue
+        if not 0 <= stamp <= MAX_TIMESTAMP_USEC:
+            problems.append(
+                Problem(
+                    f"{where}.timestamp_usec",
+                    f"{stamp} is out of range; allowed 0 to {MAX_TIMESTAMP_USEC} microseconds",
+                )
+            )
             continue
         frame_times.append(int(stamp))
         bodies = frame["bodies"] or []
+        if not isinstance(bodies, list):
+            problems.append(Problem(f"{where}.bodies", "must be a list of bodies"))
+            continue
+        if len(t_us) + len(bodies) > MAX_BODIES:
+            raise InputError(
+                path,
+                [
+                    Problem(
+                        where,
+                        f"more than {MAX_BODIES:,} bodies in all; split the recording",
+                    )
+                ],
+            )
         if not bodies:
             empty_frames += 1
         for j, body in enumerate(bodies):
             bwhere = f"{where}.bodies[{j}]"
             try:
-                body_id = int(body["body_id"])
+                body_id = body["body_id"]
                 jp = body["joint_positions"]
                 jo = body.get("joint_orientations")
-            except (KeyError, TypeError, ValueError):
+            except (KeyError, TypeError, AttributeError):
                 problems.append(Problem(bwhere, "needs body_id and joint_positions"))
+                continue
+            if not isinstance(body_id, int) or isinstance(body_id, bool) or body_id < 0:
+                problems.append(
+                    Problem(f"{bwhere}.body_id", f"{body_id!r} is not a whole number >= 0")
+                )
+                continue
+            if not isinstance(jp, list) or (jo is not None and not isinstance(jo, list)):
+                problems.append(Problem(bwhere, "joint_positions and joint_orientations: lists"))
                 continue
             if len(jp) != n_joints or (jo is not None and len(jo) != n_joints):
                 problems.append(
@@ -230,8 +287,8 @@ def _parse(path: Path) -> _Bodies:
     if not body_ids:
         raise InputError(path, [Problem("frames", f"no body in any of the {len(frames)} frames")])
     try:
-        xyz_mm = np.asarray(positions, dtype=np.float64)  # (B, J, 3)
-        q = np.asarray(orientations, dtype=np.float64)  # (B, J, 4)
+        xyz_mm = _numbers(path, "joint_positions", positions)  # (B, J, 3)
+        q = _numbers(path, "joint_orientations", orientations)  # (B, J, 4)
     except ValueError as exc:
         raise InputError(
             path, [Problem("joint_positions", f"not all [x, y, z] numbers: {exc}")]
@@ -258,6 +315,27 @@ def _parse(path: Path) -> _Bodies:
         empty_frames,
         keys,
     )
+
+
+def _numbers(path: Path, key: str, values: list[Any]) -> np.ndarray:
+    """``values`` as float64, refused unless every one is a finite JSON number.
+
+    A text (``"12.5"``) or a boolean would be converted silently by numpy; NaN is the
+    placeholder of a missing orientation only.
+    """
+    raw = np.asarray(values)
+    if raw.dtype.kind not in "iuf":
+        found = "text" if raw.dtype.kind in "US" else f"values of type {raw.dtype}"
+        if raw.dtype.kind == "O":
+            found = "values that are not all numbers (text, lists of other lengths?)"
+        raise InputError(path, [Problem(key, f"must be numbers, found {found}")])
+    out = raw.astype(np.float64)
+    finite = np.isfinite(out)
+    if key == "joint_positions" and not finite.all():
+        raise InputError(path, [Problem(key, "must be finite numbers")])
+    if not (np.abs(out[finite]) < 1e12).all():
+        raise InputError(path, [Problem(key, "holds numbers out of range (over 1e12)")])
+    return out
 
 
 def _metres(path: Path, bodies: _Bodies, transform: RigidTransform) -> np.ndarray:
