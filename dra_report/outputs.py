@@ -20,9 +20,43 @@ def write_table(table: pd.DataFrame, stem: Path) -> list[Path]:
     return _write_table(table, stem)
 
 
+#: First characters that make a spreadsheet read a cell as a formula (OWASP CSV injection).
+FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
+
+
+def spreadsheet_safe(table: pd.DataFrame) -> pd.DataFrame:
+    """``table`` with every text cell that begins like a formula prefixed with ``'``.
+
+    A person id ``=HYPERLINK(...)`` would run as a formula when the CSV file is opened in a
+    spreadsheet; with the leading ``'`` it is shown as text (OWASP). Numbers are untouched,
+    and so is the Parquet file, which keeps the text as it was.
+    """
+    out = None
+    for column in table.columns:
+        series = table[column]
+        if series.dtype.kind not in "OUS" and not isinstance(
+            series.dtype, pd.CategoricalDtype | pd.StringDtype
+        ):
+            continue
+        values = series.astype(object)
+        risky = values.map(lambda v: isinstance(v, str) and v.startswith(FORMULA_STARTS))
+        if not risky.any():
+            continue
+        if out is None:
+            out = table.copy()
+        out[column] = values.where(~risky, "'" + values.astype(str))
+    return table if out is None else out
+
+
+def write_csv(table: pd.DataFrame, path: Path) -> Path:
+    """Write ``table`` as CSV (LF line ends, no index), formulas neutralised."""
+    spreadsheet_safe(table).to_csv(path, index=False, lineterminator="\n")
+    return path
+
+
 def _write_table(table: pd.DataFrame, stem: Path) -> list[Path]:
     csv, parquet = stem.with_suffix(".csv"), stem.with_suffix(".parquet")
-    table.to_csv(csv, index=False, lineterminator="\n")
+    write_csv(table, csv)
     table.to_parquet(parquet, index=False)
     return [csv, parquet]
 

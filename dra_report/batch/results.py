@@ -19,9 +19,7 @@ themselves (:mod:`dra_report.batch.item`), one part per item.
 from __future__ import annotations
 
 import json
-import os
 import shutil
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final, Literal
@@ -44,6 +42,7 @@ from dra_report.provenance.manifest import (
     InputEntry,
     OutputEntry,
     input_entries,
+    write_atomically,
     written_entries,
 )
 from dra_report.schema import StrictModel
@@ -168,8 +167,9 @@ def ranking_table(items: Sequence[ItemResult]) -> pd.DataFrame:
 
 
 def _write_csv(table: pd.DataFrame, path: Path) -> Path:
-    table.to_csv(path, index=False, lineterminator="\n")
-    return path
+    from dra_report.outputs import write_csv
+
+    return write_csv(table, path)
 
 
 # --------------------------------------------------------------------------- the register
@@ -336,10 +336,7 @@ def _write_manifest(
     data = manifest.model_dump(mode="json")
     text = json.dumps(data, sort_keys=True, indent=2, ensure_ascii=False, allow_nan=False) + "\n"
     path = folder / MANIFEST_NAME
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".manifest-", suffix=".tmp")
-    with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
+    write_atomically(path, text)
     return path
 
 

@@ -529,16 +529,33 @@ def write_manifest(
     )
     text = _dumps_manifest(manifest.model_copy(update=update))
     path = output_dir / MANIFEST_NAME
-    fd, tmp = tempfile.mkstemp(dir=output_dir, prefix=".manifest-", suffix=".tmp")
+    write_atomically(path, text)
+    return path
+
+
+def file_mode() -> int:
+    """The mode a new file gets here (0666 less the umask), as the other outputs have."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file beside it, with :func:`file_mode`.
+
+    A reader never sees a half-written file; the temporary file (``.manifest-*.tmp``) is
+    removed on failure.
+    """
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".manifest-", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(text)
+        os.chmod(tmp, file_mode())  # mkstemp makes it 0600
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
-    return path
 
 
 def _validation_problems(exc: ValidationError) -> list[Problem]:
