@@ -11,6 +11,7 @@ assessed fails its own items when the batch runs, not the plan.
 from __future__ import annotations
 
 import glob
+import itertools
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -157,6 +158,31 @@ def partition_value(text: str) -> str:
     return safe.strip(".") or "_"
 
 
+#: Most paths one glob of a plan may match.
+MAX_GLOB = 10_000
+
+
+def _glob_problem(pattern: str) -> str | None:
+    """Why a glob may not be used: it leaves the plan's folder, or walks from ``/`` or home.
+
+    A relative glob stays inside the plan's folder (no ``..``); an absolute one must name
+    its folder before the first wildcard, neither ``/`` nor the home folder nor above it.
+    """
+    parts = Path(pattern).parts
+    if not os.path.isabs(pattern):
+        if ".." in parts:
+            return f"the glob {pattern!r} leaves the plan's folder ('..'); name the folder instead"
+        return None
+    fixed = Path(*itertools.takewhile(lambda p: not glob.has_magic(p), parts))
+    home = Path.home()
+    if fixed.parent == fixed or fixed == home or fixed in home.parents:
+        return (
+            f"the glob {pattern!r} would walk from {fixed}; name the folder that holds the "
+            "files before the first wildcard"
+        )
+    return None
+
+
 def _expand(
     patterns: list[str], base: Path, key: str, want_dir: bool
 ) -> tuple[list[Path], list[Problem]]:
@@ -167,7 +193,22 @@ def _expand(
     for i, pattern in enumerate(patterns):
         full = pattern if os.path.isabs(pattern) else str(base / pattern)
         if glob.has_magic(pattern):
-            matches = [Path(m) for m in sorted(glob.glob(full, recursive=True))]
+            refused = _glob_problem(pattern)
+            if refused is not None:
+                problems.append(Problem(f"{key}[{i}]", refused))
+                continue
+            found_paths = list(itertools.islice(glob.iglob(full, recursive=True), MAX_GLOB + 1))
+            if len(found_paths) > MAX_GLOB:
+                problems.append(
+                    Problem(
+                        f"{key}[{i}]", f"the glob {pattern!r} matches more than {MAX_GLOB} paths"
+                    )
+                )
+                continue
+            matches = [Path(m) for m in sorted(found_paths)]
+            if not os.path.isabs(pattern):  # a link inside the folder may not lead out of it
+                inside = base.resolve()
+                matches = [m for m in matches if m.resolve().is_relative_to(inside)]
             matches = [m for m in matches if (m.is_dir() if want_dir else m.is_file())]
             if not matches:
                 problems.append(Problem(f"{key}[{i}]", f"the glob {pattern!r} matches no {what}"))
@@ -210,6 +251,21 @@ def _labels(paths: list[Path], key: str, labels: list[str]) -> list[Problem]:
     return problems
 
 
+def _long_labels(paths: list[Path], key: str, labels: list[str]) -> list[Problem]:
+    """A label too long for a folder name (``cell=<label>``): a problem naming the input."""
+    from dra_report.runs.folder import MAX_NAME_CHARS
+
+    return [
+        Problem(
+            key,
+            f"{path}: its {'cell.id' if key == 'cells' else 'scene name'} has {len(label)} "
+            f"characters, at most {MAX_NAME_CHARS} allowed (it names a folder)",
+        )
+        for path, label in zip(paths, labels, strict=True)
+        if len(label) > MAX_NAME_CHARS
+    ]
+
+
 def load_plan(path: str | os.PathLike[str]) -> Plan:
     """Read and validate a plan file and resolve its paths and globs.
 
@@ -247,6 +303,9 @@ def load_plan(path: str | os.PathLike[str]) -> Plan:
     scene_labels = [partition_value(n) for n in scene_names]
     problems += _labels(cells, "cells", cell_labels)
     problems += _labels(scenes, "scenes", scene_labels)
+    problems += _long_labels(cells, "cells", cell_labels) + _long_labels(
+        scenes, "scenes", scene_labels
+    )
     if problems:
         raise PlanError(path, problems)
     if register is not None:
