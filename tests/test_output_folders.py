@@ -205,3 +205,25 @@ def test_a_folder_in_use_by_another_run_is_exit_2(capsys, tree):
     assert not (out / LOCK_NAME).exists()
     assert assess(capsys, tree, "--out", str(out))[0] == 0
     assert verify(out, rerun=False).ok
+
+
+def test_two_concurrent_runs_into_one_folder_one_exits_2_the_other_verifies(capsys, tree):
+    import subprocess
+    import sys
+    import time
+
+    out = tree / "out"
+    argv = ["assess", str(tree / "cell.yaml"), str(tree / "scene"), "--out", str(out)]
+    first = subprocess.Popen(
+        [sys.executable, "-m", "dra_report.cli", *argv, "--no-report", "--force"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    while not (out / LOCK_NAME).exists() and first.poll() is None:
+        time.sleep(0.005)
+    if first.poll() is not None:
+        pytest.skip("the first run ended before the second could start")
+    code, err = assess(capsys, tree, "--out", str(out), "--force")
+    assert code == 2 and "in use by PID" in err
+    assert first.wait(timeout=300) == 0, first.stderr.read()
+    assert verify(out).ok

@@ -249,3 +249,14 @@ def test_a_bad_key_file_is_exit_2_before_anything_is_written(tmp_path, capsys):
     assert main([*argv, "--no-report", "--sign-key", str(bad)]) == 2
     assert "not a PEM private key" in capsys.readouterr().err and not out.exists()
     assert main(["verify", str(tmp_path), "--public-key", str(bad)]) == 2
+
+
+def test_a_report_with_a_revision_history_verifies(reported, tmp_path):
+    """The rerun rebuilds the history the log held before the run, not after it."""
+    root = tmp_path / "h"
+    shutil.copytree(reported, root)
+    again = ["assess", str(root / "cell.yaml"), str(root / "scene"), "--out", str(root / "out2")]
+    assert main([*again, "--no-pdf", "--date", "2026-01-03"]) == 0
+    assert "No earlier run" not in (root / "out2" / "report.html").read_text()
+    assert verify(root / "out2").ok
+    assert verify(root / "out").ok  # its own history: none, though the log has a later run
