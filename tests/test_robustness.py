@@ -207,3 +207,21 @@ def test_batch_globs_may_not_walk_outside_the_plan(tmp_path, pattern, message):
     with pytest.raises(PlanError, match="scenes\\[0\\]") as info:
         load_plan(plan)
     assert message in str(info.value)
+
+
+# --------------------------------------------------------------------------- the trail's files
+
+
+def test_a_deeply_nested_manifest_or_log_line_is_no_traceback(tmp_path, capsys):
+    folder = tmp_path / "out"
+    folder.mkdir()
+    (folder / "manifest.json").write_text('{"a": ' + "[" * 100_000 + "]" * 100_000 + "}")
+    assert main(["verify", str(folder)]) == 2
+    assert "manifest.json: cannot be read" in capsys.readouterr().err
+    log = tmp_path / "audit.jsonl"
+    log.write_text('{"seq": ' + "[" * 100_000 + "]" * 100_000 + "}\n")
+    assert main(["log", "verify", str(log)]) == 3
+    assert "malformed" in capsys.readouterr().out
+    (folder / "manifest.json").write_text('{"schema_version": ' + "1" * 5000 + "}")
+    assert main(["verify", str(folder)]) == 2
+    assert "Traceback" not in capsys.readouterr().err

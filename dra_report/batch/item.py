@@ -381,7 +381,7 @@ def read_item_manifest(out: Path, folder: str) -> ItemManifest | None:
     path = out / ITEMS_DIR / folder / ITEM_MANIFEST
     try:
         return ItemManifest.model_validate(json.loads(path.read_text(encoding="utf-8")))
-    except (OSError, ValueError, ValidationError):
+    except (OSError, ValueError, ValidationError, RecursionError):
         return None
 
 

@@ -165,7 +165,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
 def _read_record(folder: Path) -> dict[str, Any] | None:
     try:
         data = json.loads((folder / PLAN_RECORD).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
         return None
     return data if isinstance(data, dict) else None
 

@@ -61,7 +61,7 @@ def is_batch_folder(path: Path) -> bool:
     """Whether ``path`` (a folder or its ``manifest.json``) holds a batch manifest."""
     try:
         data = json.loads(_manifest_path(Path(path)).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
         return False
     return isinstance(data, dict) and data.get("format") == BATCH_FORMAT
 
@@ -71,6 +71,8 @@ def _load(path: Path) -> tuple[Path, BatchManifest]:
     try:
         data = json.loads(manifest_path.read_text(encoding="utf-8"))
         return manifest_path, BatchManifest.model_validate(data)
+    except RecursionError:
+        raise ManifestError(manifest_path, [Problem("", "nested too deeply to read")]) from None
     except (OSError, ValueError) as exc:  # pydantic's ValidationError is a ValueError
         detail = (
             "; ".join(f"{'.'.join(map(str, e['loc']))}: {e['msg']}" for e in exc.errors())
@@ -85,7 +87,7 @@ def _json_object(path: Path) -> dict[str, Any] | None:
     """A JSON object file as plain data (an item manifest of any version); None if not one."""
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
         return None
     return data if isinstance(data, dict) else None
 

@@ -98,7 +98,7 @@ def _manifest_log(manifest_path: Path) -> str | None:
 
     try:
         data = json.loads(manifest_path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
         return None
     log = data.get("log") if isinstance(data, dict) else None
     return log if isinstance(log, str) else None

@@ -319,7 +319,15 @@ def fit_robot_capsules(
                 raise ValueError("capsules do not match their SHA-256")
             _USED[key] = capsules_sha256(capsules)
             return CapsuleFit(capsules, key, urdf_sha, mesh_sha, path, from_cache=True)
-        except (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError):
+        except (
+            OSError,
+            ValueError,
+            KeyError,
+            TypeError,
+            AttributeError,
+            IndexError,
+            RecursionError,
+        ):
             pass  # missing, corrupt or edited: fit again and rewrite
     capsules = robot_capsules(
         geometry_model, model, max_capsules=max_capsules, split_gain=split_gain, source=urdf_path

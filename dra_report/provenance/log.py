@@ -218,7 +218,7 @@ def _read_log_lines(path: Path) -> list[bytes]:
 def _parse_entry(raw: bytes) -> dict[str, Any] | None:
     try:
         entry = json.loads(raw)
-    except (ValueError, UnicodeDecodeError):
+    except (ValueError, UnicodeDecodeError, RecursionError):  # huge numbers, deep nesting
         return None
     if not isinstance(entry, dict):
         return None

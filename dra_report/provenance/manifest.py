@@ -587,6 +587,8 @@ def load_manifest(path: Path) -> tuple[Path, Manifest, dict[str, Any]]:
         raise ManifestError(
             path, [Problem(f"line {exc.lineno}, column {exc.colno}", f"not JSON: {exc.msg}")]
         ) from None
+    except (ValueError, RecursionError, MemoryError) as exc:  # a huge number, deep nesting
+        raise ManifestError(path, [Problem("", f"cannot be read: {type(exc).__name__}")]) from None
     if not isinstance(data, dict):
         raise ManifestError(path, [Problem("", "must hold a JSON object")])
     try:

@@ -191,8 +191,8 @@ def manifest_signature_problems(folder: Path, key: Ed25519PublicKey) -> list[str
     try:
         record = json.loads(path.read_text(encoding="utf-8"))
         manifest = (Path(folder) / "manifest.json").read_bytes()
-    except (OSError, ValueError) as exc:
-        return [f"{SIGNATURE_NAME} cannot be read: {exc}"]
+    except (OSError, ValueError, RecursionError) as exc:
+        return [f"{SIGNATURE_NAME} cannot be read: {type(exc).__name__}: {exc}"[:300]]
     if not isinstance(record, dict) or record.get("format") != SIGNATURE_FORMAT:
         return [f"{SIGNATURE_NAME} is not a dra_report signature"]
     if record.get("public_key_sha256") != public_key_id(key):

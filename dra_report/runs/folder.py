@@ -192,7 +192,7 @@ def previous_outputs(folder: Path) -> set[str]:
     try:
         data = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
     except (OSError, ValueError, RecursionError):
-        return set()
+        return set()  # nothing is taken for dra-report's: the folder is refused
     outputs = data.get("outputs") if isinstance(data, dict) else None
     found = set()
     for entry in outputs if isinstance(outputs, list) else []:
