@@ -225,3 +225,16 @@ def test_a_deeply_nested_manifest_or_log_line_is_no_traceback(tmp_path, capsys):
     (folder / "manifest.json").write_text('{"schema_version": ' + "1" * 5000 + "}")
     assert main(["verify", str(folder)]) == 2
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_import_never_replaces_its_own_source(tmp_path, capsys):
+    robot = tmp_path / "robot.csv"
+    write_rtde(robot)
+    before = robot.read_bytes()
+    body = tmp_path / "body.json"
+    write_kinect(body, n=4, bodies=(1,))
+    camera = tmp_path / "camera.yaml"
+    camera.write_text(yaml.safe_dump({"translation": [0, 0, 1], "quaternion": [1, 0, 0, 0]}))
+    argv = ["import", "rtde", str(robot), "--people", str(body), "--transform", str(camera)]
+    assert main([*argv, "--out", str(tmp_path), "--force"]) == 2
+    assert "contains an input" in capsys.readouterr().err and robot.read_bytes() == before

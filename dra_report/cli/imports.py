@@ -212,6 +212,23 @@ def _plan(args: argparse.Namespace) -> list[tuple[Any, list[Path], set[str]]]:
     return [(main, sources, from_main), *plan]
 
 
+def _refuse_inputs_in(out: Path, args: argparse.Namespace) -> None:
+    """The scene folder may not be, hold or lie inside a file the import reads (its sources).
+
+    ``--force`` replaces the stream files of the folder: a source kept there would be lost.
+    """
+    from dra_report.runs.folder import check_not_an_input
+
+    given: list[Path] = []
+    for name, value in vars(args).items():
+        if name == "out":
+            continue
+        for v in value if isinstance(value, list) else [value]:
+            if isinstance(v, Path) and v.exists():
+                given.append(v)
+    check_not_an_input(out, given)
+
+
 def cmd_import(args: argparse.Namespace) -> int:
     """``dra-report import FORMAT SRC... --out SCENE_DIR``."""
     from dra_report.importers import ImportRequest, build_scene, load_transform
@@ -219,6 +236,7 @@ def cmd_import(args: argparse.Namespace) -> int:
     from dra_report.skeletons import load_skeleton
 
     out: Path = args.out
+    _refuse_inputs_in(out, args)
     if out.exists() and (not out.is_dir() or any(out.iterdir())) and not args.force:
         raise InputError(
             out,

@@ -35,6 +35,7 @@ __all__ = [
     "SIGNATURE_NAME",
     "TOOL_FILES",
     "OutputFolder",
+    "check_not_an_input",
     "claim_output_dir",
     "folder_name",
     "output_names",
@@ -139,6 +140,25 @@ def _inside(child: Path, parent: Path) -> bool:
     return child == parent or parent in child.parents
 
 
+def check_not_an_input(path: Path, inputs: Iterable[str | os.PathLike[str]]) -> None:
+    """Refuse an output folder that is, contains or lies inside one of ``inputs``.
+
+    Raises:
+        InputError: naming the input (``--out``).
+    """
+    out = Path(path).resolve()
+    for given in inputs:
+        item = Path(given).resolve()
+        if item == out:
+            raise _refused(path, f"is an input of the run ({given}); choose another folder")
+        if out in item.parents:
+            raise _refused(path, f"contains an input of the run ({given}); choose another folder")
+        if item in out.parents:
+            raise _refused(
+                path, f"lies inside an input of the run ({given}); choose another folder"
+            )
+
+
 def _check_place(
     path: Path, *, force: bool, inputs: Iterable[Path], log: Path | None, non_empty: bool
 ) -> None:
@@ -151,16 +171,7 @@ def _check_place(
     if path.exists() and not path.is_dir():
         raise _refused(path, "exists and is not a folder")
     out = path.resolve()
-    for given in inputs:
-        item = Path(given).resolve()
-        if item == out:
-            raise _refused(path, f"is an input of the run ({given}); choose another folder")
-        if out in item.parents:
-            raise _refused(path, f"contains an input of the run ({given}); choose another folder")
-        if item in out.parents:
-            raise _refused(
-                path, f"lies inside an input of the run ({given}); choose another folder"
-            )
+    check_not_an_input(path, inputs)
     if log is not None:
         where = Path(log).resolve()
         if where == out:
