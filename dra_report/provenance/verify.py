@@ -291,25 +291,12 @@ def _recorded_history(manifest: Manifest, folder: Path, cell_id: str) -> list[An
 
 
 def recorded_meta(manifest: Manifest) -> Any:
-    """The report's cover fields as the run printed them (date resolved).
-
-    From the manifest's ``report_meta``; for a manifest without it, from the command's
-    options (``--project``, ``--date``, ...) and the day of ``created_utc``.
-    """
+    """The report's cover fields as the run printed them (the manifest's ``report_meta``)."""
     from dra_report.report.context.common import ReportMeta
 
     fields = ("project", "assessor", "revision", "status", "date", "command_line")
-    if manifest.report_meta is not None:
-        return ReportMeta(**{k: str(manifest.report_meta.get(k, "")) for k in fields})
-    opts = manifest.command.options
-    return ReportMeta(
-        project=str(opts.get("project") or ""),
-        assessor=str(opts.get("assessor") or ""),
-        revision=str(opts.get("revision") or ""),
-        status=str(opts.get("status") or ""),
-        date=str(opts.get("date") or manifest.created_utc[:10]),
-        command_line=manifest.command.command_line,
-    )
+    meta = manifest.report_meta or {}
+    return ReportMeta(**{k: str(meta.get(k, "")) for k in fields})
 
 
 def _rerun_report(
@@ -335,6 +322,9 @@ def _rerun_report(
         or len(results) != len(entry.scenes)
         or not (folder / REPORT_HTML).is_file()
     ):
+        return None
+    if manifest.report_meta is None:
+        recorded.unchecked.append(f"{REPORT_HTML}: the manifest does not record its cover fields")
         return None
     history = _recorded_history(manifest, folder, cell.id)
     if history is None:
