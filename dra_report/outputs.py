@@ -1,7 +1,8 @@
 """Writing assessment results: timelines and exceedances as CSV and Parquet.
 
-I/O only: everything written here was computed by :mod:`dra_report.assessment`. An existing
-output folder is never overwritten unless the caller says so.
+I/O only: everything written here was computed by :mod:`dra_report.assessment`. The output
+folder is claimed by :func:`dra_report.runs.folder.claim_output_dir`; CSV files are written with
+formula-like text neutralised (:func:`spreadsheet_safe`).
 """
 
 from __future__ import annotations

@@ -94,7 +94,10 @@ def add_output_options(p: argparse.ArgumentParser) -> None:
     """``--out`` companions of every run: log, force, report switches and cover fields."""
     add_log_option(p)
     p.add_argument(
-        "--force", action="store_true", help="replace the content of an existing output folder"
+        "--force",
+        action="store_true",
+        help="replace what dra-report wrote into an existing output folder (a folder holding "
+        "other files, an input, the current or home folder is refused)",
     )
     p.add_argument(
         "--sign-key",

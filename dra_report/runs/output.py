@@ -37,7 +37,8 @@ class Output:
 
     Attributes:
         folder: the output folder (created; an existing non-empty one only with ``force``).
-        force: replace the content of an existing output folder.
+        force: replace what dra-report wrote into an existing output folder (the outputs its
+            manifest lists; :func:`dra_report.runs.folder.claim_output_dir`).
         report: write the HTML report (and the PDF unless ``pdf`` is False).
         pdf: write the PDF next to the HTML report.
         meta: cover fields of the report (empty ones come from the cell file).
