@@ -43,6 +43,7 @@ from dra_report.provenance.verify import (
     Difference,
     RecordedOutputs,
     VerifyResult,
+    fresh_capsules,
     verify_recorded,
 )
 
@@ -219,7 +220,11 @@ def _rerun(
             )
         )
     compared = 0
-    with tempfile.TemporaryDirectory(prefix="dra-verify-batch-") as tmp:
+    with (
+        tempfile.TemporaryDirectory(prefix="dra-verify-batch-") as tmp,
+        tempfile.TemporaryDirectory(prefix="dra-verify-capsules-") as capsules,
+        fresh_capsules(Path(capsules)),  # the capsule cache is not trusted
+    ):
         out = Path(tmp)
         tasks, gone = _tasks(plan, manifest, out)
         for where in gone:

@@ -35,6 +35,7 @@ __all__ = [
     "RecordedOutputs",
     "VerifyResult",
     "file_differences",
+    "fresh_capsules",
     "provenance_notes",
     "verify",
     "verify_recorded",
@@ -144,7 +145,7 @@ def _rerun(
     registers = [i for i in manifest.inputs if i.role == "register"]
     with (
         tempfile.TemporaryDirectory(prefix="dra-verify-") as tmp,
-        _fresh_capsules(Path(tmp)),
+        fresh_capsules(Path(tmp)),
     ):
         for index, entry in enumerate(manifest.cells):
             results = []
@@ -393,7 +394,7 @@ def _capsule_differences(
 
 
 @contextlib.contextmanager
-def _fresh_capsules(tmp: Path) -> Iterator[None]:
+def fresh_capsules(tmp: Path) -> Iterator[None]:
     """Fit the robot's capsules afresh: an empty capsule cache for the rerun."""
     from dra_report.report.snapshot import _fitted
 
