@@ -1,49 +1,19 @@
 """Writing assessment results: timelines and exceedances as CSV and Parquet.
 
-I/O only: everything written here was computed by :mod:`dra_report.assessment`. An existing
-output folder is never overwritten unless the caller says so.
+I/O only: everything written here was computed by :mod:`dra_report.assessment`. The output
+folder is claimed by :func:`dra_report.runs.folder.claim_output_dir`; CSV files are written with
+formula-like text neutralised (:func:`spreadsheet_safe`).
 """
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import pandas as pd
 
-from dra_report.errors import InputError, Problem
-
 if TYPE_CHECKING:
     from dra_report.assessment import Assessment
-
-
-def prepare_output_dir(path: Path, *, force: bool) -> Path:
-    """Create ``path`` for new outputs; refuse an existing non-empty folder unless ``force``.
-
-    With ``force`` the folder's previous content is removed first, so that no stale file of an
-    earlier run is mistaken for a result of this one.
-
-    Raises:
-        InputError: the folder exists and is not empty, or is a file.
-    """
-    if path.exists() and not path.is_dir():
-        raise InputError(path, [Problem("--out", "exists and is not a folder")])
-    if path.is_dir() and any(path.iterdir()):
-        if not force:
-            raise InputError(
-                path,
-                [
-                    Problem(
-                        "--out",
-                        "folder exists and is not empty; choose another folder or "
-                        "pass --force to replace its content",
-                    )
-                ],
-            )
-        shutil.rmtree(path)
-    path.mkdir(parents=True, exist_ok=True)
-    return path
 
 
 def write_table(table: pd.DataFrame, stem: Path) -> list[Path]:
@@ -51,9 +21,43 @@ def write_table(table: pd.DataFrame, stem: Path) -> list[Path]:
     return _write_table(table, stem)
 
 
+#: First characters that make a spreadsheet read a cell as a formula (OWASP CSV injection).
+FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
+
+
+def spreadsheet_safe(table: pd.DataFrame) -> pd.DataFrame:
+    """``table`` with every text cell that begins like a formula prefixed with ``'``.
+
+    A person id ``=HYPERLINK(...)`` would run as a formula when the CSV file is opened in a
+    spreadsheet; with the leading ``'`` it is shown as text (OWASP). Numbers are untouched,
+    and so is the Parquet file, which keeps the text as it was.
+    """
+    out = None
+    for column in table.columns:
+        series = table[column]
+        if series.dtype.kind not in "OUS" and not isinstance(
+            series.dtype, pd.CategoricalDtype | pd.StringDtype
+        ):
+            continue
+        values = series.astype(object)
+        risky = values.map(lambda v: isinstance(v, str) and v.startswith(FORMULA_STARTS))
+        if not risky.any():
+            continue
+        if out is None:
+            out = table.copy()
+        out[column] = values.where(~risky, "'" + values.astype(str))
+    return table if out is None else out
+
+
+def write_csv(table: pd.DataFrame, path: Path) -> Path:
+    """Write ``table`` as CSV (LF line ends, no index), formulas neutralised."""
+    spreadsheet_safe(table).to_csv(path, index=False, lineterminator="\n")
+    return path
+
+
 def _write_table(table: pd.DataFrame, stem: Path) -> list[Path]:
     csv, parquet = stem.with_suffix(".csv"), stem.with_suffix(".parquet")
-    table.to_csv(csv, index=False, lineterminator="\n")
+    write_csv(table, csv)
     table.to_parquet(parquet, index=False)
     return [csv, parquet]
 
@@ -86,12 +90,15 @@ def write_assessment(assessment: Assessment, folder: Path) -> list[Path]:
     return written
 
 
-def scene_output_names(names: list[str]) -> list[str]:
-    """Folder name per scene: the scene's name, made unique with a suffix where repeated."""
-    seen: dict[str, int] = {}
-    out = []
-    for name in names:
-        safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in name) or "scene"
-        seen[safe] = seen.get(safe, 0) + 1
-        out.append(safe if seen[safe] == 1 else f"{safe}_{seen[safe]}")
-    return out
+def scene_output_names(names: list[str], what: str = "scene") -> list[str]:
+    """Folder name per scene (or cell label), unique, inside the output folder.
+
+    :func:`dra_report.runs.folder.output_names`: ``a, a_2, a`` become ``a, a_2, a_3``; a
+    name of dots only, with a path separator or too long is refused.
+
+    Raises:
+        InputError: a name cannot be a folder name (names it).
+    """
+    from dra_report.runs.folder import output_names
+
+    return output_names(names, what)
