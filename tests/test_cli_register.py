@@ -110,7 +110,9 @@ def test_risk_register_table_has_one_row_per_situation(registered):
     assert len(csv) == sum(len(t["hazards"]) for t in data["tasks"]) == len(parquet)
     handover = csv[csv.task == "T-HANDOVER"]
     # S from the body model or the catalog, never from the recordings (method 8); F measured.
-    assert set(handover.S_source) <= {"body model", "catalog"}
+    assert set(handover.S_source) <= {"body model", "catalog", "hand"}
+    by_hand = handover[handover.S_source == "hand"]
+    assert list(by_hand.hazard) == ["HRC-ERGONOMICS"]  # set by hand, with a justification
     assert set(handover.F_source) == {"recordings"} and set(handover.PLr) <= set("abcde")
     unrecorded = csv[(csv.task == "T-FIXTURE")]  # exposure_s from the register, no scene
     assert set(unrecorded.F_source) == {"register"}

@@ -235,8 +235,8 @@ def _parse(path: Path) -> _Bodies:
             problems.append(
                 Problem(
                     f"{where}.timestamp_usec",
-                    f"'{str(stamp)[:40]}' is not a number of microseconds (finite, at most "
-                    f"{_MAX_TIMESTAMP_US:.0e})",
+                    f"'{str(stamp)[:40]}' is not a number of microseconds or out of range "
+                    f"(finite, at most {_MAX_TIMESTAMP_US:.0e})",
                 )
             )
             continue
