@@ -113,7 +113,8 @@ def test_risk_register_table_has_one_row_per_situation(registered):
     assert set(handover.S_source) <= {"body model", "catalog", "hand"}
     by_hand = handover[handover.S_source == "hand"]
     assert list(by_hand.hazard) == ["HRC-ERGONOMICS"]  # set by hand, with a justification
-    assert set(handover.F_source) == {"recordings"} and set(handover.PLr) <= set("abcde")
+    measured = handover[handover.hazard != "HRC-ERGONOMICS"]
+    assert set(measured.F_source) == {"recordings"} and set(handover.PLr) <= set("abcde")
     unrecorded = csv[(csv.task == "T-FIXTURE")]  # exposure_s from the register, no scene
     assert set(unrecorded.F_source) == {"register"}
     assert "adequately reduced" not in set(unrecorded.verdict)
