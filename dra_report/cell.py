@@ -47,6 +47,9 @@ HUMAN_SPEED_ISO13855_MPS = 1.6
 #: ``cell.collaboration`` entries (the values of ``dra_report.iso15066.COLLABORATION_TYPES``).
 CollaborationType = Literal["pfl", "ssm", "monitored_stop", "hand_guiding"]
 
+#: An id of the safety configuration (a zone or the limits), as the register's ids.
+_ID = r"^[A-Za-z][A-Za-z0-9_.-]*$"
+
 
 class CellInfo(StrictModel):
     """``cell:``: identification and report metadata.
@@ -213,6 +216,89 @@ class AssessmentSpec(StrictModel):
     max_keypoint_gap_s: float = Field(default=0.25, ge=0)
 
 
+class CircleSpec(StrictModel):
+    """``safety.zones[].circle:``: a circle on the floor, in the base frame (m)."""
+
+    center_m: tuple[float, float]
+    radius_m: float = Field(gt=0)
+
+
+class ZoneSpec(StrictModel):
+    """``safety.zones[]``: a floor area watched by a sensor (docs/method.md section 10).
+
+    Exactly one shape: ``circle`` or ``polygon_m`` (at least 3 corners [x, y] in order around
+    the area, not crossing itself), in the robot base frame on the floor plane. ``action:
+    reduced`` needs ``speed_mps`` and ``switch_time_s``; ``action: stop`` takes an optional
+    ``stopping_time_s`` (default ``robot.stopping_time_s``). ``detection_height_m`` is the
+    height H of the detection plane above the floor (ISO 13855: at most 1 m),
+    ``tolerance_m`` the sensor's measurement tolerance added to the ISO 13855 distance.
+    """
+
+    id: str = Field(min_length=1, pattern=_ID)
+    circle: CircleSpec | None = None
+    polygon_m: tuple[tuple[float, float], ...] | None = None
+    detection_height_m: float = Field(ge=0, le=1.0)
+    response_time_s: float = Field(ge=0)
+    action: Literal["reduced", "stop"]
+    speed_mps: float | None = Field(default=None, ge=0)
+    switch_time_s: float | None = Field(default=None, ge=0)
+    stopping_time_s: float | None = Field(default=None, gt=0)
+    tolerance_m: float = Field(default=0.0, ge=0)
+
+    @field_validator("polygon_m")
+    @classmethod
+    def _simple_polygon(
+        cls, value: tuple[tuple[float, float], ...] | None
+    ) -> tuple[tuple[float, float], ...] | None:
+        from dra_report.safety.zones import polygon_problem
+
+        if value is not None:
+            problem = polygon_problem(value)
+            if problem is not None:
+                raise ValueError(f"{problem}: {[list(p) for p in value]}")
+        return value
+
+    @model_validator(mode="after")
+    def _shape_and_action(self) -> ZoneSpec:
+        if (self.circle is None) == (self.polygon_m is None):
+            raise ValueError("give exactly one shape: circle or polygon_m")
+        if self.action == "reduced":
+            missing = [k for k in ("speed_mps", "switch_time_s") if getattr(self, k) is None]
+            if missing:
+                raise ValueError(f"action reduced needs {' and '.join(missing)}")
+            if self.stopping_time_s is not None:
+                raise ValueError("stopping_time_s belongs to action stop, not reduced")
+        else:
+            given = [k for k in ("speed_mps", "switch_time_s") if getattr(self, k) is not None]
+            if given:
+                raise ValueError(f"{' and '.join(given)} belong to action reduced, not stop")
+        return self
+
+
+class SafetyLimitsSpec(StrictModel):
+    """``safety.limits:``: the robot's TCP speed limit per safety mode (m/s).
+
+    ``tolerance_mps`` is the robot's worst-case tolerance on the TCP speed (Universal Robots
+    CB3: 0.05 m/s); a recorded speed above a limit by more than it is a violation.
+    """
+
+    id: str = Field(min_length=1, pattern=_ID)
+    normal_mps: float = Field(gt=0)
+    reduced_mps: float | None = Field(default=None, gt=0)
+    tolerance_mps: float = Field(default=0.0, ge=0)
+
+
+class SafetySpec(StrictModel):
+    """``safety:``: the cell's safety configuration (docs/method.md section 10).
+
+    The zones of the floor scanners and the TCP speed limits per mode; the register's safety
+    functions name the ids they implement, and ``replay.zones: enforce`` replays them.
+    """
+
+    zones: tuple[ZoneSpec, ...] = ()
+    limits: SafetyLimitsSpec | None = None
+
+
 class ReplaySsmSpec(StrictModel):
     """``replay.ssm:``: speed and separation monitoring in the what-if replay.
 
@@ -238,8 +324,9 @@ class ReplaySpec(StrictModel):
 
     speed_limit: Literal["enforce", "off"] = "off"
     ssm: ReplaySsmSpec = ReplaySsmSpec()
+    zones: Literal["enforce", "off"] = "off"
 
-    @field_validator("speed_limit", mode="before")
+    @field_validator("speed_limit", "zones", mode="before")
     @classmethod
     def _off_as_written(cls, value: Any) -> Any:
         # YAML 1.1 reads a bare ``off`` as the boolean false.
@@ -247,8 +334,8 @@ class ReplaySpec(StrictModel):
 
     @property
     def active(self) -> bool:
-        """Whether the replay changes anything (the speed limit or SSM is on)."""
-        return self.speed_limit == "enforce" or self.ssm.enabled
+        """Whether the replay changes anything (the speed limit, SSM or the zones are on)."""
+        return self.speed_limit == "enforce" or self.ssm.enabled or self.zones == "enforce"
 
 
 class CellSpec(StrictModel):
@@ -265,6 +352,7 @@ class CellSpec(StrictModel):
     geometry: GeometrySpec = GeometrySpec()
     assessment: AssessmentSpec = AssessmentSpec()
     replay: ReplaySpec | None = None
+    safety: SafetySpec | None = None
 
 
 @dataclass(frozen=True)
@@ -324,6 +412,28 @@ def _cross_checks(spec: CellSpec) -> list[Problem]:
                     "(the S_h and S_r terms of ISO/TS 15066)",
                 )
             )
+    problems += _safety_checks(spec)
+    return problems
+
+
+def _safety_checks(spec: CellSpec) -> list[Problem]:
+    """Ids of the safety configuration unique; ``replay.zones: enforce`` needs zones."""
+    problems = []
+    safety = spec.safety
+    seen: dict[str, str] = {}
+    entries = [] if safety is None else [(f"safety.zones[{i}].id", z.id) for i, z in enumerate(safety.zones)]
+    if safety is not None and safety.limits is not None:
+        entries.append(("safety.limits.id", safety.limits.id))
+    for where, ident in entries:
+        if ident in seen:
+            problems.append(
+                Problem(where, f"id '{ident}' is also {seen[ident]}; zone and limit ids must be unique")
+            )
+        seen.setdefault(ident, where)
+    if spec.replay is not None and spec.replay.zones == "enforce" and (safety is None or not safety.zones):
+        problems.append(
+            Problem("replay.zones", "enforce needs zones to replay; the cell declares no safety.zones")
+        )
     return problems
 
 

@@ -27,6 +27,7 @@ __all__ = [
     "AlignedHumans",
     "GapInterval",
     "align_humans",
+    "align_keypoints",
     "iter_aligned",
     "merge_gaps",
 ]
@@ -264,6 +265,55 @@ def align_humans(
         gaps=tuple(gaps),
         max_gap_s=float(max_gap_s),
     )
+
+
+def align_keypoints(
+    tracks: HumanTracks,
+    t_s: np.ndarray,
+    keypoints: Sequence[int] | np.ndarray,
+    *,
+    max_gap_s: float,
+    axes: int = 3,
+) -> np.ndarray:
+    """A few keypoints of every person on the given (analysis) times, by the rule of
+    :func:`align_humans`.
+
+    For a stage that needs only some keypoints (the floor keypoints of the safety zones,
+    docs/method.md section 10): the other keypoints are not interpolated.
+
+    Args:
+        tracks: the scene's :func:`human_tracks`.
+        t_s: ``(N,)`` analysis times (robot ``t`` plus the robot time offset).
+        keypoints: ``(F,)`` keypoint indices of the skeleton.
+        max_gap_s: the largest time between two valid samples interpolated across (s).
+        axes: the first ``axes`` coordinates (2: x and y only).
+
+    Returns:
+        ``(P, N, F, axes)`` positions (m); NaN where a keypoint is not covered.
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    wanted = [int(k) for k in np.asarray(keypoints).tolist()]
+    out = np.full((len(tracks.persons), len(t), len(wanted), axes), np.nan)
+    for p, person_tracks in enumerate(tracks.tracks):
+        for track in person_tracks:
+            place = {int(c): g for g, c in enumerate(track.channels.tolist())}
+            pairs = [(f, place[k]) for f, k in enumerate(wanted) if k in place]
+            if not pairs:
+                continue
+            slots = np.asarray([f for f, _ in pairs], dtype=np.intp)
+            columns = track.column[np.asarray([g for _, g in pairs], dtype=np.intp)]
+            for lo in range(0, len(t), _BLOCK_FRAMES):
+                hi = min(lo + _BLOCK_FRAMES, len(t))
+                lc, rc, weight, covered = _bracket(track.t_s, t[lo:hi], max_gap_s)
+                rows0 = track.start + lc[:, None] * track.stride + columns[None, :]
+                rows1 = track.start + rc[:, None] * track.stride + columns[None, :]
+                for d in range(axes):
+                    source = np.asarray(track.source[d], dtype=np.float64)
+                    v0 = source[rows0]
+                    value = v0 + weight[:, None] * (source[rows1] - v0)
+                    value[~covered] = np.nan
+                    out[p, lo:hi][:, slots, d] = value
+    return out
 
 
 def _gap_channel(gap: GapInterval, skeleton: Skeleton) -> int:

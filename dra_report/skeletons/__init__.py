@@ -19,6 +19,7 @@ sphere and how to get the head's forward direction::
       forward: {rule: keypoints, nose: nose, ears: [left_ear, right_ear]}
       # or: {rule: quaternion, forward_axis: [1, 0, 0],
       #      fallback: {rule: keypoints, nose: ..., ears: [..., ...]}}   (fallback optional)
+    floor_keypoints: [left_ankle, right_ankle]   # what a floor scanner sees (optional)
 
 The ``quaternion`` rule rotates ``forward_axis`` (in the head frame) by the head quaternion of
 ``head.csv`` (head frame to scene frame); where no quaternion is available the optional keypoint
@@ -28,7 +29,7 @@ fallback is used. The ``keypoints`` rule is ``forward = nose - midpoint(ears)``.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -107,6 +108,7 @@ class _SkeletonFile(StrictModel):
     keypoints: list[str] = Field(min_length=1)
     limbs: list[_LimbFile] = Field(min_length=1)
     head: _HeadFile
+    floor_keypoints: list[str] = []
 
 
 # --------------------------------------------------------------------------- the model
@@ -157,6 +159,10 @@ class Skeleton:
         head_radius_m: head sphere radius, in metres.
         head_region: body region of the head sphere (normally ``skull and forehead``).
         forward: the head forward rule.
+        floor_index: (F,) int, the keypoints a floor-level scanner sees (ankles and feet):
+            those the file names in ``floor_keypoints``, else every keypoint (conservative:
+            a person then counts as in a safety zone when any part of them is over it).
+        floor_declared: whether the file names its ``floor_keypoints``.
         description: free text from the file.
         source: where the radii come from (anthropometric source), from the file.
         path: the file the skeleton was loaded from.
@@ -176,6 +182,8 @@ class Skeleton:
     description: str = ""
     source: str = ""
     path: Path | None = None
+    floor_index: np.ndarray = field(default_factory=lambda: readonly([], np.intp))
+    floor_declared: bool = False
 
     @property
     def n_keypoints(self) -> int:
@@ -357,6 +365,12 @@ def _build(data: _SkeletonFile, path: Path) -> Skeleton:
                 float(vector[2] / norm),
             )
 
+    floor_index = [ref(f"floor_keypoints[{i}]", k) for i, k in enumerate(data.floor_keypoints)]
+    if len(set(data.floor_keypoints)) != len(data.floor_keypoints):
+        problems.append(
+            Problem("floor_keypoints", f"entries must not repeat, got {data.floor_keypoints}")
+        )
+
     if problems:
         raise SkeletonError(path, problems)
 
@@ -377,6 +391,8 @@ def _build(data: _SkeletonFile, path: Path) -> Skeleton:
         description=data.description,
         source=data.source,
         path=path,
+        floor_index=readonly(floor_index or range(len(data.keypoints)), np.intp),
+        floor_declared=bool(floor_index),
     )
 
 

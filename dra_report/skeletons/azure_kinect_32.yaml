@@ -94,3 +94,7 @@ head:
   radius_m: 0.11
   region: skull and forehead
   forward: {rule: keypoints, nose: NOSE, ears: [EAR_LEFT, EAR_RIGHT]}
+# What a floor-level safety laser scanner sees of a person (docs/method.md section 10): the
+# ankles and feet, projected on the floor. A person leaning over a zone with the feet outside
+# it is not in the zone.
+floor_keypoints: [ANKLE_LEFT, FOOT_LEFT, ANKLE_RIGHT, FOOT_RIGHT]

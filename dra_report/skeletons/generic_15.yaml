@@ -58,3 +58,6 @@ head:
     rule: quaternion
     forward_axis: [1.0, 0.0, 0.0]
     fallback: {rule: keypoints, nose: nose, ears: [left_ear, right_ear]}
+# What a floor-level safety laser scanner sees of a person (docs/method.md section 10): this
+# skeleton has no foot keypoints, so the ankles, projected on the floor, stand for the feet.
+floor_keypoints: [left_ankle, right_ankle]

@@ -1,0 +1,385 @@
+"""Conformance of a recording with the cell's safety configuration (docs/method.md section 10).
+
+Per frame: who is in which zone (a person is in a zone when one of their floor keypoints,
+projected on the floor, lies inside its area), since when (the first frame of the current
+stay), what the robot may do then, and whether it did:
+
+- ``reduced`` zone: from ``t_enter + switch_time_s`` while the person stays inside, the TCP
+  speed is at most ``speed_mps + tolerance_mps``;
+- ``stop`` zone: from ``t_enter + response_time_s + T_stop`` while the person stays inside,
+  every robot point stands still: the fastest capsule end point of the robot
+  (:mod:`dra_report.safety.standstill`) moves slower than the standstill speed
+  (``separation.standstill_speed_mps``);
+- ``limits``: the TCP speed of every frame is at most the limit of the active mode (reduced
+  while some ``reduced`` zone is in force, else normal) + ``tolerance_mps``.
+
+Each maximal run of violating frames (merged like the exceedances, ``merge_gap_s``) becomes an
+exceedance of indicator ``conformance`` naming the zone or limit (column ``safety_id``), the
+person and the times; per zone and limit the scene's :class:`ConformanceResult` says whether
+a person exercised it and how long it was violated. Frames in which a person's floor
+keypoints are all unknown count as that person being in no zone (the frames are flagged in
+the timeline's ``data_quality`` and listed as gaps).
+
+Pure computation over arrays: every frame at once with numpy, the fastest robot point only on
+the frames a ``stop`` zone is in force.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import pandas as pd
+
+from dra_report._tables import frame_of, label_array
+from dra_report.exceedances import COLUMNS, _run_peaks, _runs
+from dra_report.safety.limits import SpeedLimits
+from dra_report.safety.zones import Zone
+
+__all__ = [
+    "CONFORMANCE_TIMELINE_COLUMNS",
+    "FUNCTION_STATUSES",
+    "Conformance",
+    "ConformanceResult",
+    "ConformanceViolation",
+    "check_conformance",
+    "function_status",
+]
+
+#: The timeline's conformance columns, after the ISO/TS 15066 columns.
+CONFORMANCE_TIMELINE_COLUMNS = ("zones_occupied", "allowed_speed_mps", "conformance_violation")
+
+#: A safety function's status in the recordings, from the zones and limits it implements.
+FunctionStatus = Literal["held", "violated", "not exercised"]
+FUNCTION_STATUSES: tuple[str, ...] = ("held", "violated", "not exercised")
+
+#: Slack on ``t >= t_enter + delay`` for the float rounding of sample times (s).
+_TIME_SLACK_S = 1e-9
+
+
+@dataclass(frozen=True)
+class ConformanceViolation:
+    """One run of frames violating a zone or limit (one exceedance of ``conformance``).
+
+    Attributes:
+        person: the person in the zone (for a limit in reduced mode: the person who put the
+            robot in it); None for a normal-mode limit.
+        start_s: first frame's time (s).
+        end_s: end of the last frame (s).
+        peak_speed_mps: the largest speed in the run (TCP, or the fastest robot point for a
+            ``stop`` zone), m/s.
+        peak_t_s: its time (s).
+        allowed_mps: the speed allowed at the peak (m/s), without the tolerance.
+    """
+
+    person: str | None
+    start_s: float
+    end_s: float
+    peak_speed_mps: float
+    peak_t_s: float
+    allowed_mps: float
+
+    @property
+    def duration_s(self) -> float:
+        """``end_s - start_s`` (s)."""
+        return self.end_s - self.start_s
+
+
+@dataclass(frozen=True)
+class ConformanceResult:
+    """A zone's or the limits' conformance in one scene.
+
+    Attributes:
+        id: the zone's or the limits' id.
+        kind: ``zone`` or ``limit``.
+        action: ``reduced`` or ``stop`` (zones), ``limits`` (the limits).
+        exercised: a zone: a person entered it at least once; the limits: a person was
+            present (some floor keypoint known) in at least one frame.
+        entries: how often a person entered the zone (0 for the limits).
+        occupied_s: time in which a person was in the zone (the limits: present).
+        violation_s: time with a violation (s).
+        violations: every run of violating frames.
+    """
+
+    id: str
+    kind: Literal["zone", "limit"]
+    action: str
+    exercised: bool
+    entries: int
+    occupied_s: float
+    violation_s: float
+    violations: tuple[ConformanceViolation, ...]
+
+    @property
+    def status(self) -> FunctionStatus:
+        """``violated`` with a violation, else ``held`` when exercised, else ``not exercised``."""
+        if self.violations:
+            return "violated"
+        return "held" if self.exercised else "not exercised"
+
+
+def function_status(results: Iterable[ConformanceResult], implements: Sequence[str]) -> FunctionStatus:
+    """A safety function's status from the zones and limits it implements.
+
+    Args:
+        results: conformance results of one scene (or of several scenes together).
+        implements: the ids the safety function implements (register ``implements``).
+
+    Returns:
+        ``violated`` when some implemented id has a violation; ``held`` when none has and
+        every implemented id was exercised (in some scene); else ``not exercised``.
+    """
+    wanted = set(implements)
+    mine = [r for r in results if r.id in wanted]
+    if any(r.violations for r in mine):
+        return "violated"
+    exercised = {r.id for r in mine if r.exercised}
+    return "held" if wanted and exercised == wanted else "not exercised"
+
+
+@dataclass(frozen=True, eq=False)
+class Conformance:
+    """What :func:`check_conformance` gives the assessment.
+
+    Attributes:
+        columns: the timeline's :data:`CONFORMANCE_TIMELINE_COLUMNS`.
+        results: one per zone (in the cell's order), then the limits.
+        exceedances: the ``conformance`` rows of the exceedance table (columns
+            :data:`dra_report.exceedances.COLUMNS`).
+    """
+
+    columns: dict[str, object]
+    results: tuple[ConformanceResult, ...]
+    exceedances: pd.DataFrame
+
+
+def _entry_times(t: np.ndarray, inside: np.ndarray) -> np.ndarray:
+    """Per frame the time of the first frame of the current stay (only valid where inside)."""
+    n = len(inside)
+    entry = inside.copy()
+    entry[1:] &= ~inside[:-1]
+    first = np.where(entry, np.arange(n), 0)
+    np.maximum.accumulate(first, out=first)
+    return t[first]
+
+
+def _occupancy_labels(occupied: Sequence[np.ndarray], ids: Sequence[str], n: int) -> object:
+    """``zones_occupied``: the ids of the occupied zones, ``;``-joined (a categorical)."""
+    if not ids:
+        return pd.Categorical.from_codes(np.zeros(n, dtype=np.int8), categories=[""])
+    code = np.zeros(n, dtype=np.int64)
+    for z, mask in enumerate(occupied):
+        code |= mask.astype(np.int64) << z
+    values, codes = np.unique(code, return_inverse=True)
+    names = [";".join(ids[z] for z in range(len(ids)) if (int(v) >> z) & 1) for v in values]
+    return pd.Categorical.from_codes(codes.astype(np.int32), categories=names)
+
+
+def check_conformance(
+    t_s: np.ndarray,
+    ends_s: np.ndarray,
+    tcp_speed_mps: np.ndarray,
+    floor_xy_m: np.ndarray,
+    persons: Sequence[str],
+    zones: Sequence[Zone],
+    limits: SpeedLimits | None,
+    *,
+    standstill_speed_mps: float,
+    fastest_point_speed: Callable[[np.ndarray], np.ndarray],
+    merge_gap_s: float,
+    at_peak: Mapping[str, np.ndarray] | None = None,
+) -> Conformance:
+    """Check every frame against the zones and the limits (docs/method.md section 10).
+
+    Args:
+        t_s: ``(N,)`` analysis times (s).
+        ends_s: ``(N,)`` end of each frame (:func:`dra_report.exceedances.frame_end_times`).
+        tcp_speed_mps: ``(N,)`` the recorded TCP speed (m/s).
+        floor_xy_m: ``(P, N, F, 2)`` every person's floor keypoints on the floor (base frame,
+            m); NaN where unknown.
+        persons: the P person ids.
+        zones: the cell's zones.
+        limits: the cell's speed limits, or None.
+        standstill_speed_mps: the speed below which the robot stands still (m/s).
+        fastest_point_speed: frames ``(M,)`` -> the speed of the fastest robot point in them
+            (m/s); called once, for the frames in which a ``stop`` zone is in force.
+        merge_gap_s: violations closer than this are one exceedance (s).
+        at_peak: the timeline's ``r_distance`` ... ``r_total`` arrays, for the exceedance
+            rows' ``r_*_at_peak``.
+
+    Returns:
+        The timeline columns, the results per zone and limit, and the exceedance rows.
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    ends = np.asarray(ends_s, dtype=np.float64)
+    tcp = np.asarray(tcp_speed_mps, dtype=np.float64)
+    n, n_p = len(t), len(persons)
+    dt = ends - t
+    tolerance = 0.0 if limits is None else limits.tolerance_mps
+    with np.errstate(invalid="ignore"):
+        present = ~np.isnan(floor_xy_m[..., 0]).all(axis=-1) if n_p else np.zeros((0, n), bool)
+    # inside[z][p], enforced[z][p]: (N,) per zone and person
+    inside = [[z.contains(floor_xy_m[p]).any(axis=-1) for p in range(n_p)] for z in zones]
+    enforced = [
+        [
+            inside_p & (t >= _entry_times(t, inside_p) + zone.delay_s - _TIME_SLACK_S)
+            for inside_p in inside[z]
+        ]
+        for z, zone in enumerate(zones)
+    ]
+    allowed = np.full(n, np.nan if limits is None else limits.normal_mps)
+    reduced = np.zeros(n, dtype=bool)
+    reducer = np.full(n, -1, dtype=np.int64)  # the person behind reduced mode
+    stopped = np.zeros(n, dtype=bool)
+    for z, zone in enumerate(zones):
+        for p in range(n_p):
+            mask = enforced[z][p]
+            if zone.action == "reduced":
+                reducer[mask & ~reduced] = p
+                reduced |= mask
+                allowed[mask] = np.fmin(allowed[mask], float(zone.speed_mps or 0.0))
+            else:
+                stopped |= mask
+    if limits is not None and limits.reduced_mps is not None:
+        allowed[reduced] = np.fmin(allowed[reduced], limits.reduced_mps)
+    fastest = np.full(n, np.nan)
+    stop_frames = np.flatnonzero(stopped)
+    if stop_frames.size:
+        fastest[stop_frames] = fastest_point_speed(stop_frames)
+        allowed[stopped] = np.fmin(allowed[stopped], standstill_speed_mps)
+
+    rows = _Rows(t, ends, merge_gap_s, at_peak)
+    results = []
+    any_violation = np.zeros(n, dtype=bool)
+    for z, zone in enumerate(zones):
+        if zone.action == "reduced":
+            bound = float(zone.speed_mps or 0.0)
+            speed, over = tcp, tcp > bound + tolerance
+        else:
+            bound = standstill_speed_mps
+            with np.errstate(invalid="ignore"):
+                speed, over = fastest, fastest >= standstill_speed_mps
+        violations: list[ConformanceViolation] = []
+        mask_zone = np.zeros(n, dtype=bool)
+        entries = 0
+        for p in range(n_p):
+            mask = enforced[z][p] & over
+            mask_zone |= mask
+            entries += int(inside[z][p][0]) + int(np.count_nonzero(inside[z][p][1:] & ~inside[z][p][:-1]))
+            violations += rows.add(zone.id, mask, speed, bound, tolerance, [persons[p]] * 1, None)
+        occupied = np.zeros(n, dtype=bool)
+        for inside_p in inside[z]:
+            occupied |= inside_p
+        any_violation |= mask_zone
+        results.append(
+            ConformanceResult(
+                id=zone.id,
+                kind="zone",
+                action=zone.action,
+                exercised=bool(occupied.any()),
+                entries=entries,
+                occupied_s=float(dt[occupied].sum()),
+                violation_s=float(dt[mask_zone].sum()),
+                violations=tuple(sorted(violations, key=lambda v: (v.start_s, str(v.person)))),
+            )
+        )
+    if limits is not None:
+        limit = limits.active_limit_mps(reduced)
+        mask = tcp > limit + tolerance
+        any_violation |= mask
+        anyone = present.any(axis=0) if n_p else np.zeros(n, dtype=bool)
+        who = [None, *persons]
+        violations = rows.add(limits.id, mask, tcp, limit, tolerance, who, reducer + 1)
+        results.append(
+            ConformanceResult(
+                id=limits.id,
+                kind="limit",
+                action="limits",
+                exercised=bool(anyone.any()),
+                entries=0,
+                occupied_s=float(dt[anyone].sum()),
+                violation_s=float(dt[mask].sum()),
+                violations=tuple(violations),
+            )
+        )
+    ids = [z.id for z in zones]
+    occupied_any = [np.logical_or.reduce(inside[z]) if n_p else np.zeros(n, bool) for z in range(len(zones))]
+    columns: dict[str, object] = {
+        "zones_occupied": _occupancy_labels(occupied_any, ids, n),
+        "allowed_speed_mps": allowed,
+        "conformance_violation": any_violation,
+    }
+    return Conformance(columns=columns, results=tuple(results), exceedances=rows.table())
+
+
+class _Rows:
+    """The ``conformance`` exceedance rows, collected run by run."""
+
+    def __init__(
+        self,
+        t: np.ndarray,
+        ends: np.ndarray,
+        merge_gap_s: float,
+        at_peak: Mapping[str, np.ndarray] | None,
+    ) -> None:
+        self.t, self.ends, self.merge_gap_s = t, ends, merge_gap_s
+        self.at_peak = at_peak or {}
+        self.columns: dict[str, list[object]] = {name: [] for name in (*COLUMNS, "safety_id")}
+
+    def add(
+        self,
+        safety_id: str,
+        mask: np.ndarray,
+        speed: np.ndarray,
+        allowed: np.ndarray | float,
+        tolerance: float,
+        who: Sequence[str | None],
+        who_index: np.ndarray | None,
+    ) -> list[ConformanceViolation]:
+        """Rows of the merged runs of ``mask``; ``who[who_index[peak]]`` (or ``who[0]``) the person."""
+        firsts, lasts = _runs(self.t, mask, self.merge_gap_s, self.ends)
+        if not len(firsts):
+            return []
+        peaks = _run_peaks(speed, firsts, lasts, mask=mask)
+        bound = np.broadcast_to(np.asarray(allowed, dtype=np.float64), self.t.shape)
+        out = []
+        c = self.columns
+        for first, last, peak in zip(firsts.tolist(), lasts.tolist(), peaks.tolist(), strict=True):
+            person = who[0] if who_index is None else who[int(who_index[peak])]
+            violation = ConformanceViolation(
+                person=person,
+                start_s=float(self.t[first]),
+                end_s=float(self.ends[last]),
+                peak_speed_mps=float(speed[peak]),
+                peak_t_s=float(self.t[peak]),
+                allowed_mps=float(bound[peak]),
+            )
+            out.append(violation)
+            c["indicator"].append("conformance")
+            c["level"].append("critical")
+            c["threshold"].append(violation.allowed_mps + tolerance)
+            c["start_s"].append(violation.start_s)
+            c["end_s"].append(violation.end_s)
+            c["duration_s"].append(violation.duration_s)
+            c["peak"].append(violation.peak_speed_mps)
+            c["peak_t"].append(violation.peak_t_s)
+            c["person"].append(person)
+            c["body_part"].append(None)
+            c["link"].append(None)
+            for name in ("distance", "velocity", "phh", "total"):
+                values = self.at_peak.get(f"r_{name}")
+                c[f"r_{name}_at_peak"].append(np.nan if values is None else float(values[peak]))
+            c["safety_id"].append(safety_id)
+        return out
+
+    def table(self) -> pd.DataFrame:
+        """The rows, with the exceedance table's columns and ``safety_id``."""
+        labels = {"indicator", "level", "person", "body_part", "link", "safety_id"}
+        return frame_of(
+            {
+                name: label_array(values) if name in labels else np.asarray(values, dtype=np.float64)
+                for name, values in self.columns.items()
+            }
+        )

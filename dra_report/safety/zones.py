@@ -1,0 +1,251 @@
+"""Safety zones: floor areas of the robot base frame that change what the robot may do.
+
+A zone (docs/method.md section 10) is a circle or a simple polygon on the floor plane, in the
+robot base frame (x, y; the height is dropped), with the height of the sensor's detection
+plane, its response time and an action: ``reduced`` (a TCP speed limit reached within
+``switch_time_s``) or ``stop`` (standstill within the stopping time). The geometry here is
+pure computation: which floor points lie inside, how close the border comes to the robot's
+base, and whether a polygon is simple (the cell's validation uses :func:`polygon_problem`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal
+
+import numpy as np
+
+from dra_report._arrays import readonly
+
+if TYPE_CHECKING:
+    from dra_report.cell import Cell, ZoneSpec
+
+__all__ = [
+    "ZONE_ACTIONS",
+    "Zone",
+    "polygon_problem",
+    "zones_of",
+]
+
+#: What a zone does to the robot while a person is in it.
+ZoneAction = Literal["reduced", "stop"]
+ZONE_ACTIONS: tuple[str, ...] = ("reduced", "stop")
+
+#: Points on a circle's border drawn by the floor plan and used by the replay's outline.
+_CIRCLE_POINTS = 180
+
+
+def _cross2(ax: float, ay: float, bx: float, by: float) -> float:
+    return ax * by - ay * bx
+
+
+def _orientation(p: tuple[float, float], q: tuple[float, float], r: tuple[float, float]) -> int:
+    value = _cross2(q[0] - p[0], q[1] - p[1], r[0] - p[0], r[1] - p[1])
+    scale = max(abs(q[0] - p[0]) + abs(q[1] - p[1]), abs(r[0] - p[0]) + abs(r[1] - p[1]), 1.0)
+    if abs(value) <= 1e-12 * scale * scale:
+        return 0
+    return 1 if value > 0 else -1
+
+
+def _on_segment(p: tuple[float, float], q: tuple[float, float], r: tuple[float, float]) -> bool:
+    """Whether ``q``, collinear with ``p`` and ``r``, lies on the segment ``p r``."""
+    return min(p[0], r[0]) <= q[0] <= max(p[0], r[0]) and min(p[1], r[1]) <= q[1] <= max(
+        p[1], r[1]
+    )
+
+
+def _segments_meet(
+    a: tuple[float, float], b: tuple[float, float], c: tuple[float, float], d: tuple[float, float]
+) -> bool:
+    """Whether the closed segments ``a b`` and ``c d`` have a point in common."""
+    o1, o2 = _orientation(a, b, c), _orientation(a, b, d)
+    o3, o4 = _orientation(c, d, a), _orientation(c, d, b)
+    if o1 != o2 and o3 != o4:
+        return True
+    return (
+        (o1 == 0 and _on_segment(a, c, b))
+        or (o2 == 0 and _on_segment(a, d, b))
+        or (o3 == 0 and _on_segment(c, a, d))
+        or (o4 == 0 and _on_segment(c, b, d))
+    )
+
+
+def polygon_problem(points: tuple[tuple[float, float], ...]) -> str | None:
+    """Why ``points`` is not a simple polygon (None when it is one).
+
+    A zone's polygon needs at least 3 corners, no corner given twice, no two edges that meet
+    except neighbouring edges at their common corner (self-crossing), and a non-zero area.
+    The polygon is closed implicitly (last corner back to the first).
+    """
+    n = len(points)
+    if n < 3:
+        return f"a polygon needs at least 3 corners [x, y], got {n}"
+    for i in range(n):
+        for j in range(i + 1, n):
+            if points[i] == points[j]:
+                return f"point {j} {list(points[j])} repeats point {i}"
+    for i in range(n):
+        a, b = points[i], points[(i + 1) % n]
+        for j in range(i + 1, n):
+            if j == i + 1 or (i == 0 and j == n - 1):
+                continue  # neighbouring edges share a corner
+            c, d = points[j], points[(j + 1) % n]
+            if _segments_meet(a, b, c, d):
+                return (
+                    f"the polygon crosses itself: edge {i} ({list(a)} -> {list(b)}) meets edge "
+                    f"{j} ({list(c)} -> {list(d)}); list the corners in order around the area"
+                )
+    area = 0.5 * sum(
+        _cross2(points[i][0], points[i][1], points[(i + 1) % n][0], points[(i + 1) % n][1])
+        for i in range(n)
+    )
+    if abs(area) < 1e-9:
+        return "the polygon has no area (its corners lie on a line)"
+    return None
+
+
+@dataclass(frozen=True, eq=False)
+class Zone:
+    """One zone of the cell's ``safety.zones``, with its defaults resolved.
+
+    Attributes:
+        id: the zone's id (referred to by the register's safety functions).
+        shape: ``circle`` or ``polygon``.
+        center_m: the circle's centre (x, y) in the base frame (m); None for a polygon.
+        radius_m: the circle's radius (m); None for a polygon.
+        polygon_m: ``(V, 2)`` the polygon's corners (m), read-only; None for a circle.
+        detection_height_m: height H of the detection plane above the floor (m).
+        response_time_s: the sensor's response time (s).
+        action: ``reduced`` or ``stop``.
+        speed_mps: the TCP speed limit of a ``reduced`` zone (m/s); None for ``stop``.
+        switch_time_s: time the robot may take to reach the reduced limit (s); None for stop.
+        stopping_time_s: the stopping time of a ``stop`` zone (s): the zone's, else the robot's
+            ``robot.stopping_time_s``; None for ``reduced``.
+        stopping_time_source: the cell key the stopping time comes from.
+        tolerance_m: the sensor's measurement tolerance added to the ISO 13855 distance (m).
+    """
+
+    id: str
+    shape: Literal["circle", "polygon"]
+    center_m: tuple[float, float] | None
+    radius_m: float | None
+    polygon_m: np.ndarray | None
+    detection_height_m: float
+    response_time_s: float
+    action: ZoneAction
+    speed_mps: float | None
+    switch_time_s: float | None
+    stopping_time_s: float | None
+    stopping_time_source: str
+    tolerance_m: float
+
+    @classmethod
+    def of(cls, spec: ZoneSpec, robot_stopping_time_s: float, key: str) -> Zone:
+        """The zone of a validated cell entry (``key``: its YAML path, for the sources)."""
+        stop = spec.action == "stop"
+        own_stop = spec.stopping_time_s is not None
+        return cls(
+            id=spec.id,
+            shape="circle" if spec.circle is not None else "polygon",
+            center_m=None if spec.circle is None else tuple(spec.circle.center_m),  # type: ignore[arg-type]
+            radius_m=None if spec.circle is None else float(spec.circle.radius_m),
+            polygon_m=None if spec.polygon_m is None else readonly(spec.polygon_m, np.float64),
+            detection_height_m=float(spec.detection_height_m),
+            response_time_s=float(spec.response_time_s),
+            action=spec.action,
+            speed_mps=spec.speed_mps,
+            switch_time_s=spec.switch_time_s,
+            stopping_time_s=(
+                (spec.stopping_time_s if own_stop else robot_stopping_time_s) if stop else None
+            ),
+            stopping_time_source=(
+                f"{key}.stopping_time_s" if own_stop else "robot.stopping_time_s"
+            ),
+            tolerance_m=float(spec.tolerance_m),
+        )
+
+    @property
+    def delay_s(self) -> float:
+        """Time from a person's entry to the moment the zone's action must be complete.
+
+        ``switch_time_s`` for ``reduced``; ``response_time_s + stopping_time_s`` for ``stop``
+        (docs/method.md section 10).
+        """
+        if self.action == "reduced":
+            return float(self.switch_time_s or 0.0)
+        return self.response_time_s + float(self.stopping_time_s or 0.0)
+
+    def contains(self, xy_m: np.ndarray) -> np.ndarray:
+        """Whether floor points lie inside the zone (border included); NaN points do not.
+
+        Args:
+            xy_m: ``(..., 2)`` points (x, y) in the base frame (m).
+
+        Returns:
+            ``(...)`` booleans.
+        """
+        xy = np.asarray(xy_m, dtype=np.float64)
+        x, y = xy[..., 0], xy[..., 1]
+        if self.shape == "circle":
+            assert self.center_m is not None and self.radius_m is not None
+            dx, dy = x - self.center_m[0], y - self.center_m[1]
+            with np.errstate(invalid="ignore"):
+                return np.asarray(dx * dx + dy * dy <= self.radius_m * self.radius_m)
+        assert self.polygon_m is not None
+        corners = self.polygon_m
+        inside = np.zeros(x.shape, dtype=bool)
+        n = len(corners)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            for i in range(n):  # even-odd rule, one edge at a time over every point
+                x1, y1 = corners[i]
+                x2, y2 = corners[(i + 1) % n]
+                if y1 == y2:
+                    continue
+                crosses = (y1 > y) != (y2 > y)
+                x_at = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
+                inside ^= crosses & (x < x_at)
+        return inside
+
+    def border_m(self) -> np.ndarray:
+        """``(V, 2)`` points along the border (a circle sampled, a polygon's corners), open."""
+        if self.shape == "polygon":
+            assert self.polygon_m is not None
+            return np.asarray(self.polygon_m)
+        assert self.center_m is not None and self.radius_m is not None
+        angle = np.linspace(0.0, 2.0 * math.pi, _CIRCLE_POINTS, endpoint=False)
+        return np.column_stack(
+            [
+                self.center_m[0] + self.radius_m * np.cos(angle),
+                self.center_m[1] + self.radius_m * np.sin(angle),
+            ]
+        )
+
+    def border_distance_m(self) -> float:
+        """The smallest distance from the robot base (the origin) to the zone's border (m).
+
+        Exact: for a circle with centre ``c`` and radius ``r``, ``| |c| - r |``; for a
+        polygon, the smallest distance from the origin to its edges.
+        """
+        if self.shape == "circle":
+            assert self.center_m is not None and self.radius_m is not None
+            return abs(math.hypot(*self.center_m) - self.radius_m)
+        assert self.polygon_m is not None
+        a = np.asarray(self.polygon_m)
+        b = np.roll(a, -1, axis=0)
+        edge = b - a
+        length2 = np.einsum("ij,ij->i", edge, edge)
+        s = np.clip(np.einsum("ij,ij->i", -a, edge) / length2, 0.0, 1.0)
+        closest = a + s[:, None] * edge
+        return float(np.min(np.hypot(closest[:, 0], closest[:, 1])))
+
+
+def zones_of(cell: Cell) -> tuple[Zone, ...]:
+    """The cell's ``safety.zones`` (empty without a ``safety`` section)."""
+    safety = cell.spec.safety
+    if safety is None:
+        return ()
+    stop_s = cell.spec.robot.stopping_time_s
+    return tuple(
+        Zone.of(spec, stop_s, f"safety.zones[{i}]") for i, spec in enumerate(safety.zones)
+    )
