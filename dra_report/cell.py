@@ -261,17 +261,24 @@ class ZoneSpec(StrictModel):
     @model_validator(mode="after")
     def _shape_and_action(self) -> ZoneSpec:
         if (self.circle is None) == (self.polygon_m is None):
-            raise ValueError("give exactly one shape: circle or polygon_m")
+            got = "none" if self.circle is None else "both"
+            raise ValueError(f"give exactly one shape, circle or polygon_m, got {got}")
         if self.action == "reduced":
             missing = [k for k in ("speed_mps", "switch_time_s") if getattr(self, k) is None]
             if missing:
-                raise ValueError(f"action reduced needs {' and '.join(missing)}")
+                raise ValueError(f"action reduced needs {' and '.join(missing)}, got none")
             if self.stopping_time_s is not None:
-                raise ValueError("stopping_time_s belongs to action stop, not reduced")
+                raise ValueError(
+                    f"stopping_time_s belongs to action stop, not reduced, got "
+                    f"{self.stopping_time_s}"
+                )
         else:
             given = [k for k in ("speed_mps", "switch_time_s") if getattr(self, k) is not None]
             if given:
-                raise ValueError(f"{' and '.join(given)} belong to action reduced, not stop")
+                values = ", ".join(f"{k}: {getattr(self, k)}" for k in given)
+                raise ValueError(
+                    f"{' and '.join(given)} belong to action reduced, not stop, got {values}"
+                )
         return self
 
 
@@ -297,6 +304,16 @@ class SafetySpec(StrictModel):
 
     zones: tuple[ZoneSpec, ...] = ()
     limits: SafetyLimitsSpec | None = None
+
+    @property
+    def limit_items(self) -> tuple[SafetyLimitsSpec, ...]:
+        """The limits as a sequence (empty or one entry), for code that lists every id."""
+        return () if self.limits is None else (self.limits,)
+
+    @property
+    def ids(self) -> tuple[str, ...]:
+        """Every zone id, then the limits' id: what ``implements`` may name."""
+        return (*(z.id for z in self.zones), *(lim.id for lim in self.limit_items))
 
 
 class ReplaySsmSpec(StrictModel):
@@ -420,19 +437,28 @@ def _safety_checks(spec: CellSpec) -> list[Problem]:
     """Ids of the safety configuration unique; ``replay.zones: enforce`` needs zones."""
     problems = []
     safety = spec.safety
+    entries: list[tuple[str, str]] = []
+    if safety is not None:
+        entries += [(f"safety.zones[{i}].id", z.id) for i, z in enumerate(safety.zones)]
+        if safety.limits is not None:
+            entries.append(("safety.limits.id", safety.limits.id))
     seen: dict[str, str] = {}
-    entries = [] if safety is None else [(f"safety.zones[{i}].id", z.id) for i, z in enumerate(safety.zones)]
-    if safety is not None and safety.limits is not None:
-        entries.append(("safety.limits.id", safety.limits.id))
     for where, ident in entries:
         if ident in seen:
             problems.append(
-                Problem(where, f"id '{ident}' is also {seen[ident]}; zone and limit ids must be unique")
+                Problem(
+                    where,
+                    f"id '{ident}' is also {seen[ident]}; zone and limit ids must be unique",
+                )
             )
         seen.setdefault(ident, where)
-    if spec.replay is not None and spec.replay.zones == "enforce" and (safety is None or not safety.zones):
+    no_zones = safety is None or not safety.zones
+    if spec.replay is not None and spec.replay.zones == "enforce" and no_zones:
         problems.append(
-            Problem("replay.zones", "enforce needs zones to replay; the cell declares no safety.zones")
+            Problem(
+                "replay.zones",
+                "enforce needs zones to replay, got none: the cell declares no safety.zones",
+            )
         )
     return problems
 

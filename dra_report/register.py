@@ -332,6 +332,10 @@ class SafetyFunction(StrictModel):
         evidence: where the PL comes from (certificate, SISTEMA file, validation report).
             Whether the function works as claimed on this cell is recorded in
             ``validation_results`` under its id.
+        implements: ids of the zones and limits of the cell's ``safety`` section that the
+            function implements (docs/method.md section 10); the recordings then show whether
+            it held. Checked against the cell where both are known
+            (:func:`context_problems` with ``safety_ids``).
     """
 
     id: str = Field(min_length=1, pattern=_ID)
@@ -341,8 +345,20 @@ class SafetyFunction(StrictModel):
     pl_achieved: PlLetter
     category: Category
     evidence: str = Field(min_length=1)
+    implements: tuple[str, ...] = ()
 
     _strip = field_validator("name", "evidence", mode="before")(_text)
+
+    @field_validator("implements")
+    @classmethod
+    def _implemented_ids(cls, value: tuple[str, ...]) -> tuple[str, ...]:
+        for ident in value:
+            if not re.match(_ID, ident):
+                raise ValueError(
+                    f"an id starts with a letter and has letters, digits, _ . - only, "
+                    f"got {shown_value(ident)}"
+                )
+        return _no_repeats(value, "implemented ids")
 
     @field_validator("pl_achieved", mode="before")
     @classmethod
@@ -977,18 +993,25 @@ def load_register(path: str | Path, *, catalog: Catalog | None = None) -> Regist
 
 
 def context_problems(
-    register: Register, scene_names: Iterable[str], catalog: Catalog | None = None
+    register: Register,
+    scene_names: Iterable[str],
+    catalog: Catalog | None = None,
+    *,
+    safety_ids: Iterable[str] | None = None,
 ) -> list[Problem]:
-    """Problems of the register against a run: unknown scene names and hazard ids.
+    """Problems of the register against a run: unknown scene names, hazard and safety ids.
 
     Args:
         register: the validated register.
         scene_names: names of the scenes given to the run (``name`` of each scene file).
         catalog: the catalog of the run; the shipped one when ``None``.
+        safety_ids: the ids of the zones and limits of the run's cell (``safety`` section);
+            ``None`` when the cell is not known (``implements`` is then not checked).
 
     Returns:
-        One problem per task scene that is not among ``scene_names`` and per hazard id that
-        is not in ``catalog``, each with its YAML path; empty when the register fits the run.
+        One problem per task scene that is not among ``scene_names``, per hazard id that
+        is not in ``catalog`` and per ``implements`` id that is not in ``safety_ids``, each
+        with its YAML path; empty when the register fits the run.
     """
     from dra_report.catalog import load_catalog
 
@@ -1024,17 +1047,34 @@ def context_problems(
                     )
                     msg = unknown_name_message("hazard id", hazard_id, hazard_ids)
                     problems.append(Problem(where, msg))
+    if safety_ids is not None:
+        known = list(dict.fromkeys(safety_ids))
+        what = "zone or limit id (safety.zones[].id, safety.limits.id of the cell)"
+        for i, function in enumerate(register.spec.safety_functions):
+            for j, ident in enumerate(function.implements):
+                if ident not in known:
+                    msg = (
+                        unknown_name_message(what, ident, known)
+                        if known
+                        else f"unknown {what} '{ident}': the cell has no safety section"
+                    )
+                    problems.append(Problem(f"safety_functions[{i}].implements[{j}]", msg))
     return problems
 
 
 def check_register_against(
-    register: Register, scene_names: Iterable[str], catalog: Catalog | None = None
+    register: Register,
+    scene_names: Iterable[str],
+    catalog: Catalog | None = None,
+    *,
+    safety_ids: Iterable[str] | None = None,
 ) -> None:
     """Raise when the register does not fit the run (see :func:`context_problems`).
 
     Raises:
-        RegisterError: naming the register file and every unknown scene name or hazard id.
+        RegisterError: naming the register file and every unknown scene name, hazard id or
+            implemented zone or limit id.
     """
-    problems = context_problems(register, scene_names, catalog)
+    problems = context_problems(register, scene_names, catalog, safety_ids=safety_ids)
     if problems:
         raise RegisterError(register.path, problems)

@@ -505,10 +505,7 @@ def test_conformance_of_a_zone_feeds_the_verdict():
     ctx = RiskContext(v_max_mps=1.0, robot_effective_mass_kg=M_R_KG, checkable_ids=("outer",))
     held = evidence(conformance=(ConformanceEvidence("outer", True, 0.0, ""),))
     bad = evidence(conformance=(ConformanceEvidence("outer", True, 1.2, "0.8 m/s in zone"),))
-    try:
-        s = assess(data, {"op": held}, ctx).situation("T-OP", "HRC-IMPACT-HAND")
-    except RegisterError:
-        pytest.skip("the register has no implements key yet")
+    s = assess(data, {"op": held}, ctx).situation("T-OP", "HRC-IMPACT-HAND")
     assert s.conformance[0].status == "held" and s.verdict == ADEQUATELY_REDUCED
     s = assess(data, {"op": bad}, ctx).situation("T-OP", "HRC-IMPACT-HAND")
     assert s.conformance[0].status == "violated" and s.verdict == MEASURES_REQUIRED

@@ -18,7 +18,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dra_report._tables import frame_of
+import pandas as pd
+
+from dra_report._tables import frame_of, label_array
 from dra_report.assessment.columns import (
     INDICATORS,
     ISO_FLAGS,
@@ -40,7 +42,8 @@ from dra_report.parameters import Parameters, derive_parameters
 if TYPE_CHECKING:
     from dra_report.assessment.quantities import _PersonFrames
     from dra_report.cell import Cell
-    from dra_report.scene import GapInterval, Scene
+    from dra_report.safety.conformance import Conformance
+    from dra_report.scene import GapInterval, HumanTracks, Scene
     from dra_report.skeletons import Skeleton
 
 DEFAULT_CHUNK_FRAMES = 8_192
@@ -256,7 +259,16 @@ def assess(
         if progress is not None:
             progress(n, n)
         return _assessment(
-            cell, scene, params, skeleton, surface, body, persons, frames, tuple(merge_gaps(gaps))
+            cell,
+            scene,
+            params,
+            skeleton,
+            surface,
+            body,
+            persons,
+            frames,
+            tuple(merge_gaps(gaps)),
+            tracks=tracks,
         )
 
     step = max(1, int(chunk_frames))
@@ -297,7 +309,16 @@ def assess(
     if n_p == 0:  # nobody in the scene: every frame flagged, every indicator unknown
         frames.t[:] = scene.robot.t_s + scene.meta.time_offset_s.robot
     return _assessment(
-        cell, scene, params, skeleton, surface, body, persons, frames, tuple(merge_gaps(gaps))
+        cell,
+        scene,
+        params,
+        skeleton,
+        surface,
+        body,
+        persons,
+        frames,
+        tuple(merge_gaps(gaps)),
+        tracks=tracks,
     )
 
 
@@ -399,8 +420,15 @@ def _assessment(
     persons: tuple[str, ...],
     frames: _Frames,
     gaps: tuple[GapInterval, ...],
+    *,
+    tracks: HumanTracks | None = None,
 ) -> Assessment:
-    """The timeline, exceedances and summaries of every person's values per frame."""
+    """The timeline, exceedances and summaries of every person's values per frame.
+
+    With a ``safety`` section in the cell and a scene, the conformance with it
+    (docs/method.md section 10) adds its timeline columns and exceedances; ``tracks`` are
+    the scene's :func:`~dra_report.scene.human_tracks` when already split.
+    """
     t, per, gated = frames.t, frames.per, frames.gated
     iso_q, iso_f = frames.iso_q, frames.iso_f
     human_idx, link_idx, complete_all = frames.human_idx, frames.link_idx, frames.complete
@@ -410,7 +438,16 @@ def _assessment(
     )
     columns, attribution = _frame_values(t, per, gated, frames.quality, closest)
     iso_columns, iso_attribution = _iso_frame_values(per["distance_m"], iso_q, iso_f, closest)
-    timeline = frame_of({**columns, **iso_columns})
+    ends = frame_end_times(t)  # each frame lasts until the next (docs/method.md section 4)
+    safety = None
+    if cell.spec.safety is not None and scene is not None:
+        at_peak = {f"r_{name}": columns[f"r_{name}"] for name in INDICATORS}
+        safety = _safety_conformance(
+            cell, scene, skeleton, params, surface, persons, t, ends, frames.tcp_speed, tracks,
+            at_peak,
+        )
+    extra = {} if safety is None else safety.columns
+    timeline = frame_of({**columns, **iso_columns, **extra})
     attribution.update(iso_attribution)
     per_person = _per_person_table(t, per, gated, iso_q, iso_f, closest) if n_p > 1 else None
     levels = cell.spec.thresholds
@@ -418,7 +455,6 @@ def _assessment(
         name: {"warning": getattr(levels, name).warning, "critical": getattr(levels, name).critical}
         for name in INDICATORS
     }
-    ends = frame_end_times(t)  # each frame lasts until the next (docs/method.md section 4)
     violations = {
         "ssm": Violation(
             np.asarray(iso_columns["ssm_violation"], dtype=bool),
@@ -441,6 +477,8 @@ def _assessment(
         violations=violations if persons else None,
         ends_s=ends,
     )
+    if safety is not None:
+        exceedances = _with_conformance(exceedances, safety.exceedances)
     region_index = np.where(human_idx >= 0, body.region_index[np.maximum(human_idx, 0)], -1)
     coverage = {p: float(complete_all[k].mean()) if n else 0.0 for k, p in enumerate(persons)}
     coverage["any"] = float(complete_all.any(axis=0).mean()) if n and n_p else 0.0
@@ -463,4 +501,80 @@ def _assessment(
             **iso_q,
             **iso_f,
         },
+        conformance=() if safety is None else safety.results,
     )
+
+
+def _safety_conformance(
+    cell: Cell,
+    scene: Scene,
+    skeleton: Skeleton,
+    params: Parameters,
+    surface: _RobotSurface,
+    persons: tuple[str, ...],
+    t: np.ndarray,
+    ends: np.ndarray,
+    tcp_speed: np.ndarray,
+    tracks: HumanTracks | None,
+    at_peak: dict[str, Any],
+) -> Conformance:
+    """The scene's conformance with the cell's safety configuration (docs/method.md 10)."""
+    from dra_report.safety import limits_of, zones_of
+    from dra_report.safety.conformance import check_conformance
+    from dra_report.safety.standstill import fastest_point_speed_mps
+    from dra_report.scene import align_keypoints, human_tracks
+
+    zones = zones_of(cell)
+    limits = limits_of(cell)
+    if persons:
+        tracks = tracks if tracks is not None else human_tracks(scene, skeleton)
+        floor = align_keypoints(
+            tracks,
+            t,
+            skeleton.floor_index,
+            max_gap_s=cell.spec.assessment.max_keypoint_gap_s,
+            axes=2,
+        )
+    else:
+        floor = np.full((0, len(t), len(skeleton.floor_index), 2), np.nan)
+
+    def fastest(frames_idx: np.ndarray) -> np.ndarray:
+        q, qd = recorded_joint_states(cell, scene)
+        out = np.empty(len(frames_idx))
+        for lo in range(0, len(frames_idx), DEFAULT_CHUNK_FRAMES):
+            idx = frames_idx[lo : lo + DEFAULT_CHUNK_FRAMES]
+            out[lo : lo + len(idx)] = fastest_point_speed_mps(
+                cell.robot, surface.capsules, surface.capsule_link, q[idx], qd[idx]
+            )
+        return out
+
+    return check_conformance(
+        t,
+        ends,
+        np.asarray(tcp_speed, dtype=np.float64),
+        floor,
+        persons,
+        zones,
+        limits,
+        standstill_speed_mps=params.standstill_speed_mps,
+        fastest_point_speed=fastest,
+        merge_gap_s=cell.spec.assessment.merge_gap_s,
+        at_peak=at_peak,
+    )
+
+
+def _with_conformance(exceedances: pd.DataFrame, rows: pd.DataFrame) -> pd.DataFrame:
+    """The exceedances with the ``conformance`` rows, by start time (a stable sort).
+
+    Every row gains ``safety_id``: the zone or limit of a ``conformance`` row, NaN for the
+    others.
+    """
+    table = exceedances.assign(safety_id=np.full(len(exceedances), np.nan, dtype=object))
+    if len(rows):
+        parts = [p for p in (table, rows) if len(p)]
+        table = pd.concat(parts, ignore_index=True) if len(parts) > 1 else rows.copy()
+        order = np.argsort(table["start_s"].to_numpy(dtype=np.float64), kind="stable")
+        table = table.iloc[order].reset_index(drop=True)
+    for name in ("indicator", "level", "person", "body_part", "link", "safety_id"):
+        table[name] = label_array(table[name].astype(object).tolist())
+    return table

@@ -19,6 +19,7 @@ from dra_report.assessment.columns import INDICATORS, ISO_FLAGS, ISO_QUANTITIES
 if TYPE_CHECKING:
     from dra_report.cell import Cell
     from dra_report.parameters import Parameters
+    from dra_report.safety.conformance import ConformanceResult
     from dra_report.scene import GapInterval, Scene
     from dra_report.skeletons import Skeleton
 
@@ -206,6 +207,9 @@ class Assessment:
             :data:`ISO_QUANTITIES`, :data:`ISO_FLAGS`, ``distance_m`` and ``region_index``
             (position in :data:`dra_report.iso15066.BODY_REGIONS` of the closest limb's
             region, -1 when unknown), and ``persons``; read by :meth:`iso15066_summary`.
+        conformance: the scene's conformance with the cell's safety configuration, one
+            entry per zone (in the cell's order) and then the limits
+            (docs/method.md section 10); empty when the cell has no ``safety`` section.
     """
 
     cell: Cell
@@ -220,6 +224,7 @@ class Assessment:
     geometry: dict[str, Any] = field(default_factory=dict)
     speed_check: SpeedCheck | None = None
     iso15066_frames: dict[str, Any] = field(default_factory=dict, repr=False)
+    conformance: tuple[ConformanceResult, ...] = ()
 
     def _frame_durations_s(self) -> np.ndarray:
         from dra_report.exceedances import frame_end_times

@@ -210,7 +210,12 @@ def _rerun_register(ref: str, folder: Path, results: list[Any], target: Path) ->
     from dra_report.runs.steps import write_risk
 
     register = load_register(resolve_ref(ref, folder))
-    check_register_against(register, [a.scene.meta.name for a in results])
+    from dra_report.runs.steps import cell_safety_ids
+
+    cells = list({id(a.cell): a.cell for a in results}.values())
+    check_register_against(
+        register, [a.scene.meta.name for a in results], safety_ids=cell_safety_ids(cells)
+    )
     return write_risk(register, results, target)[1]
 
 

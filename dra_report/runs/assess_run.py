@@ -47,7 +47,7 @@ def assess(
     cell = load_cell(Path(cell_path))
     params = derive_parameters(cell)
     scenes = [load_scene(Path(p)) for p in scene_paths]  # every input checked before writing
-    register = load_checked_register(register_path, scenes)
+    register = load_checked_register(register_path, scenes, [cell])
     folder = prepare_output_dir(output.folder, force=output.force)
     names = scene_output_names([s.meta.name for s in scenes])
     files: list[Path] = []

@@ -49,7 +49,7 @@ def compare(
     output = as_output(out)
     cells = [load_cell(Path(p)) for p in cell_paths]
     scenes = [load_scene(Path(p)) for p in scene_paths]
-    register = load_checked_register(register_path, scenes)
+    register = load_checked_register(register_path, scenes, cells)
     result = comparison.compare(cells, scenes)  # derivation errors surface before writing
     folder = prepare_output_dir(output.folder, force=output.force)
     files = write_table(_uniform_columns(result.differences), folder / "differences")

@@ -40,20 +40,35 @@ def enforces_speed_limit(cell: Cell) -> bool:
 
 
 def load_checked_register(
-    path: str | os.PathLike[str] | None, scenes: Sequence[Scene]
+    path: str | os.PathLike[str] | None, scenes: Sequence[Scene], cells: Sequence[Cell] = ()
 ) -> Register | None:
     """Load the register and check it against the run's scenes, before anything is written.
 
+    With ``cells``, the safety functions' ``implements`` are checked against the ids of
+    their ``safety`` sections (an id any of the cells declares).
+
     Raises:
-        RegisterError: a problem in the file, or a task naming a scene the run does not have.
+        RegisterError: a problem in the file, a task naming a scene the run does not have,
+            or a safety function implementing a zone or limit no cell declares.
     """
     if path is None:
         return None
     from dra_report.register import check_register_against, load_register
 
     register = load_register(Path(path))
-    check_register_against(register, [s.meta.name for s in scenes])
+    check_register_against(
+        register, [s.meta.name for s in scenes], safety_ids=cell_safety_ids(cells) if cells else None
+    )
     return register
+
+
+def cell_safety_ids(cells: Sequence[Cell]) -> list[str]:
+    """The ids of the zones and limits of the cells' ``safety`` sections, in order, once."""
+    ids: list[str] = []
+    for cell in cells:
+        if cell.spec.safety is not None:
+            ids += [i for i in cell.spec.safety.ids if i not in ids]
+    return ids
 
 
 def write_risk(

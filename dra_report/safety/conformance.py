@@ -26,6 +26,7 @@ the frames a ``stop`` zone is in force.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -118,6 +119,34 @@ class ConformanceResult:
         if self.violations:
             return "violated"
         return "held" if self.exercised else "not exercised"
+
+    @property
+    def text(self) -> str:
+        """One sentence: the zone or limit, the persons and the times of its violations.
+
+        For a zone or limit without violations: that it held (or that nobody entered it).
+        """
+        what = f"zone {self.id} ({self.action})" if self.kind == "zone" else f"limit {self.id}"
+        if not self.violations:
+            if not self.exercised:
+                return (
+                    f"{what}: nobody entered it"
+                    if self.kind == "zone"
+                    else f"{what}: no person was present"
+                )
+            return f"{what} held: {self.entries} entries, {self.occupied_s:.2f} s occupied" if (
+                self.kind == "zone"
+            ) else f"{what} held while a person was present ({self.occupied_s:.2f} s)"
+        parts = []
+        for v in self.violations:
+            who = f"{v.person} inside" if self.kind == "zone" else (
+                f"reduced mode by {v.person}" if v.person else "normal mode"
+            )
+            parts.append(
+                f"{v.start_s:.2f}-{v.end_s:.2f} s ({who}; {v.peak_speed_mps:.2f} m/s at "
+                f"{v.peak_t_s:.2f} s, allowed {v.allowed_mps:.2f} m/s)"
+            )
+        return f"{what} violated for {self.violation_s:.2f} s: " + ", ".join(parts)
 
 
 def function_status(results: Iterable[ConformanceResult], implements: Sequence[str]) -> FunctionStatus:
@@ -365,7 +394,7 @@ class _Rows:
             c["duration_s"].append(violation.duration_s)
             c["peak"].append(violation.peak_speed_mps)
             c["peak_t"].append(violation.peak_t_s)
-            c["person"].append(person)
+            c["person"].append(math.nan if person is None else person)
             c["body_part"].append(None)
             c["link"].append(None)
             for name in ("distance", "velocity", "phh", "total"):

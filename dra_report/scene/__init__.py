@@ -20,6 +20,7 @@ from dra_report.scene.align import (
     AlignedHumans,
     GapInterval,
     align_humans,
+    align_keypoints,
     iter_aligned,
     merge_gaps,
 )
@@ -51,6 +52,7 @@ __all__ = [
     "SceneWarning",
     "TimeOffsets",
     "align_humans",
+    "align_keypoints",
     "check_joint_names",
     "check_overlap",
     "human_tracks",
