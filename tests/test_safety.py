@@ -105,7 +105,10 @@ def test_own_stopping_time_of_a_stop_zone(write_cell):
         ),
         ({"response_time_s": -0.1}, "safety.zones[0].response_time_s: must be >= 0, got -0.1"),
         ({"switch_time_s": -0.5}, "safety.zones[0].switch_time_s: must be >= 0, got -0.5"),
-        ({"action": "slow"}, "safety.zones[0].action: must be one of 'reduced', 'stop', got 'slow'"),
+        (
+            {"action": "slow"},
+            "safety.zones[0].action: must be one of 'reduced' or 'stop', got 'slow'",
+        ),
         ({"speed_mps": "DROP"}, "safety.zones[0]: action reduced needs speed_mps, got none"),
         (
             {"action": "stop"},
@@ -115,7 +118,10 @@ def test_own_stopping_time_of_a_stop_zone(write_cell):
             {"polygon_m": [[0, 0], [1, 0], [0, 1]]},
             "safety.zones[0]: give exactly one shape, circle or polygon_m, got both",
         ),
-        ({"circle": "DROP"}, "safety.zones[0]: give exactly one shape, circle or polygon_m, got none"),
+        (
+            {"circle": "DROP"},
+            "safety.zones[0]: give exactly one shape, circle or polygon_m, got none",
+        ),
         (
             {"circle": {"center_m": [0, 0], "radius_m": 0}},
             "safety.zones[0].circle.radius_m: must be > 0, got 0",
@@ -176,7 +182,10 @@ def test_contains_circle_and_polygon(write_cell):
     points = np.array([[1.6, 0.0], [1.61, 0.0], [np.nan, 0.0], [0.5, 0.5], [1.0, 0.8]])
     assert outer.contains(points).tolist() == [True, False, False, True, True]
     # the notch of the concave polygon at (1, 0.8) is outside it
-    assert concave.contains(points).tolist() == [False, False, False, True, False]
+    assert concave.contains(points).tolist() == [True, True, False, True, False]
+    # every border point is inside (the right and the top edges too)
+    border = np.array([[2.0, 0.5], [1.5, 0.75], [0.0, 0.3], [2.0 + 1e-6, 0.5]])
+    assert concave.contains(border).tolist() == [True, True, True, False]
     assert outer.contains(points.reshape(5, 1, 2)).shape == (5, 1)
 
 

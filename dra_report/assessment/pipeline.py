@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-
 import pandas as pd
 
 from dra_report._tables import frame_of, label_array
@@ -443,7 +442,16 @@ def _assessment(
     if cell.spec.safety is not None and scene is not None:
         at_peak = {f"r_{name}": columns[f"r_{name}"] for name in INDICATORS}
         safety = _safety_conformance(
-            cell, scene, skeleton, params, surface, persons, t, ends, frames.tcp_speed, tracks,
+            cell,
+            scene,
+            skeleton,
+            params,
+            surface,
+            persons,
+            t,
+            ends,
+            frames.tcp_speed,
+            tracks,
             at_peak,
         )
     extra = {} if safety is None else safety.columns

@@ -57,7 +57,9 @@ def load_checked_register(
 
     register = load_register(Path(path))
     check_register_against(
-        register, [s.meta.name for s in scenes], safety_ids=cell_safety_ids(cells) if cells else None
+        register,
+        [s.meta.name for s in scenes],
+        safety_ids=cell_safety_ids(cells) if cells else None,
     )
     return register
 

@@ -134,13 +134,17 @@ class ConformanceResult:
                     if self.kind == "zone"
                     else f"{what}: no person was present"
                 )
-            return f"{what} held: {self.entries} entries, {self.occupied_s:.2f} s occupied" if (
-                self.kind == "zone"
-            ) else f"{what} held while a person was present ({self.occupied_s:.2f} s)"
+            return (
+                f"{what} held: {self.entries} entries, {self.occupied_s:.2f} s occupied"
+                if (self.kind == "zone")
+                else f"{what} held while a person was present ({self.occupied_s:.2f} s)"
+            )
         parts = []
         for v in self.violations:
-            who = f"{v.person} inside" if self.kind == "zone" else (
-                f"reduced mode by {v.person}" if v.person else "normal mode"
+            who = (
+                f"{v.person} inside"
+                if self.kind == "zone"
+                else (f"reduced mode by {v.person}" if v.person else "normal mode")
             )
             parts.append(
                 f"{v.start_s:.2f}-{v.end_s:.2f} s ({who}; {v.peak_speed_mps:.2f} m/s at "
@@ -149,7 +153,9 @@ class ConformanceResult:
         return f"{what} violated for {self.violation_s:.2f} s: " + ", ".join(parts)
 
 
-def function_status(results: Iterable[ConformanceResult], implements: Sequence[str]) -> FunctionStatus:
+def function_status(
+    results: Iterable[ConformanceResult], implements: Sequence[str]
+) -> FunctionStatus:
     """A safety function's status from the zones and limits it implements.
 
     Args:
@@ -192,6 +198,11 @@ def _entry_times(t: np.ndarray, inside: np.ndarray) -> np.ndarray:
     first = np.where(entry, np.arange(n), 0)
     np.maximum.accumulate(first, out=first)
     return t[first]
+
+
+def _inside(zone: Zone, floor_xy_m: np.ndarray) -> np.ndarray:
+    """``(N,)`` whether one of a person's ``(N, F, 2)`` floor keypoints lies in ``zone``."""
+    return np.asarray(np.asarray(zone.contains(floor_xy_m)).any(axis=-1), dtype=bool)
 
 
 def _occupancy_labels(occupied: Sequence[np.ndarray], ids: Sequence[str], n: int) -> object:
@@ -250,7 +261,7 @@ def check_conformance(
     with np.errstate(invalid="ignore"):
         present = ~np.isnan(floor_xy_m[..., 0]).all(axis=-1) if n_p else np.zeros((0, n), bool)
     # inside[z][p], enforced[z][p]: (N,) per zone and person
-    inside = [[z.contains(floor_xy_m[p]).any(axis=-1) for p in range(n_p)] for z in zones]
+    inside = [[_inside(z, floor_xy_m[p]) for p in range(n_p)] for z in zones]
     enforced = [
         [
             inside_p & (t >= _entry_times(t, inside_p) + zone.delay_s - _TIME_SLACK_S)
@@ -296,7 +307,9 @@ def check_conformance(
         for p in range(n_p):
             mask = enforced[z][p] & over
             mask_zone |= mask
-            entries += int(inside[z][p][0]) + int(np.count_nonzero(inside[z][p][1:] & ~inside[z][p][:-1]))
+            entries += int(inside[z][p][0]) + int(
+                np.count_nonzero(inside[z][p][1:] & ~inside[z][p][:-1])
+            )
             violations += rows.add(zone.id, mask, speed, bound, tolerance, [persons[p]] * 1, None)
         occupied = np.zeros(n, dtype=bool)
         for inside_p in inside[z]:
@@ -334,7 +347,9 @@ def check_conformance(
             )
         )
     ids = [z.id for z in zones]
-    occupied_any = [np.logical_or.reduce(inside[z]) if n_p else np.zeros(n, bool) for z in range(len(zones))]
+    occupied_any = [
+        np.logical_or.reduce(inside[z]) if n_p else np.zeros(n, bool) for z in range(len(zones))
+    ]
     columns: dict[str, object] = {
         "zones_occupied": _occupancy_labels(occupied_any, ids, n),
         "allowed_speed_mps": allowed,
@@ -367,7 +382,7 @@ class _Rows:
         who: Sequence[str | None],
         who_index: np.ndarray | None,
     ) -> list[ConformanceViolation]:
-        """Rows of the merged runs of ``mask``; ``who[who_index[peak]]`` (or ``who[0]``) the person."""
+        """Rows of the merged runs of ``mask``; the person: ``who[who_index[peak]]``, ``who[0]``."""
         firsts, lasts = _runs(self.t, mask, self.merge_gap_s, self.ends)
         if not len(firsts):
             return []
@@ -408,7 +423,9 @@ class _Rows:
         labels = {"indicator", "level", "person", "body_part", "link", "safety_id"}
         return frame_of(
             {
-                name: label_array(values) if name in labels else np.asarray(values, dtype=np.float64)
+                name: label_array(values)
+                if name in labels
+                else np.asarray(values, dtype=np.float64)
                 for name, values in self.columns.items()
             }
         )

@@ -32,6 +32,9 @@ __all__ = [
 ZoneAction = Literal["reduced", "stop"]
 ZONE_ACTIONS: tuple[str, ...] = ("reduced", "stop")
 
+#: A point this close to a polygon's edge is on its border, inside the zone (m).
+_ON_BORDER_M = 1e-9
+
 #: Points on a circle's border drawn by the floor plan and used by the replay's outline.
 _CIRCLE_POINTS = 180
 
@@ -50,9 +53,7 @@ def _orientation(p: tuple[float, float], q: tuple[float, float], r: tuple[float,
 
 def _on_segment(p: tuple[float, float], q: tuple[float, float], r: tuple[float, float]) -> bool:
     """Whether ``q``, collinear with ``p`` and ``r``, lies on the segment ``p r``."""
-    return min(p[0], r[0]) <= q[0] <= max(p[0], r[0]) and min(p[1], r[1]) <= q[1] <= max(
-        p[1], r[1]
-    )
+    return min(p[0], r[0]) <= q[0] <= max(p[0], r[0]) and min(p[1], r[1]) <= q[1] <= max(p[1], r[1])
 
 
 def _segments_meet(
@@ -205,6 +206,13 @@ class Zone:
                 crosses = (y1 > y) != (y2 > y)
                 x_at = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
                 inside ^= crosses & (x < x_at)
+            for i in range(n):  # the border belongs to the zone
+                x1, y1 = corners[i]
+                x2, y2 = corners[(i + 1) % n]
+                ex, ey = x2 - x1, y2 - y1
+                s = np.clip(((x - x1) * ex + (y - y1) * ey) / (ex * ex + ey * ey), 0.0, 1.0)
+                gap = np.hypot(x - (x1 + s * ex), y - (y1 + s * ey))
+                inside |= gap <= _ON_BORDER_M
         return inside
 
     def border_m(self) -> np.ndarray:
@@ -246,6 +254,4 @@ def zones_of(cell: Cell) -> tuple[Zone, ...]:
     if safety is None:
         return ()
     stop_s = cell.spec.robot.stopping_time_s
-    return tuple(
-        Zone.of(spec, stop_s, f"safety.zones[{i}]") for i, spec in enumerate(safety.zones)
-    )
+    return tuple(Zone.of(spec, stop_s, f"safety.zones[{i}]") for i, spec in enumerate(safety.zones))

@@ -275,8 +275,7 @@ def align_keypoints(
     max_gap_s: float,
     axes: int = 3,
 ) -> np.ndarray:
-    """A few keypoints of every person on the given (analysis) times, by the rule of
-    :func:`align_humans`.
+    """A few keypoints of every person on the given (analysis) times, as :func:`align_humans`.
 
     For a stage that needs only some keypoints (the floor keypoints of the safety zones,
     docs/method.md section 10): the other keypoints are not interpolated.

@@ -108,7 +108,7 @@ class _SkeletonFile(StrictModel):
     keypoints: list[str] = Field(min_length=1)
     limbs: list[_LimbFile] = Field(min_length=1)
     head: _HeadFile
-    floor_keypoints: list[str] = []
+    floor_keypoints: tuple[str, ...] = ()
 
 
 # --------------------------------------------------------------------------- the model
@@ -368,7 +368,7 @@ def _build(data: _SkeletonFile, path: Path) -> Skeleton:
     floor_index = [ref(f"floor_keypoints[{i}]", k) for i, k in enumerate(data.floor_keypoints)]
     if len(set(data.floor_keypoints)) != len(data.floor_keypoints):
         problems.append(
-            Problem("floor_keypoints", f"entries must not repeat, got {data.floor_keypoints}")
+            Problem("floor_keypoints", f"entries must not repeat, got {list(data.floor_keypoints)}")
         )
 
     if problems:
