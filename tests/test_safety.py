@@ -6,6 +6,7 @@ docs/method.md section 10, docs/formats.md (``safety:``).
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 import yaml
 
@@ -13,6 +14,7 @@ from dra_report.cell import load_cell
 from dra_report.errors import CellError, SkeletonError
 from dra_report.safety import limits_of, polygon_problem, zones_of
 from dra_report.skeletons import load_skeleton
+from tests.scenes import standing
 
 OUTER = {
     "id": "outer_field",
@@ -250,3 +252,205 @@ def test_bad_floor_keypoints_refused(tmp_path):
     assert "tiny.yaml" in text
     assert "floor_keypoints[2]: unknown keypoint 'toe'" in text
     assert "floor_keypoints: entries must not repeat, got ['foot', 'foot', 'toe']" in text
+
+
+# --------------------------------------------------------------------------- conformance
+
+ROBOT_HZ = 125.0
+HUMAN_HZ = 30.0
+
+
+def walking_scene(robot, tcp_speed, path, *, t_end=8.0, lean=None):
+    """The base turns so that the TCP moves at ``tcp_speed(t)`` (m/s); one person walks.
+
+    ``path(t) -> x``: the person stands on the x axis at ``x`` (m), facing the robot; the
+    ankles are 0.1 m either side of the axis. ``lean``: x of the wrists and head instead
+    (a person leaning over a zone with the feet outside it).
+    """
+    from dra_report.scene import RobotStream, Scene, SceneMeta
+
+    t = np.arange(0.0, t_end, 1 / ROBOT_HZ)
+    q0 = np.array([0.0, -1.2, 1.2, 0.0, 0.0, 0.0])
+    _, tcp = robot.tcp_pose(q0)
+    radius = float(np.hypot(*tcp[0, :2]))
+    omega = np.asarray([tcp_speed(x) for x in t]) / radius
+    q = np.tile(q0, (len(t), 1))
+    q[:, 0] = np.concatenate([[0.0], np.cumsum(omega[:-1] / ROBOT_HZ)]) + np.pi  # arm away
+    qd = np.zeros_like(q)
+    qd[:, 0] = omega
+    rows = []
+    for th in np.arange(0.0, t_end + 1 / HUMAN_HZ, 1 / HUMAN_HZ):
+        x = path(th)
+        for k, p in standing(x, 0.0, np.pi).items():
+            if lean is not None and k in ("left_wrist", "right_wrist", "head", "nose"):
+                p = np.array([lean, p[1], p[2]])
+            rows.append((th, "1", k, *p))
+    human = pd.DataFrame(rows, columns=["t", "person", "keypoint", "x", "y", "z"])
+    stream = RobotStream(t_s=t, joint_names=tuple(robot.joint_names), q_rad=q, qd_rad_s=qd)
+    return Scene(meta=SceneMeta(name="walk", skeleton="generic_15"), robot=stream, human=human)
+
+
+def walk_in_and_out(t_in=1.0, t_out=6.0, x_far=3.0, x_near=1.0, v=1.0):
+    """Walks from ``x_far`` towards the robot at ``v`` from ``t_in``, stays, walks back."""
+
+    def path(t):
+        if t < t_out:
+            return max(x_near, x_far - v * max(0.0, t - t_in))
+        return min(x_far, x_near + v * (t - t_out))
+
+    # the ankles (0.1 m off the axis) are inside the 1.6 m circle from here
+    x_enter = float(np.sqrt(1.6**2 - 0.1**2))
+    return path, t_in + (x_far - x_enter) / v, t_out + (x_enter - x_near) / v
+
+
+@pytest.fixture(scope="module")
+def safety_cell(tmp_path_factory, example_cell_data):
+    import copy
+
+    data = copy.deepcopy(example_cell_data)
+    data.update(safety(zones=[OUTER], limits=None))
+    path = tmp_path_factory.mktemp("cell") / "cell.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return load_cell(path)
+
+
+def violation_runs(a):
+    rows = a.exceedances[a.exceedances["indicator"] == "conformance"]
+    return rows[["start_s", "end_s", "safety_id", "person"]].to_records(index=False).tolist()
+
+
+def test_reduced_zone_violated_from_the_switch_time(safety_cell):
+    from dra_report.assessment import assess
+
+    path, t_enter, t_leave = walk_in_and_out()
+    a = assess(safety_cell, walking_scene(safety_cell.robot, lambda t: 0.8, path))
+    tl = a.timeline
+    assert list(tl.columns[-3:]) == ["zones_occupied", "allowed_speed_mps", "conformance_violation"]
+    inside = tl["zones_occupied"].astype(str).to_numpy() == "outer_field"
+    t = tl["t"].to_numpy()
+    assert abs(t[inside][0] - t_enter) <= 1 / HUMAN_HZ  # the feet, interpolated
+    ((start, end, zone_id, person),) = violation_runs(a)
+    assert zone_id == "outer_field" and person == "1"
+    first_inside = t[inside][0]
+    assert first_inside + 0.5 <= start + 1e-9 <= first_inside + 0.5 + 1 / ROBOT_HZ
+    assert abs(end - t[inside][-1] - 1 / ROBOT_HZ) < 1e-9  # ends when the feet leave
+    assert abs(end - t_leave) <= 1 / HUMAN_HZ + 1 / ROBOT_HZ
+    allowed = tl["allowed_speed_mps"].to_numpy()
+    assert np.isnan(allowed[~inside]).all()
+    assert (allowed[t >= start][tl["conformance_violation"].to_numpy()[t >= start]] == 0.25).all()
+    (result,) = a.conformance
+    assert result.id == "outer_field" and result.exercised and result.status == "violated"
+    assert result.violation_s == pytest.approx(end - start, abs=1e-9)
+    assert "outer_field" in result.text and "1 inside" in result.text
+    assert f"{start:.2f}" in result.text
+
+
+def test_reduced_zone_held_when_the_robot_slows_in_time(safety_cell):
+    from dra_report.assessment import assess
+
+    path, t_enter, _ = walk_in_and_out()
+    slow = walking_scene(
+        safety_cell.robot, lambda t: 0.2 if t_enter + 0.4 <= t <= 7.5 else 0.8, path
+    )
+    a = assess(safety_cell, slow)
+    assert violation_runs(a) == []
+    (result,) = a.conformance
+    assert result.status == "held" and result.violation_s == 0 and result.entries == 1
+    assert "held" in result.text
+    assert not a.timeline["conformance_violation"].any()
+
+
+def test_a_speed_drop_ends_the_violation(safety_cell):
+    from dra_report.assessment import assess
+
+    path, t_enter, _ = walk_in_and_out()
+    late = walking_scene(safety_cell.robot, lambda t: 0.2 if t >= t_enter + 2.0 else 0.8, path)
+    ((start, end, _, _),) = violation_runs(assess(safety_cell, late))
+    assert abs(end - (t_enter + 2.0)) <= 1 / ROBOT_HZ + 1e-9
+
+
+def test_nobody_enters_gives_not_exercised(safety_cell):
+    from dra_report.assessment import assess
+
+    a = assess(safety_cell, walking_scene(safety_cell.robot, lambda t: 0.8, lambda t: 3.0))
+    (result,) = a.conformance
+    assert result.status == "not exercised" and not result.exercised
+    assert (a.timeline["zones_occupied"].astype(str) == "").all()
+    assert np.isnan(a.timeline["allowed_speed_mps"]).all()
+
+
+def test_leaning_over_a_zone_with_the_feet_outside_is_not_in_it(safety_cell):
+    from dra_report.assessment import assess
+
+    lean = walking_scene(safety_cell.robot, lambda t: 0.8, lambda t: 1.75, lean=1.3)
+    a = assess(safety_cell, lean)
+    assert a.conformance[0].status == "not exercised"
+    assert violation_runs(a) == []
+
+
+def test_stop_zone_needs_standstill(example_cell_data, tmp_path):
+    import copy
+
+    from dra_report.assessment import assess
+
+    stop = {**INNER, "polygon_m": [[-2, -2], [1.6, -2], [1.6, 2], [-2, 2]]}
+    data = copy.deepcopy(example_cell_data)
+    data.update(safety(zones=[stop], limits=None))
+    path_cell = tmp_path / "cell.yaml"
+    path_cell.write_text(yaml.safe_dump(data))
+    cell = load_cell(path_cell)
+    delay = 0.1 + cell.spec.robot.stopping_time_s
+    path, _, _ = walk_in_and_out()
+    x_enter = 1.6  # the polygon's edge x = 1.6, the ankles on the axis' sides
+    t_enter = 1.0 + (3.0 - x_enter)
+    a = assess(cell, walking_scene(cell.robot, lambda t: 0.8, path))
+    ((start, _, zone_id, _),) = violation_runs(a)
+    assert zone_id == "protective_field"
+    assert abs(start - (t_enter + delay)) <= 1 / HUMAN_HZ + 1 / ROBOT_HZ
+    stopped = walking_scene(cell.robot, lambda t: 0.0 if t >= t_enter + 0.3 else 0.8, path)
+    a = assess(cell, stopped)
+    assert violation_runs(a) == [] and a.conformance[0].status == "held"
+
+
+def test_limits_per_mode(example_cell_data, tmp_path):
+    import copy
+
+    from dra_report.assessment import assess
+
+    data = copy.deepcopy(example_cell_data)
+    data.update(safety(zones=[OUTER], limits={**LIMITS, "normal_mps": 1.0, "reduced_mps": 0.5}))
+    path_cell = tmp_path / "cell.yaml"
+    path_cell.write_text(yaml.safe_dump(data))
+    cell = load_cell(path_cell)
+    path, t_enter, _ = walk_in_and_out()
+    # 0.28 m/s: within the zone's own 0.25 + 0.05 tolerance, and under the reduced limit
+    a = assess(cell, walking_scene(cell.robot, lambda t: 0.28 if t > t_enter else 1.2, path))
+    rows = a.exceedances[a.exceedances["indicator"] == "conformance"]
+    assert set(rows["safety_id"]) == {"tcp_speed"}
+    # 1.2 m/s in normal mode until the entry, nobody put the robot in reduced mode
+    assert rows["person"].isna().all() and rows["start_s"].iloc[0] == 0.0
+    zone, limit = a.conformance
+    assert zone.status == "held" and limit.status == "violated" and limit.exercised
+    assert "normal mode" in limit.text
+
+
+def test_cell_without_safety_section_keeps_the_old_tables(example_cell):
+    from dra_report.assessment import TIMELINE_COLUMNS, assess
+    from dra_report.exceedances import COLUMNS
+
+    path, _, _ = walk_in_and_out()
+    a = assess(example_cell, walking_scene(example_cell.robot, lambda t: 0.8, path))
+    assert tuple(a.timeline.columns) == TIMELINE_COLUMNS
+    assert tuple(a.exceedances.columns) == COLUMNS and a.conformance == ()
+
+
+def test_risk_evidence_reads_the_conformance(safety_cell):
+    from dra_report.assessment import assess
+    from dra_report.risk.scenes import _conformance, safety_ids
+
+    path, _, _ = walk_in_and_out()
+    a = assess(safety_cell, walking_scene(safety_cell.robot, lambda t: 0.8, path))
+    (evidence,) = _conformance(a)
+    assert evidence.id == "outer_field" and evidence.status == "violated"
+    assert evidence.text == a.conformance[0].text
+    assert safety_ids(a) == ("outer_field",)
