@@ -365,7 +365,7 @@ def test_a_speed_drop_ends_the_violation(safety_cell):
 
     path, t_enter, _ = walk_in_and_out()
     late = walking_scene(safety_cell.robot, lambda t: 0.2 if t >= t_enter + 2.0 else 0.8, path)
-    ((start, end, _, _),) = violation_runs(assess(safety_cell, late))
+    ((_, end, _, _),) = violation_runs(assess(safety_cell, late))
     assert abs(end - (t_enter + 2.0)) <= 1 / ROBOT_HZ + 1e-9
 
 
