@@ -49,14 +49,19 @@ def _bad_pl(data: dict) -> None:
     data["safety_functions"][0]["pl_achieved"] = "f"
 
 
+def _unknown_implements(data: dict) -> None:
+    data["safety_functions"][3]["implements"] = ["outer_feild"]
+
+
 @pytest.mark.parametrize(
     ("change", "expected"),
     [
         (_unknown_hazard, r"tasks\[3\]\.hazards.*HRC-IMPACT-HANDS.*did you mean 'HRC-IMPACT-HAND'"),
         (_unknown_scene, r"tasks\[3\]\.scenes\[1\].*handover_elsewhere"),
         (_bad_pl, r"safety_functions\[0\]\.pl_achieved"),
+        (_unknown_implements, r"safety_functions\[3\]\.implements\[0\].*'outer_feild'"),
     ],
-    ids=["unknown hazard id", "unknown scene", "bad PL letter"],
+    ids=["unknown hazard id", "unknown scene", "bad PL letter", "unknown implemented id"],
 )
 def test_hostile_register_is_exit_2_without_traceback_and_writes_nothing(
     capsys, tmp_path, change, expected

@@ -454,3 +454,51 @@ def test_risk_evidence_reads_the_conformance(safety_cell):
     assert evidence.id == "outer_field" and evidence.status == "violated"
     assert evidence.text == a.conformance[0].text
     assert safety_ids(a) == ("outer_field",)
+
+
+# --------------------------------------------------------------------------- register
+
+
+def test_register_implements_is_checked_against_the_cell(tmp_path):
+    from dra_report.register import context_problems, load_register
+    from tests.conftest import REPO
+
+    data = yaml.safe_load((REPO / "examples" / "ur10_risk_register.yaml").read_text())
+    functions = data["safety_functions"]
+    functions[0]["implements"] = ["outer_field", "tcp_sped"]
+    path = tmp_path / "register.yaml"
+    path.write_text(yaml.safe_dump(data, allow_unicode=True))
+    register = load_register(path)
+    assert register.spec.safety_functions[0].implements == ("outer_field", "tcp_sped")
+    names = register.scene_names
+    assert context_problems(register, names) == []  # the cell unknown: not checked
+    ids = ("outer_field", "protective_field", "tcp_speed")
+    (problem,) = context_problems(register, names, safety_ids=ids)
+    assert problem.location == "safety_functions[0].implements[1]"
+    assert "'tcp_sped' (did you mean 'tcp_speed'?)" in problem.message
+    (problem, _) = context_problems(register, names, safety_ids=())
+    assert "the cell has no safety section" in problem.message
+
+
+@pytest.mark.parametrize(
+    ("value", "expected"),
+    [
+        (["outer_field", "outer_field"], "implemented ids must not repeat"),
+        (["1bad"], "got '1bad'"),
+        ("outer_field", "must be a list"),
+    ],
+)
+def test_register_implements_values(tmp_path, value, expected):
+    from dra_report.errors import RegisterError
+    from dra_report.register import load_register
+    from tests.conftest import REPO
+
+    data = yaml.safe_load((REPO / "examples" / "ur10_risk_register.yaml").read_text())
+    data["safety_functions"][1]["implements"] = value
+    path = tmp_path / "register.yaml"
+    path.write_text(yaml.safe_dump(data, allow_unicode=True))
+    with pytest.raises(RegisterError) as info:
+        load_register(path)
+    text = str(info.value)
+    assert "register.yaml" in text and "safety_functions[1].implements" in text
+    assert expected in text, text
