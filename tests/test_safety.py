@@ -502,3 +502,59 @@ def test_register_implements_values(tmp_path, value, expected):
     text = str(info.value)
     assert "register.yaml" in text and "safety_functions[1].implements" in text
     assert expected in text, text
+
+
+# --------------------------------------------------------------------------- ISO 13855
+
+
+def test_iso13855_sizing_of_the_outer_field(write_cell):
+    from dra_report.parameters import derive_parameters
+    from dra_report.safety.sizing import size_zones
+
+    cell = load_cell(write_cell(safety(zones=[OUTER, INNER])))
+    params = derive_parameters(cell)
+    outer, inner = size_zones(cell, params)
+    # S = 1.6 x (0.1 + 0.5) + (1.2 - 0.4 x 0.15) = 2.10 m
+    assert outer.required_m == pytest.approx(1.6 * 0.6 + (1.2 - 0.4 * 0.15))
+    assert f"{outer.required_m:.2f}" == "2.10"
+    assert outer.clearance_m == pytest.approx(1.6 - params.d_reach_m)
+    assert f"{outer.clearance_m:.2f}" == "0.26" and not outer.passed
+    assert outer.term("t_switch").source == "cell file: safety.zones[0].switch_time_s"
+    assert outer.term("C").value == pytest.approx(1.14)
+    assert "2.10 m" in outer.formula and "fails by 1.84 m" in outer.sentence()
+    # the stop zone: T = 0.1 + the robot's stopping time, border 0.2 m from the base
+    assert inner.term("t_stop").source == "cell file: robot.stopping_time_s"
+    assert inner.required_m == pytest.approx(1.6 * (0.1 + 0.45) + 1.14)
+    assert inner.clearance_m == pytest.approx(0.2 - params.d_reach_m)
+
+
+def test_iso13855_terms_c_floor_and_tolerance(write_cell):
+    from dra_report.parameters import derive_parameters
+    from dra_report.safety.sizing import intrusion_distance_m, size_zones
+
+    assert intrusion_distance_m(1.0) == 0.85  # 1.2 - 0.4 = 0.8, not below 0.85
+    big = {**OUTER, "circle": {"center_m": [0, 0], "radius_m": 4.0}, "tolerance_m": 0.1}
+    big["detection_height_m"] = 1.0
+    cell = load_cell(write_cell(safety(zones=[big], limits=None)))
+    (s,) = size_zones(cell, derive_parameters(cell))
+    assert s.required_m == pytest.approx(1.6 * 0.6 + 0.85 + 0.1)
+    assert s.passed and s.shortfall_m == 0.0
+    assert "not below 0.85 m" in s.term("C").source
+    assert s.term("Z").source == "cell file: safety.zones[0].tolerance_m"
+
+
+def test_derive_prints_the_sizing(write_cell, capsys):
+    import json
+
+    from dra_report.cli import main
+
+    path = write_cell(safety(zones=[OUTER], limits=None))
+    assert main(["derive", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "S(outer_field) = 2.100 m" in out and "FAIL" in out and "clearance: 0.256 m" in out
+    assert main(["derive", str(path), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    (sizing,) = data["zone_sizing"]
+    assert sizing["zone_id"] == "outer_field" and sizing["passed"] is False
+    assert sizing["required_m"] == pytest.approx(2.10)
+    assert {t["symbol"] for t in sizing["terms"]} >= {"K", "T", "C", "H", "d_reach"}

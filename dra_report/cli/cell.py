@@ -32,13 +32,18 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _derive_json(cell: Any, params: Any) -> dict[str, Any]:
+    from dra_report.safety.sizing import size_zones
+
     data = params.to_dict()
     trace = data.pop("trace")
-    return {
+    out = {
         "cell": {"id": cell.id, "name": cell.spec.cell.name, "file": str(cell.path)},
         "parameters": data,
         "trace": trace,
     }
+    if cell.spec.safety is not None:
+        out["zone_sizing"] = [s.to_dict() for s in size_zones(cell, params)]
+    return out
 
 
 def format_derivations(params: Any) -> str:
@@ -63,6 +68,7 @@ def cmd_derive(args: argparse.Namespace) -> int:
     """
     from dra_report.cell import load_cell
     from dra_report.parameters import derive_parameters
+    from dra_report.safety.sizing import size_zones, sizing_lines
 
     cell = load_cell(args.cell)
     params = derive_parameters(cell)
@@ -76,6 +82,10 @@ def cmd_derive(args: argparse.Namespace) -> int:
             f"point: {params.velocity_point}; missing head orientation: {params.phh_missing}; "
             f"collaboration: {', '.join(params.collaboration)}"
         )
+        sizings = size_zones(cell, params)
+        if sizings:
+            print("\nISO 13855 minimum distance per zone (parallel approach)\n")
+            print("\n".join(sizing_lines(sizings)))
     return EXIT_OK
 
 
