@@ -558,3 +558,42 @@ def test_derive_prints_the_sizing(write_cell, capsys):
     assert sizing["zone_id"] == "outer_field" and sizing["passed"] is False
     assert sizing["required_m"] == pytest.approx(2.10)
     assert {t["symbol"] for t in sizing["terms"]} >= {"K", "T", "C", "H", "d_reach"}
+
+
+# --------------------------------------------------------------------------- report
+
+
+def test_report_limits_section_shows_sizing_and_conformance(safety_cell):
+    from dra_report.assessment import assess
+    from dra_report.parameters import derive_parameters
+    from dra_report.report import ReportMeta, build_context, render_html
+
+    path, _, _ = walk_in_and_out()
+    a = assess(safety_cell, walking_scene(safety_cell.robot, lambda t: 0.8, path))
+    ctx = build_context(
+        safety_cell,
+        derive_parameters(safety_cell),
+        [a],
+        meta=ReportMeta(),
+        method_figures=[],
+        scene_figures={},
+        comparisons=[],
+    )
+    (zone,) = ctx["safety_zones"]
+    assert zone["id"] == "outer_field" and not zone["passed"]
+    (row,) = ctx["conformance_rows"]
+    assert row["status"] == "violated" and row["scene"] == "walk"
+    html = render_html(ctx)
+    assert "Safety configuration and ISO 13855 sizing" in html
+    assert "fails by 1.84 m" in html and "2.10 m" in html
+    assert "<strong>violated</strong>" in html and row["text"] in html
+    assert any(e["indicator"] == "conformance" for e in ctx["exceedances"])
+
+
+def test_report_without_safety_has_no_safety_tables(example_cell):
+    from dra_report.parameters import derive_parameters
+    from dra_report.report.context.limits import limits_context
+
+    ctx = limits_context(example_cell, derive_parameters(example_cell), [])
+    assert ctx["safety_zones"] == [] and ctx["safety_limits"] == []
+    assert ctx["conformance_rows"] == []

@@ -23,10 +23,19 @@ ANY_REGION = "any"
 
 #: Indicators whose exceedances are mapped to hazards (the ``indicator`` column of the
 #: exceedance table): the method's four and the ISO/TS 15066 violations ``ssm`` (speed and
-#: separation monitoring) and ``pfl`` (power and force limiting), docs/method.md section 7.
-HAZARD_INDICATORS: tuple[str, ...] = ("distance", "velocity", "phh", "total", "ssm", "pfl")
+#: separation monitoring) and ``pfl`` (power and force limiting), docs/method.md section 7, and
+#: ``conformance`` (the cell's safety configuration violated, section 10).
+HAZARD_INDICATORS: tuple[str, ...] = (
+    "distance",
+    "velocity",
+    "phh",
+    "total",
+    "ssm",
+    "pfl",
+    "conformance",
+)
 
-IndicatorName = Literal["distance", "velocity", "phh", "total", "ssm", "pfl"]
+IndicatorName = Literal["distance", "velocity", "phh", "total", "ssm", "pfl", "conformance"]
 
 #: The catalog's files, by what they hold.
 CATALOG_FILES: dict[str, str] = {

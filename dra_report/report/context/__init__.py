@@ -104,7 +104,7 @@ def build_context(
         common["inputs"].insert(1, file_record("register", risk.register.path))
     return {
         **common,
-        **limits_context(cell, params),
+        **limits_context(cell, params, assessments),
         **method_context(cell, params, assessments, method_figures),
         "hazards": hazard_rows(catalog, exceedances),
         "scenes": scenes,

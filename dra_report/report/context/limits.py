@@ -5,18 +5,109 @@ Rendered by ``templates/report/limits.html.j2``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 from dra_report.numbers import significant
 
 if TYPE_CHECKING:
+    from dra_report.assessment import Assessment
     from dra_report.cell import Cell
     from dra_report.parameters import Parameters
 
 
-def limits_context(cell: Cell, params: Parameters) -> dict[str, Any]:
-    """``limits`` (the cell's items with value, unit and source) and ``derivations``."""
-    return {"limits": limits_rows(cell, params), "derivations": params.trace}
+def limits_context(
+    cell: Cell, params: Parameters, assessments: Sequence[Assessment] = ()
+) -> dict[str, Any]:
+    """``limits`` (the cell's items with value, unit and source), ``derivations``, and the
+    safety configuration: ``safety_zones`` (one row per zone with its ISO 13855 sizing),
+    ``safety_limits`` and ``conformance_rows`` (per scene, zone and limit: what the
+    recordings show, docs/method.md section 10); all three empty without ``safety``.
+    """
+    return {
+        "limits": limits_rows(cell, params),
+        "derivations": params.trace,
+        **safety_context(cell, params, assessments),
+    }
+
+
+def safety_context(
+    cell: Cell, params: Parameters, assessments: Sequence[Assessment] = ()
+) -> dict[str, Any]:
+    """The safety configuration's rows for the limits section (docs/method.md section 10)."""
+    from dra_report.safety import limits_of, zones_of
+    from dra_report.safety.sizing import size_zones
+
+    zones = zones_of(cell)
+    sizings = {s.zone_id: s for s in size_zones(cell, params)}
+    zone_rows = []
+    for zone in zones:
+        sizing = sizings[zone.id]
+        if zone.action == "reduced":
+            action = (
+                f"reduced: TCP at most {significant(zone.speed_mps or 0.0)} m/s within "
+                f"{significant(zone.switch_time_s or 0.0)} s"
+            )
+        else:
+            action = f"stop within {significant(zone.stopping_time_s or 0.0)} s"
+        if zone.shape == "circle":
+            centre = zone.center_m or (0.0, 0.0)
+            shape = (
+                f"circle, radius {significant(zone.radius_m or 0.0)} m around "
+                f"({significant(centre[0])}, {significant(centre[1])}) m"
+            )
+        else:
+            shape = f"polygon, {len(zone.polygon_m if zone.polygon_m is not None else ())} corners"
+        zone_rows.append(
+            {
+                "id": zone.id,
+                "shape": shape,
+                "action": action,
+                "height_m": zone.detection_height_m,
+                "response_s": zone.response_time_s,
+                "required_m": sizing.required_m,
+                "clearance_m": sizing.clearance_m,
+                "passed": sizing.passed,
+                "formula": sizing.formula,
+                "terms": [
+                    f"{t.symbol} = {significant(t.value, 4)} {t.unit} ({t.source})"
+                    for t in sizing.terms
+                ],
+                "sentence": sizing.sentence(),
+            }
+        )
+    limits = limits_of(cell)
+    limit_rows = []
+    if limits is not None:
+        reduced = (
+            "the zones' own speed_mps"
+            if limits.reduced_mps is None
+            else f"{significant(limits.reduced_mps)} m/s"
+        )
+        limit_rows.append(
+            {
+                "id": limits.id,
+                "normal": f"{significant(limits.normal_mps)} m/s",
+                "reduced": reduced,
+                "tolerance": f"{significant(limits.tolerance_mps)} m/s",
+            }
+        )
+    conformance_rows = [
+        {
+            "scene": a.scene.meta.name,
+            "id": c.id,
+            "status": c.status,
+            "violation_s": c.violation_s,
+            "text": c.text,
+        }
+        for a in assessments
+        for c in a.conformance
+    ]
+    return {
+        "safety_zones": zone_rows,
+        "safety_limits": limit_rows,
+        "conformance_rows": conformance_rows,
+    }
 
 
 def limits_rows(cell: Cell, params: Parameters) -> list[dict[str, Any]]:
