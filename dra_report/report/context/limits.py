@@ -19,8 +19,9 @@ if TYPE_CHECKING:
 def limits_context(
     cell: Cell, params: Parameters, assessments: Sequence[Assessment] = ()
 ) -> dict[str, Any]:
-    """``limits`` (the cell's items with value, unit and source), ``derivations``, and the
-    safety configuration: ``safety_zones`` (one row per zone with its ISO 13855 sizing),
+    """``limits``, ``derivations`` and the safety configuration's rows.
+
+    ``limits``: the cell's items with value, unit and source; ``safety_zones`` (one row per zone with its ISO 13855 sizing),
     ``safety_limits`` and ``conformance_rows`` (per scene, zone and limit: what the
     recordings show, docs/method.md section 10); all three empty without ``safety``.
     """
