@@ -21,9 +21,10 @@ def limits_context(
 ) -> dict[str, Any]:
     """``limits``, ``derivations`` and the safety configuration's rows.
 
-    ``limits``: the cell's items with value, unit and source; ``safety_zones`` (one row per zone with its ISO 13855 sizing),
-    ``safety_limits`` and ``conformance_rows`` (per scene, zone and limit: what the
-    recordings show, docs/method.md section 10); all three empty without ``safety``.
+    ``limits``: the cell's items with value, unit and source; ``safety_zones``: one row per
+    zone with its ISO 13855 sizing; ``safety_limits``; ``conformance_rows``: per scene, zone
+    and limit, what the recordings show (docs/method.md section 10). The last three are
+    empty without a ``safety`` section.
     """
     return {
         "limits": limits_rows(cell, params),
