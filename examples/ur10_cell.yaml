@@ -48,3 +48,27 @@ thresholds:
 
 geometry:
   robot: capsules
+
+# The safety configuration as the register's safety functions describe it (SF-SSM: the
+# scanner's fields; SF-SPEED: the UR TCP speed limits), checked against every recording and
+# sized by ISO 13855 in the report (docs/method.md section 10). The fields are NOT sized to
+# ISO 13855: the report says by how much they fall short.
+safety:
+  zones:
+    - id: outer_field               # a person within 1.6 m of the base: reduced mode
+      circle: {center_m: [0.0, 0.0], radius_m: 1.6}
+      detection_height_m: 0.15      # scan plane of the pedestal scanner
+      response_time_s: 0.1          # scanner response time (data sheet)
+      action: reduced
+      speed_mps: 0.25               # the UR reduced-mode TCP speed limit
+      switch_time_s: 0.5            # UR CB3: both limit sets accepted up to 0.5 s
+    - id: protective_field          # side and rear of the robot: safeguard stop
+      polygon_m: [[-0.3, 1.6], [1.6, 1.6], [1.6, -1.6], [-0.3, -1.6]]
+      detection_height_m: 0.15
+      response_time_s: 0.1
+      action: stop                  # stopping time: robot.stopping_time_s
+  limits:
+    id: tcp_speed_limits            # UR safety system, normal and reduced mode
+    normal_mps: 1.0
+    reduced_mps: 0.25
+    tolerance_mps: 0.05             # UR CB3 worst-case trueness of the TCP speed

@@ -216,6 +216,7 @@ safety_functions:
     pl_achieved: d
     category: 3
     evidence: UR CB3 safety system, EN ISO 13849-1 PL d category 3 (TÜV certificate of the robot); safety configuration checksum recorded in the commissioning log.
+    implements: [tcp_speed_limits]   # the cell's safety.limits
   - id: SF-MOMENTUM
     name: Momentum and power limits (UR safety system)
     kind: power_and_force_limiting
@@ -234,6 +235,7 @@ safety_functions:
     pl_achieved: d
     category: 3
     evidence: SISTEMA project ur10_handover_cell.ssm (scanner PL d per the manufacturer's data, UR safeguard-stop and reduced-mode inputs PL d category 3); field configuration report pending.
+    implements: [outer_field, protective_field]   # the cell's safety.zones
   - id: SF-RESTART
     name: Restart interlock after a safeguard stop
     kind: restart_interlock

@@ -11,6 +11,7 @@ import pytest
 import yaml
 
 from dra_report.assessment import ISO_TIMELINE_COLUMNS, TIMELINE_COLUMNS, assess
+from dra_report.safety.conformance import CONFORMANCE_TIMELINE_COLUMNS
 from dra_report.catalog import map_exceedances
 from dra_report.cell import load_cell
 from dra_report.outputs import write_assessment
@@ -106,7 +107,8 @@ def rotation_towards_probe(robot, tmp_path, region: str, omega: float = OMEGA):
 
 def test_timeline_has_the_iso_columns_in_order(example_cell, robot, tmp_path):
     a = assess(example_cell, rotation_towards_probe(robot, tmp_path, HAND))
-    assert tuple(a.timeline.columns) == TIMELINE_COLUMNS
+    # the example cell has a safety section: its conformance columns follow (issue 24)
+    assert tuple(a.timeline.columns) == (*TIMELINE_COLUMNS, *CONFORMANCE_TIMELINE_COLUMNS)
     assert TIMELINE_COLUMNS[-len(ISO_TIMELINE_COLUMNS) :] == ISO_TIMELINE_COLUMNS
     assert a.timeline.robot_moving.dtype == bool and a.timeline.pfl_violation.dtype == bool
 
@@ -270,7 +272,8 @@ def test_nobody_in_the_scene_gives_empty_iso_columns(example_cell, robot):
     scene = make_scene(t, np.zeros((len(t), 6)), robot.joint_names, {})
     a = assess(example_cell, scene)
     tl = a.timeline
-    assert tuple(tl.columns) == TIMELINE_COLUMNS
+    assert tuple(tl.columns) == (*TIMELINE_COLUMNS, *CONFORMANCE_TIMELINE_COLUMNS)
+    assert not tl.conformance_violation.any() and (tl.zones_occupied.astype(str) == "").all()
     assert tl.ssm_margin_m.isna().all() and not tl.ssm_violation.any()
     assert tl.person_ssm.isna().all() and tl.pfl_region.isna().all()
     assert a.iso15066_summary().ssm_violation_s == 0
