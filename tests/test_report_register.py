@@ -260,8 +260,9 @@ def test_exceedance_annex_has_one_row_per_episode(example_cell, short):
     n_rows = annex.count("<tr><td>")
     assert n_rows == len(exceedance_episodes(context_for(example_cell, [short])["exceedances"]))
     assert n_rows < len(ex)
+    # ssm, pfl and conformance (the example cell's safety section) have critical runs only
     assert n_rows == int((ex.level == "warning").sum()) + int(
-        ex.indicator.isin(["ssm", "pfl"]).sum()
+        ex.indicator.isin(["ssm", "pfl", "conformance"]).sum()
     )
 
 
