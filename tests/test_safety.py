@@ -163,7 +163,7 @@ def test_limits_keys(write_cell):
 
 
 def test_replay_zones_needs_zones(write_cell):
-    probs = problems_of(write_cell({"replay": {"zones": "enforce"}}))
+    probs = problems_of(write_cell({"replay": {"zones": "enforce"}, "safety": "DELETE"}))
     assert any(p.startswith("replay.zones: enforce needs zones") for p in probs), probs
     cell = load_cell(write_cell({**safety(), "replay": {"zones": "enforce"}}))
     assert cell.spec.replay is not None and cell.spec.replay.active
@@ -304,6 +304,15 @@ def walk_in_and_out(t_in=1.0, t_out=6.0, x_far=3.0, x_near=1.0, v=1.0):
 
 
 @pytest.fixture(scope="module")
+def plain_cell(tmp_path_factory, example_cell_data):
+    """The example cell without its safety section."""
+    data = {k: v for k, v in example_cell_data.items() if k != "safety"}
+    path = tmp_path_factory.mktemp("plain") / "cell.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return load_cell(path)
+
+
+@pytest.fixture(scope="module")
 def safety_cell(tmp_path_factory, example_cell_data):
     import copy
 
@@ -434,12 +443,12 @@ def test_limits_per_mode(example_cell_data, tmp_path):
     assert "normal mode" in limit.text
 
 
-def test_cell_without_safety_section_keeps_the_old_tables(example_cell):
+def test_cell_without_safety_section_keeps_the_old_tables(plain_cell):
     from dra_report.assessment import TIMELINE_COLUMNS, assess
     from dra_report.exceedances import COLUMNS
 
     path, _, _ = walk_in_and_out()
-    a = assess(example_cell, walking_scene(example_cell.robot, lambda t: 0.8, path))
+    a = assess(plain_cell, walking_scene(plain_cell.robot, lambda t: 0.8, path))
     assert tuple(a.timeline.columns) == TIMELINE_COLUMNS
     assert tuple(a.exceedances.columns) == COLUMNS and a.conformance == ()
 
@@ -472,12 +481,13 @@ def test_register_implements_is_checked_against_the_cell(tmp_path):
     assert register.spec.safety_functions[0].implements == ("outer_field", "tcp_sped")
     names = register.scene_names
     assert context_problems(register, names) == []  # the cell unknown: not checked
-    ids = ("outer_field", "protective_field", "tcp_speed")
+    ids = ("outer_field", "protective_field", "tcp_speed", "tcp_speed_limits")
     (problem,) = context_problems(register, names, safety_ids=ids)
     assert problem.location == "safety_functions[0].implements[1]"
     assert "'tcp_sped' (did you mean 'tcp_speed'?)" in problem.message
-    (problem, _) = context_problems(register, names, safety_ids=())
-    assert "the cell has no safety section" in problem.message
+    problems = context_problems(register, names, safety_ids=())
+    assert len(problems) == 5  # the example register implements three ids more
+    assert all("the cell has no safety section" in p.message for p in problems)
 
 
 @pytest.mark.parametrize(
@@ -590,10 +600,10 @@ def test_report_limits_section_shows_sizing_and_conformance(safety_cell):
     assert any(e["indicator"] == "conformance" for e in ctx["exceedances"])
 
 
-def test_report_without_safety_has_no_safety_tables(example_cell):
+def test_report_without_safety_has_no_safety_tables(plain_cell):
     from dra_report.parameters import derive_parameters
     from dra_report.report.context.limits import limits_context
 
-    ctx = limits_context(example_cell, derive_parameters(example_cell), [])
+    ctx = limits_context(plain_cell, derive_parameters(plain_cell), [])
     assert ctx["safety_zones"] == [] and ctx["safety_limits"] == []
     assert ctx["conformance_rows"] == []

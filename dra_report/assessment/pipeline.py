@@ -575,14 +575,22 @@ def _with_conformance(exceedances: pd.DataFrame, rows: pd.DataFrame) -> pd.DataF
     """The exceedances with the ``conformance`` rows, by start time (a stable sort).
 
     Every row gains ``safety_id``: the zone or limit of a ``conformance`` row, NaN for the
-    others.
+    others (a column of NaN only, as :func:`~dra_report._tables.label_array` types it, when
+    nothing was violated).
     """
-    table = exceedances.assign(safety_id=np.full(len(exceedances), np.nan, dtype=object))
-    if len(rows):
-        parts = [p for p in (table, rows) if len(p)]
-        table = pd.concat(parts, ignore_index=True) if len(parts) > 1 else rows.copy()
-        order = np.argsort(table["start_s"].to_numpy(dtype=np.float64), kind="stable")
-        table = table.iloc[order].reset_index(drop=True)
-    for name in ("indicator", "level", "person", "body_part", "link", "safety_id"):
-        table[name] = label_array(table[name].astype(object).tolist())
-    return table
+    if not len(rows):
+        table = exceedances.copy(deep=False)
+        table["safety_id"] = np.full(len(exceedances), np.nan)
+        return table
+    if not len(exceedances):
+        return rows
+    table = pd.concat([exceedances, rows], ignore_index=True)
+    order = np.argsort(table["start_s"].to_numpy(dtype=np.float64), kind="stable")
+    columns = {}
+    for name in table.columns:
+        values = table[name].to_numpy()[order]
+        if name in ("indicator", "level", "person", "body_part", "link", "safety_id"):
+            columns[name] = label_array(values.astype(object).tolist())
+        else:
+            columns[name] = np.asarray(values, dtype=np.float64)
+    return frame_of(columns)

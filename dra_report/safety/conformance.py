@@ -212,7 +212,13 @@ def _occupancy_labels(occupied: Sequence[np.ndarray], ids: Sequence[str], n: int
     code = np.zeros(n, dtype=np.int64)
     for z, mask in enumerate(occupied):
         code |= mask.astype(np.int64) << z
-    values, codes = np.unique(code, return_inverse=True)
+    if len(ids) <= 12:  # few zones: count the combinations instead of sorting the frames
+        seen = np.flatnonzero(np.bincount(code, minlength=1 << len(ids)))
+        lookup = np.zeros(1 << len(ids), dtype=np.int32)
+        lookup[seen] = np.arange(len(seen), dtype=np.int32)
+        values, codes = seen, lookup[code]
+    else:
+        values, codes = np.unique(code, return_inverse=True)
     names = [";".join(ids[z] for z in range(len(ids)) if (int(v) >> z) & 1) for v in values]
     return pd.Categorical.from_codes(codes.astype(np.int32), categories=names)
 
@@ -420,6 +426,8 @@ class _Rows:
 
     def table(self) -> pd.DataFrame:
         """The rows, with the exceedance table's columns and ``safety_id``."""
+        if not self.columns["indicator"]:
+            return pd.DataFrame([], columns=[*COLUMNS, "safety_id"])
         labels = {"indicator", "level", "person", "body_part", "link", "safety_id"}
         return frame_of(
             {

@@ -195,6 +195,13 @@ class Zone:
                 return np.asarray(dx * dx + dy * dy <= self.radius_m * self.radius_m)
         assert self.polygon_m is not None
         corners = self.polygon_m
+        out = np.zeros(x.shape, dtype=bool)
+        lo, hi = corners.min(axis=0) - _ON_BORDER_M, corners.max(axis=0) + _ON_BORDER_M
+        with np.errstate(invalid="ignore"):
+            near = (x >= lo[0]) & (x <= hi[0]) & (y >= lo[1]) & (y <= hi[1])
+        if not near.any():
+            return out
+        x, y = x[near], y[near]  # only the points within the bounding box are tested
         inside = np.zeros(x.shape, dtype=bool)
         n = len(corners)
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -213,7 +220,8 @@ class Zone:
                 s = np.clip(((x - x1) * ex + (y - y1) * ey) / (ex * ex + ey * ey), 0.0, 1.0)
                 gap = np.hypot(x - (x1 + s * ex), y - (y1 + s * ey))
                 inside |= gap <= _ON_BORDER_M
-        return inside
+        out[near] = inside
+        return out
 
     def border_m(self) -> np.ndarray:
         """``(V, 2)`` points along the border (a circle sampled, a polygon's corners), open."""
