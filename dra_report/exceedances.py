@@ -227,6 +227,7 @@ def find_exceedances(
     | None = None,
     violations: Mapping[str, Violation] | None = None,
     ends_s: NDArray[np.float64] | None = None,
+    extra_rows: Mapping[str, Sequence[Any]] | None = None,
 ) -> pd.DataFrame:
     """All threshold exceedances of a timeline, and the runs of its ISO/TS 15066 violations.
 
@@ -247,6 +248,10 @@ def find_exceedances(
             level. Its person, body part and link come from ``attribution[name]`` (required
             for every violation).
         ends_s: :func:`frame_end_times` of the timeline's ``t`` when already known.
+        extra_rows: more rows, column name -> values (the ``conformance`` rows of the
+            cell's safety configuration, docs/method.md section 10), sorted in with the
+            others; a column not in :data:`COLUMNS` is added after them, a column of names
+            (NaN in the other rows), also when there are no rows.
 
     Returns:
         One row per exceedance with the columns of :data:`COLUMNS`, sorted by start time,
@@ -328,10 +333,18 @@ def find_exceedances(
             peaks = _run_peaks(values, *runs, smallest=violation.peak == "min", mask=mask)
             threshold = float(violation.threshold)
             add(name, violation.level, threshold, runs, peaks, values, (persons, parts, links))
+    added = [name for name in (extra_rows or {}) if name not in columns]
+    if extra_rows is not None:
+        count = len(columns["indicator"])
+        for name in added:
+            columns[name] = [np.nan] * count
+        for name, values in extra_rows.items():
+            columns[name] += list(values)
     if not columns["indicator"]:
-        return pd.DataFrame([], columns=list(COLUMNS))
+        return pd.DataFrame([], columns=[*COLUMNS, *added])
     # Sorted by start time, then indicator and level in the order scanned (a stable sort).
     names = (*indicators, *(violations or {}))
+    names += tuple(n for n in dict.fromkeys(columns["indicator"]) if n not in names)
     order = {name: i for i, name in enumerate((*names, "warning", "critical"))}
     rank = np.lexsort(
         (
@@ -341,8 +354,9 @@ def find_exceedances(
         )
     ).tolist()
     table: dict[str, Any] = {}
+    labels = _LABEL_COLUMNS.union(added)
     for name, col in columns.items():
-        if name in _LABEL_COLUMNS:  # names, or NaN where unknown: typed as pandas infers
+        if name in labels:  # names, or NaN where unknown: typed as pandas infers
             table[name] = label_array([col[i] for i in rank])
         else:
             table[name] = np.asarray(col, dtype=np.float64)[rank]

@@ -17,9 +17,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
-from dra_report._tables import frame_of, label_array
+from dra_report._tables import frame_of
 from dra_report.assessment.columns import (
     INDICATORS,
     ISO_FLAGS,
@@ -484,9 +483,8 @@ def _assessment(
         attribution=attribution,
         violations=violations if persons else None,
         ends_s=ends,
+        extra_rows=None if safety is None else safety.rows,
     )
-    if safety is not None:
-        exceedances = _with_conformance(exceedances, safety.exceedances)
     region_index = np.where(human_idx >= 0, body.region_index[np.maximum(human_idx, 0)], -1)
     coverage = {p: float(complete_all[k].mean()) if n else 0.0 for k, p in enumerate(persons)}
     coverage["any"] = float(complete_all.any(axis=0).mean()) if n and n_p else 0.0
@@ -546,12 +544,22 @@ def _safety_conformance(
     else:
         floor = np.full((0, len(t), len(skeleton.floor_index), 2), np.nan)
 
+    tcp = np.asarray(tcp_speed, dtype=np.float64)
+
     def fastest(frames_idx: np.ndarray) -> np.ndarray:
+        # Where the TCP (a robot point) already moves at the standstill speed or faster, the
+        # robot does not stand still: its speed is reported. Where every joint stands, every
+        # point does. The fastest capsule point is computed for the other frames only.
         q, qd = recorded_joint_states(cell, scene)
-        out = np.empty(len(frames_idx))
-        for lo in range(0, len(frames_idx), DEFAULT_CHUNK_FRAMES):
-            idx = frames_idx[lo : lo + DEFAULT_CHUNK_FRAMES]
-            out[lo : lo + len(idx)] = fastest_point_speed_mps(
+        out = tcp[frames_idx].copy()
+        slow = np.flatnonzero(~(out >= params.standstill_speed_mps))  # NaN: computed
+        joints_still = ~np.any(qd[frames_idx[slow]] != 0.0, axis=1)
+        out[slow[joints_still]] = 0.0
+        todo = slow[~joints_still]
+        for lo in range(0, len(todo), DEFAULT_CHUNK_FRAMES):
+            at = todo[lo : lo + DEFAULT_CHUNK_FRAMES]
+            idx = frames_idx[at]
+            out[at] = fastest_point_speed_mps(
                 cell.robot, surface.capsules, surface.capsule_link, q[idx], qd[idx]
             )
         return out
@@ -559,7 +567,7 @@ def _safety_conformance(
     return check_conformance(
         t,
         ends,
-        np.asarray(tcp_speed, dtype=np.float64),
+        tcp,
         floor,
         persons,
         zones,
@@ -569,28 +577,3 @@ def _safety_conformance(
         merge_gap_s=cell.spec.assessment.merge_gap_s,
         at_peak=at_peak,
     )
-
-
-def _with_conformance(exceedances: pd.DataFrame, rows: pd.DataFrame) -> pd.DataFrame:
-    """The exceedances with the ``conformance`` rows, by start time (a stable sort).
-
-    Every row gains ``safety_id``: the zone or limit of a ``conformance`` row, NaN for the
-    others (a column of NaN only, as :func:`~dra_report._tables.label_array` types it, when
-    nothing was violated).
-    """
-    if not len(rows):
-        table = exceedances.copy(deep=False)
-        table["safety_id"] = np.full(len(exceedances), np.nan)
-        return table
-    if not len(exceedances):
-        return rows
-    table = pd.concat([exceedances, rows], ignore_index=True)
-    order = np.argsort(table["start_s"].to_numpy(dtype=np.float64), kind="stable")
-    columns = {}
-    for name in table.columns:
-        values = table[name].to_numpy()[order]
-        if name in ("indicator", "level", "person", "body_part", "link", "safety_id"):
-            columns[name] = label_array(values.astype(object).tolist())
-        else:
-            columns[name] = np.asarray(values, dtype=np.float64)
-    return frame_of(columns)

@@ -47,6 +47,7 @@ __all__ = [
     "ConformanceViolation",
     "check_conformance",
     "function_status",
+    "rows_table",
 ]
 
 #: The timeline's conformance columns, after the ISO/TS 15066 columns.
@@ -181,13 +182,36 @@ class Conformance:
     Attributes:
         columns: the timeline's :data:`CONFORMANCE_TIMELINE_COLUMNS`.
         results: one per zone (in the cell's order), then the limits.
-        exceedances: the ``conformance`` rows of the exceedance table (columns
-            :data:`dra_report.exceedances.COLUMNS`).
+        rows: the ``conformance`` rows of the exceedance table, column name -> values (the
+            columns of :data:`dra_report.exceedances.COLUMNS` and ``safety_id``).
     """
 
     columns: dict[str, object]
     results: tuple[ConformanceResult, ...]
-    exceedances: pd.DataFrame
+    rows: dict[str, list[object]]
+
+    @property
+    def exceedances(self) -> pd.DataFrame:
+        """The rows as a table (columns :data:`dra_report.exceedances.COLUMNS`, ``safety_id``)."""
+        return rows_table(self.rows)
+
+
+def rows_table(rows: Mapping[str, Sequence[object]]) -> pd.DataFrame:
+    """Exceedance rows (column name -> values) as a table, names typed as the exceedances'."""
+    if not len(rows.get("indicator", ())):
+        return pd.DataFrame([], columns=list(rows))
+    return frame_of(
+        {
+            name: label_array(list(values))
+            if name in LABEL_COLUMNS
+            else np.asarray(values, dtype=np.float64)
+            for name, values in rows.items()
+        }
+    )
+
+
+#: Columns of the exceedance rows that hold names (with ``safety_id``).
+LABEL_COLUMNS = frozenset({"indicator", "level", "person", "body_part", "link", "safety_id"})
 
 
 def _entry_times(t: np.ndarray, inside: np.ndarray) -> np.ndarray:
@@ -205,10 +229,25 @@ def _inside(zone: Zone, floor_xy_m: np.ndarray) -> np.ndarray:
     return np.asarray(np.asarray(zone.contains(floor_xy_m)).any(axis=-1), dtype=bool)
 
 
+_DTYPES: dict[tuple[str, ...], pd.CategoricalDtype] = {}
+
+
+def _categories(names: tuple[str, ...]) -> pd.CategoricalDtype:
+    """The categorical type of ``names``, built once (its validation costs milliseconds)."""
+    dtype = _DTYPES.get(names)
+    if dtype is None:
+        if len(_DTYPES) > 256:
+            _DTYPES.clear()
+        dtype = _DTYPES[names] = pd.CategoricalDtype(list(names))
+    return dtype
+
+
 def _occupancy_labels(occupied: Sequence[np.ndarray], ids: Sequence[str], n: int) -> object:
     """``zones_occupied``: the ids of the occupied zones, ``;``-joined (a categorical)."""
     if not ids:
-        return pd.Categorical.from_codes(np.zeros(n, dtype=np.int8), categories=[""])
+        return pd.Categorical.from_codes(
+            np.zeros(n, dtype=np.int8), dtype=_categories(("",)), validate=False
+        )
     code = np.zeros(n, dtype=np.int64)
     for z, mask in enumerate(occupied):
         code |= mask.astype(np.int64) << z
@@ -220,7 +259,9 @@ def _occupancy_labels(occupied: Sequence[np.ndarray], ids: Sequence[str], n: int
     else:
         values, codes = np.unique(code, return_inverse=True)
     names = [";".join(ids[z] for z in range(len(ids)) if (int(v) >> z) & 1) for v in values]
-    return pd.Categorical.from_codes(codes.astype(np.int32), categories=names)
+    return pd.Categorical.from_codes(
+        np.asarray(codes, dtype=np.int32), dtype=_categories(tuple(names)), validate=False
+    )
 
 
 def check_conformance(
@@ -361,7 +402,7 @@ def check_conformance(
         "allowed_speed_mps": allowed,
         "conformance_violation": any_violation,
     }
-    return Conformance(columns=columns, results=tuple(results), exceedances=rows.table())
+    return Conformance(columns=columns, results=tuple(results), rows=rows.columns)
 
 
 class _Rows:
@@ -423,17 +464,3 @@ class _Rows:
                 c[f"r_{name}_at_peak"].append(np.nan if values is None else float(values[peak]))
             c["safety_id"].append(safety_id)
         return out
-
-    def table(self) -> pd.DataFrame:
-        """The rows, with the exceedance table's columns and ``safety_id``."""
-        if not self.columns["indicator"]:
-            return pd.DataFrame([], columns=[*COLUMNS, "safety_id"])
-        labels = {"indicator", "level", "person", "body_part", "link", "safety_id"}
-        return frame_of(
-            {
-                name: label_array(values)
-                if name in labels
-                else np.asarray(values, dtype=np.float64)
-                for name, values in self.columns.items()
-            }
-        )

@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
+from numba import njit
 
 from dra_report._arrays import readonly
 
@@ -70,6 +71,38 @@ def _segments_meet(
         or (o3 == 0 and _on_segment(c, a, d))
         or (o4 == 0 and _on_segment(c, b, d))
     )
+
+
+@njit(cache=True)
+def _in_polygon(x: Any, y: Any, corners: Any, on_border_m: float) -> Any:
+    """Whether each point lies in the polygon (even-odd rule) or on its border; NaN: no.
+
+    One pass over the points, the bounding box first (most frames are far from a zone).
+    """
+    n, m = x.shape[0], corners.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    lo_x, lo_y = corners[:, 0].min() - on_border_m, corners[:, 1].min() - on_border_m
+    hi_x, hi_y = corners[:, 0].max() + on_border_m, corners[:, 1].max() + on_border_m
+    for k in range(n):
+        px, py = x[k], y[k]
+        if not (px >= lo_x and px <= hi_x and py >= lo_y and py <= hi_y):  # NaN: outside
+            continue
+        inside = False
+        for i in range(m):
+            x1, y1 = corners[i, 0], corners[i, 1]
+            j = i + 1 if i + 1 < m else 0
+            x2, y2 = corners[j, 0], corners[j, 1]
+            ex, ey = x2 - x1, y2 - y1
+            s = ((px - x1) * ex + (py - y1) * ey) / (ex * ex + ey * ey)
+            s = min(max(s, 0.0), 1.0)
+            gx, gy = px - (x1 + s * ex), py - (y1 + s * ey)
+            if gx * gx + gy * gy <= on_border_m * on_border_m:
+                inside = True  # on the border: inside
+                break
+            if (y1 > py) != (y2 > py) and px < x1 + (py - y1) * ex / ey:
+                inside = not inside
+        out[k] = inside
+    return out
 
 
 def polygon_problem(points: tuple[tuple[float, float], ...]) -> str | None:
@@ -194,34 +227,10 @@ class Zone:
             with np.errstate(invalid="ignore"):
                 return np.asarray(dx * dx + dy * dy <= self.radius_m * self.radius_m)
         assert self.polygon_m is not None
-        corners = self.polygon_m
-        out = np.zeros(x.shape, dtype=bool)
-        lo, hi = corners.min(axis=0) - _ON_BORDER_M, corners.max(axis=0) + _ON_BORDER_M
-        with np.errstate(invalid="ignore"):
-            near = (x >= lo[0]) & (x <= hi[0]) & (y >= lo[1]) & (y <= hi[1])
-        if not near.any():
-            return out
-        x, y = x[near], y[near]  # only the points within the bounding box are tested
-        inside = np.zeros(x.shape, dtype=bool)
-        n = len(corners)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            for i in range(n):  # even-odd rule, one edge at a time over every point
-                x1, y1 = corners[i]
-                x2, y2 = corners[(i + 1) % n]
-                if y1 == y2:
-                    continue
-                crosses = (y1 > y) != (y2 > y)
-                x_at = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
-                inside ^= crosses & (x < x_at)
-            for i in range(n):  # the border belongs to the zone
-                x1, y1 = corners[i]
-                x2, y2 = corners[(i + 1) % n]
-                ex, ey = x2 - x1, y2 - y1
-                s = np.clip(((x - x1) * ex + (y - y1) * ey) / (ex * ex + ey * ey), 0.0, 1.0)
-                gap = np.hypot(x - (x1 + s * ex), y - (y1 + s * ey))
-                inside |= gap <= _ON_BORDER_M
-        out[near] = inside
-        return out
+        flat_x = np.ascontiguousarray(x, dtype=np.float64).reshape(-1)
+        flat_y = np.ascontiguousarray(y, dtype=np.float64).reshape(-1)
+        corners = np.ascontiguousarray(self.polygon_m, dtype=np.float64)
+        return _in_polygon(flat_x, flat_y, corners, _ON_BORDER_M).reshape(x.shape)
 
     def border_m(self) -> np.ndarray:
         """``(V, 2)`` points along the border (a circle sampled, a polygon's corners), open."""
