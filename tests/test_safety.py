@@ -607,3 +607,66 @@ def test_report_without_safety_has_no_safety_tables(plain_cell):
     ctx = limits_context(plain_cell, derive_parameters(plain_cell), [])
     assert ctx["safety_zones"] == [] and ctx["safety_limits"] == []
     assert ctx["conformance_rows"] == []
+
+
+def test_stop_zone_sees_a_turning_wrist_the_tcp_does_not_show(example_cell_data, tmp_path):
+    """The TCP stands on the wrist 3 axis; the wrist's capsules move: no standstill."""
+    import copy
+
+    from dra_report.assessment import assess
+    from dra_report.scene import RobotStream, Scene, SceneMeta
+
+    stop = {**INNER, "polygon_m": [[-2, -2], [2, -2], [2, 2], [-2, 2]]}
+    data = copy.deepcopy(example_cell_data)
+    data.update(safety(zones=[stop], limits=None))
+    path_cell = tmp_path / "cell.yaml"
+    path_cell.write_text(yaml.safe_dump(data))
+    cell = load_cell(path_cell)
+    robot = cell.robot
+    t = np.arange(0.0, 2.0, 1 / ROBOT_HZ)
+    q = np.tile([0.0, -1.2, 1.2, 0.0, 0.0, 0.0], (len(t), 1))
+    q[:, 5] = 2.0 * t
+    qd = np.zeros_like(q)
+    qd[:, 5] = 2.0
+    rows = [
+        (th, "1", k, *p)
+        for th in np.arange(0.0, 2.0 + 1 / HUMAN_HZ, 1 / HUMAN_HZ)
+        for k, p in standing(1.8, 0.0, np.pi).items()
+    ]
+    human = pd.DataFrame(rows, columns=["t", "person", "keypoint", "x", "y", "z"])
+    stream = RobotStream(t_s=t, joint_names=tuple(robot.joint_names), q_rad=q, qd_rad_s=qd)
+    scene = Scene(meta=SceneMeta(name="wrist", skeleton="generic_15"), robot=stream, human=human)
+    a = assess(cell, scene)
+    assert a.timeline["speed_mps"].notna().any()
+    tcp = np.linalg.norm(robot.tcp_velocity(q, qd)[0], axis=1)
+    assert tcp.max() < 0.01  # the TCP alone would pass as standing still
+    ((start, _, zone_id, _),) = violation_runs(a)
+    assert zone_id == "protective_field"
+    assert start == pytest.approx(0.1 + cell.spec.robot.stopping_time_s, abs=1 / ROBOT_HZ)
+    rows = a.exceedances[a.exceedances["indicator"] == "conformance"]
+    assert rows["peak"].iloc[0] > 0.01  # the fastest capsule point's speed
+
+
+def test_fastest_point_bound_covers_every_capsule_surface_point(example_cell):
+    from dra_report.assessment.pipeline import _cell_cache
+    from dra_report.safety.standstill import fastest_point_speed_mps
+
+    robot = example_cell.robot
+    surface = _cell_cache(example_cell).surface
+    rng = np.random.default_rng(7)
+    q = rng.uniform(-2, 2, (5, 6))
+    qd = rng.uniform(-1, 1, (5, 6))
+    bound = fastest_point_speed_mps(robot, surface.capsules, surface.capsule_link, q, qd)
+    kin = robot.kinematics(q, qd)
+    ends_a, ends_b = surface.capsules.posed(*kin.link_poses(), robot.link_names)
+    sampled = np.zeros(len(q))
+    for c, link in enumerate(surface.capsule_link.tolist()):
+        for _ in range(40):
+            s = rng.uniform()
+            n = rng.normal(size=3)
+            n *= surface.capsules.radius_m[c] / np.linalg.norm(n)
+            p = ends_a[:, c] + s * (ends_b[:, c] - ends_a[:, c]) + n
+            v = kin.point_velocities(np.full(len(q), link), p)
+            sampled = np.maximum(sampled, np.linalg.norm(v, axis=1))
+    assert (bound >= sampled - 1e-12).all()
+    assert (bound <= sampled + 0.2).all()  # an upper bound, not a wild one

@@ -3,11 +3,13 @@
 A ``stop`` zone (docs/method.md section 10) asks that every robot point stand still, not only
 the TCP or the point closest to a person: the fastest point of the robot's surface model is
 what has to be below the standstill speed. The surface is the capsules fitted to the robot's
-collision meshes (docs/method.md section 1); a capsule axis moves rigidly with its link, so
-the speed along it, ``|v_link + w x (p - o_link)|``, is a convex function of the position
-along the axis and is largest at one of its two end points. The speed checked is therefore
-the largest over every capsule's end points (a point of the capsule's surface, up to its
-radius ``r`` away, moves at most ``r |w|`` faster).
+collision meshes (docs/method.md section 1). A capsule moves rigidly with its link: a point
+``p = x + r n`` of its surface (``x`` on the axis, ``|n| <= 1``) moves at
+``|v(x) + w x r n| <= |v(x)| + r |w|``, and ``|v(x)|`` is a convex function of the position
+along the axis, largest at one of the two end points. The speed checked is therefore
+``max(|v(a)|, |v(b)|) + r |w|`` per capsule, the largest over the capsules: an upper bound of
+the fastest surface point (exact for a sphere's centre, at most ``r |w|`` above the truth),
+so a robot it calls standing does stand.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ def fastest_point_speed_mps(
     q_rad: np.ndarray,
     qd_rad_s: np.ndarray,
 ) -> np.ndarray:
-    """The speed of the fastest capsule end point of the robot per frame (m/s).
+    """An upper bound of the speed of the robot's fastest surface point per frame (m/s).
 
     Args:
         robot: the robot model.
@@ -40,7 +42,7 @@ def fastest_point_speed_mps(
         qd_rad_s: ``(M, J)`` joint velocities (rad/s).
 
     Returns:
-        ``(M,)`` the largest end point speed of any capsule (m/s); 0 for no frames.
+        ``(M,)`` the largest ``max(|v(a)|, |v(b)|) + r |w|`` of any capsule (m/s).
     """
     m = len(q_rad)
     if m == 0 or len(capsule_link) == 0:
@@ -49,9 +51,17 @@ def fastest_point_speed_mps(
     rotation, position = kin.link_poses()
     ends_a, ends_b = capsules.posed(rotation, position, robot.link_names)
     fastest = np.zeros(m)
+    unit = np.eye(3)
     for c, link in enumerate(np.asarray(capsule_link).tolist()):
         links = np.full(m, link, dtype=np.intp)
-        for ends in (ends_a, ends_b):
-            speed = np.linalg.norm(kin.point_velocities(links, ends[:, c]), axis=1)
-            np.maximum(fastest, speed, out=fastest)
+        v_a = kin.point_velocities(links, ends_a[:, c])
+        v_b = kin.point_velocities(links, ends_b[:, c])
+        # |w|^2 = (|w x e_x|^2 + |w x e_y|^2 + |w x e_z|^2) / 2, from v(a + e) - v(a) = w x e
+        w2 = np.zeros(m)
+        for e in unit:
+            diff = kin.point_velocities(links, ends_a[:, c] + e) - v_a
+            w2 += np.einsum("ij,ij->i", diff, diff)
+        bound = np.maximum(np.linalg.norm(v_a, axis=1), np.linalg.norm(v_b, axis=1))
+        bound += float(capsules.radius_m[c]) * np.sqrt(0.5 * w2)
+        np.maximum(fastest, bound, out=fastest)
     return fastest
