@@ -670,3 +670,59 @@ def test_fastest_point_bound_covers_every_capsule_surface_point(example_cell):
             sampled = np.maximum(sampled, np.linalg.norm(v, axis=1))
     assert (bound >= sampled - 1e-12).all()
     assert (bound <= sampled + 0.2).all()  # an upper bound, not a wild one
+
+
+# --------------------------------------------------------------------------- replay
+
+
+def zone_replay_cell(example_cell_data, tmp_path, zones):
+    import copy
+
+    data = copy.deepcopy(example_cell_data)
+    data.update(safety(zones=zones, limits=None))
+    data["replay"] = {"zones": "enforce"}
+    path = tmp_path / "cell.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return load_cell(path)
+
+
+def test_replay_obeys_a_reduced_zone(example_cell_data, tmp_path):
+    from dra_report.assessment import assess
+    from dra_report.retiming import replay_scene
+
+    cell = zone_replay_cell(example_cell_data, tmp_path, [OUTER])
+    path, t_enter, _ = walk_in_and_out(t_out=5.0)
+    scene = walking_scene(cell.robot, lambda t: 0.8, path)
+    assert assess(cell, scene).conformance[0].status == "violated"
+    replay = replay_scene(cell, scene)
+    assert not replay.identity and "replay.zones: enforce" in replay.scene.meta.description
+    frame = replay.frame()
+    reasons = set(frame["reason"].astype(str))
+    assert "zone_reduced" in reasons
+    replayed = assess(cell, replay.scene)
+    (result,) = replayed.conformance
+    assert result.exercised and result.status == "held", result.text
+    slowed = frame["t"][frame["reason"].astype(str) == "zone_reduced"]
+    assert slowed.min() >= t_enter + 0.5 - 1 / HUMAN_HZ - 1e-9
+    tcp = replayed.timeline["allowed_speed_mps"]
+    assert (tcp.dropna() == 0.25).all()
+
+
+def test_replay_stops_for_a_stop_zone_and_restarts(example_cell_data, tmp_path):
+    from dra_report.assessment import assess
+    from dra_report.retiming import replay_scene
+
+    stop = {**INNER, "polygon_m": [[-2, -2], [1.6, -2], [1.6, 2], [-2, 2]]}
+    cell = zone_replay_cell(example_cell_data, tmp_path, [stop])
+    path, _, _ = walk_in_and_out(t_out=4.0)
+    scene = walking_scene(cell.robot, lambda t: 0.8, path)
+    replay = replay_scene(cell, scene)
+    frame = replay.frame()
+    reason = frame["reason"].astype(str).to_numpy()
+    assert "zone_stop" in set(reason)
+    scale = frame["scale"].to_numpy()
+    assert scale.min() == 0.0 and scale[-1] == 1.0  # stood while inside, then went on
+    rise = np.diff(scale)
+    assert rise.max() <= (1 / ROBOT_HZ) / 0.5 + 1e-12  # replay.ssm.ramp_up_s default
+    (result,) = assess(cell, replay.scene).conformance
+    assert result.status == "held", result.text

@@ -43,6 +43,8 @@ REASONS: tuple[str, ...] = (
     "ssm_stop",  # SSM stop: standing, a person within S_p + ramp_m
     "restart_delay",  # SSM stop: standing, every person clear, waiting restart_delay_s
     "path_complete",  # the path is done: the robot stands at its end
+    "zone_reduced",  # slowed to the speed of a reduced zone a person is in (replay.zones)
+    "zone_stop",  # stopping or standing for a person in a stop zone (replay.zones)
 )
 
 
@@ -55,6 +57,8 @@ class Reason:
     SSM_STOP = 3
     RESTART_DELAY = 4
     PATH_COMPLETE = 5
+    ZONE_REDUCED = 6
+    ZONE_STOP = 7
 
 
 #: Columns of :meth:`Replay.frame`.

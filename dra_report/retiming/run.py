@@ -89,7 +89,8 @@ def replay_settings_text(spec: ReplaySpec | None, v_max_mps: float | None = None
         )
     else:
         text = "replay.ssm: disabled"
-    return f"{limit}; {text}"
+    zones = "; replay.zones: enforce" if spec.zones == "enforce" else ""
+    return f"{limit}; {text}{zones}"
 
 
 def _replayed_scene(
@@ -208,7 +209,12 @@ def replay_scene(cell: Cell, scene: Scene, *, parameters: Parameters | None = No
         if people.n_persons:
             geometry = (people, PathSurface.of(cell, path))
     v_max = params.v_max_mps if spec.speed_limit == "enforce" else None
-    timing = integrate(t, path, v_max, rule, geometry)
+    zones = None
+    if spec.zones == "enforce":
+        from dra_report.safety.replay import zone_caps
+
+        zones = zone_caps(cell, scene, t, path.sample_period_s)
+    timing = integrate(t, path, v_max, rule, geometry, zones)
     settings = replay_settings_text(spec, params.v_max_mps)
     return Replay(
         scene=_replayed_scene(cell, scene, path, t, timing, settings),

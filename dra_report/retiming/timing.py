@@ -24,6 +24,7 @@ if TYPE_CHECKING:
     from dra_report.cell import ReplaySpec
     from dra_report.parameters import Parameters
     from dra_report.retiming.inputs import PathSurface, People, RecordedPath
+    from dra_report.safety.replay import ZoneCaps
     from dra_report.scene import Scene
 
 __all__ = ["SsmRule", "SsmState", "Timing", "integrate", "replay_times", "ssm_rule"]
@@ -189,6 +190,7 @@ def integrate(
     v_max_mps: float | None,
     rule: SsmRule | None,
     geometry: tuple[People, PathSurface] | None,
+    zones: ZoneCaps | None = None,
 ) -> Timing:
     """Explicit Euler on ``s`` at the recording's sample period (docs/method.md section 9).
 
@@ -199,6 +201,8 @@ def integrate(
         rule: the SSM rule, None with SSM disabled.
         geometry: the people on ``t_s`` and the robot's capsules along the path (SSM only;
             None without anybody in the scene).
+        zones: the caps of the cell's zones on ``t_s`` (``replay.zones: enforce``,
+            docs/method.md section 10), None with the zones off.
     """
     if geometry is not None:
         from dra_report.retiming.kernel import closest_per_person  # compiles once (cached)
@@ -259,6 +263,17 @@ def integrate(
             ):
                 reason = ssm_reason
         scale = min(limit, ssm)
+        if zones is not None:
+            zone = float(zones.stop_cap[k])
+            zone_reason = Reason.ZONE_STOP
+            cap = float(zones.speed_cap_mps[k])
+            if cap < math.inf:
+                v_tcp = tcp[i] + w * (tcp[i + 1] - tcp[i])
+                reduced = min(1.0, cap / v_tcp) if v_tcp > 0 else 1.0
+                if reduced < zone:
+                    zone, zone_reason = reduced, Reason.ZONE_REDUCED
+            if zone < scale:
+                scale, reason = zone, zone_reason
         limit_out[k], ssm_out[k], scale_out[k], reason_out[k] = limit, ssm, scale, reason
         previous = scale
         if s + scale * dt >= s_end:

@@ -59,6 +59,8 @@ FUNCTION_STATUSES: tuple[str, ...] = ("held", "violated", "not exercised")
 
 #: Slack on ``t >= t_enter + delay`` for the float rounding of sample times (s).
 _TIME_SLACK_S = 1e-9
+#: Slack on ``v <= limit + tolerance`` for the float rounding of speeds (m/s).
+_SPEED_SLACK_MPS = 1e-9
 
 
 @dataclass(frozen=True)
@@ -343,7 +345,7 @@ def check_conformance(
     for z, zone in enumerate(zones):
         if zone.action == "reduced":
             bound = float(zone.speed_mps or 0.0)
-            speed, over = tcp, tcp > bound + tolerance
+            speed, over = tcp, tcp > bound + tolerance + _SPEED_SLACK_MPS
         else:
             bound = standstill_speed_mps
             with np.errstate(invalid="ignore"):
@@ -376,7 +378,7 @@ def check_conformance(
         )
     if limits is not None:
         limit = limits.active_limit_mps(reduced)
-        mask = tcp > limit + tolerance
+        mask = tcp > limit + tolerance + _SPEED_SLACK_MPS
         any_violation |= mask
         anyone = present.any(axis=0) if n_p else np.zeros(n, dtype=bool)
         who = [None, *persons]
