@@ -338,8 +338,8 @@ def find_exceedances(
         count = len(columns["indicator"])
         for name in added:
             columns[name] = [np.nan] * count
-        for name, values in extra_rows.items():
-            columns[name] += list(values)
+        for name, more in extra_rows.items():
+            columns[name] += list(more)
     if not columns["indicator"]:
         return pd.DataFrame([], columns=[*COLUMNS, *added])
     # Sorted by start time, then indicator and level in the order scanned (a stable sort).
@@ -354,9 +354,9 @@ def find_exceedances(
         )
     ).tolist()
     table: dict[str, Any] = {}
-    labels = _LABEL_COLUMNS.union(added)
+    label_names = _LABEL_COLUMNS.union(added)
     for name, col in columns.items():
-        if name in labels:  # names, or NaN where unknown: typed as pandas infers
+        if name in label_names:  # names, or NaN where unknown: typed as pandas infers
             table[name] = label_array([col[i] for i in rank])
         else:
             table[name] = np.asarray(col, dtype=np.float64)[rank]

@@ -253,6 +253,7 @@ def _occupancy_labels(occupied: Sequence[np.ndarray], ids: Sequence[str], n: int
     code = np.zeros(n, dtype=np.int64)
     for z, mask in enumerate(occupied):
         code |= mask.astype(np.int64) << z
+    codes: np.ndarray
     if len(ids) <= 12:  # few zones: count the combinations instead of sorting the frames
         seen = np.flatnonzero(np.bincount(code, minlength=1 << len(ids)))
         lookup = np.zeros(1 << len(ids), dtype=np.int32)
