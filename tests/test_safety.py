@@ -726,3 +726,42 @@ def test_replay_stops_for_a_stop_zone_and_restarts(example_cell_data, tmp_path):
     assert rise.max() <= (1 / ROBOT_HZ) / 0.5 + 1e-12  # replay.ssm.ramp_up_s default
     (result,) = assess(cell, replay.scene).conformance
     assert result.status == "held", result.text
+
+
+# --------------------------------------------------------------------------- floor plan
+
+
+def test_floor_plan_figure_draws_zones_tracks_and_violations(safety_cell, plain_cell):
+    from dra_report.assessment import assess
+    from dra_report.parameters import derive_parameters
+    from dra_report.report.figures import floor_plan_figure
+    from dra_report.report.figures.floor import floor_track
+
+    path, _, _ = walk_in_and_out()
+    a = assess(safety_cell, walking_scene(safety_cell.robot, lambda t: 0.8, path))
+    persons, centre, r = floor_track(a)
+    assert persons == ("1",) and centre.shape == (1, len(a.timeline), 2)
+    # the mean of the two ankles lies on the walking line
+    assert np.nanmax(np.abs(centre[0, :, 1])) < 1e-9
+    assert np.nanmin(centre[0, :, 0]) == pytest.approx(1.0)
+    assert np.array_equal(r[0], a.timeline["r_total"].to_numpy(), equal_nan=True)
+    fig = floor_plan_figure(safety_cell, derive_parameters(safety_cell), [a])
+    assert fig is not None and fig.name == "floor-plan"
+    assert fig.png.startswith(b"\x89PNG") and "conformance violation" in fig.caption
+    n_violating = int(a.timeline["conformance_violation"].sum())
+    assert f"({n_violating} drawn)" in fig.caption
+    assert floor_plan_figure(plain_cell, derive_parameters(plain_cell), [a]) is None
+
+
+def test_written_report_has_the_floor_plan(safety_cell, tmp_path):
+    from dra_report.assessment import assess
+    from dra_report.parameters import derive_parameters
+    from dra_report.report import ReportMeta, write_report
+
+    path, _, _ = walk_in_and_out()
+    a = assess(safety_cell, walking_scene(safety_cell.robot, lambda t: 0.8, path))
+    write_report(
+        tmp_path, safety_cell, derive_parameters(safety_cell), [a], meta=ReportMeta(), pdf=False
+    )
+    html = (tmp_path / "report.html").read_text()
+    assert "Floor plan: the workspace hazard map" in html and "Figure L1." in html

@@ -220,6 +220,8 @@ def write_report(
         comparisons=comparisons,
     )
     context["history"] = list(history)
+    floor_plan = figures.floor_plan_figure(cell, params, assessments)
+    context["floor_plan"] = [] if floor_plan is None else [floor_plan]
     if replays:
         from dra_report.report.context.replay import add_replay_context
 

@@ -31,6 +31,9 @@ in :mod:`~dra_report.report.figures.style`; one module per family of figures:
 ``<scene>-replay-indicators`` the indicators of the recording and the replay overlaid
 ``replay-tradeoff``           critical time against cycle time (``dra-report compare``);
                               these four in :mod:`~dra_report.report.figures.replay`
+``floor-plan``                the cell's safety zones, the reach and every scene's floor
+                              tracks coloured by R_total, conformance violations marked;
+                              in :mod:`~dra_report.report.figures.floor`
 ``sweep-<scene>``             key figures against the swept values (``dra-report sweep``)
 ``sweep-iso15066-<scene>``    SSM and PFL violation times against the swept values
 ``sweep-tradeoff-<scene>``    critical and cycle time against the swept values; these
@@ -44,6 +47,7 @@ captions and labels are printed by :mod:`dra_report.numbers`.
 from __future__ import annotations
 
 from dra_report.report.figures.compare import comparison_figures, configuration_overlay
+from dra_report.report.figures.floor import floor_plan_figure
 from dra_report.report.figures.method import method_figures
 from dra_report.report.figures.replay import replay_figures, tradeoff_scatter
 from dra_report.report.figures.scene import scene_figures
@@ -73,6 +77,7 @@ __all__ = [
     "comparison_figures",
     "configuration_overlay",
     "downsample_minmax",
+    "floor_plan_figure",
     "method_figures",
     "replay_figures",
     "scene_figures",
