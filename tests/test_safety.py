@@ -350,7 +350,7 @@ def test_reduced_zone_violated_from_the_switch_time(safety_cell):
     (result,) = a.conformance
     assert result.id == "outer_field" and result.exercised and result.status == "violated"
     assert result.violation_s == pytest.approx(end - start, abs=1e-9)
-    assert "outer_field" in result.text and "1 inside" in result.text
+    assert "outer_field" in result.text and "person 1 inside" in result.text
     assert f"{start:.2f}" in result.text
 
 

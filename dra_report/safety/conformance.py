@@ -138,16 +138,17 @@ class ConformanceResult:
                     else f"{what}: no person was present"
                 )
             return (
-                f"{what} held: {self.entries} entries, {self.occupied_s:.2f} s occupied"
+                f"{what} held: {self.entries} {'entry' if self.entries == 1 else 'entries'}, "
+                f"{self.occupied_s:.2f} s occupied"
                 if (self.kind == "zone")
                 else f"{what} held while a person was present ({self.occupied_s:.2f} s)"
             )
         parts = []
         for v in self.violations:
             who = (
-                f"{v.person} inside"
+                f"person {v.person} inside"
                 if self.kind == "zone"
-                else (f"reduced mode by {v.person}" if v.person else "normal mode")
+                else (f"reduced mode, person {v.person} in a zone" if v.person else "normal mode")
             )
             parts.append(
                 f"{v.start_s:.2f}-{v.end_s:.2f} s ({who}; {v.peak_speed_mps:.2f} m/s at "
