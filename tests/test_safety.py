@@ -765,3 +765,20 @@ def test_written_report_has_the_floor_plan(safety_cell, tmp_path):
     )
     html = (tmp_path / "report.html").read_text()
     assert "Floor plan: the workspace hazard map" in html and "Figure L1." in html
+
+
+def test_assess_warns_of_every_violated_zone_and_limit(capsys, tmp_path):
+    from dra_report.cli import main
+    from tests.conftest import EXAMPLE_CELL, EXAMPLE_SCENES
+
+    out = tmp_path / "out"
+    scene = EXAMPLE_SCENES / "collaboration_dangerous"
+    assert main(["assess", str(EXAMPLE_CELL), str(scene), "--out", str(out), "--no-report"]) == 0
+    err = capsys.readouterr().err
+    assert "collaboration_dangerous: zone outer_field (reduced) violated for" in err
+    assert "limit tcp_speed_limits violated" in err
+    table = pd.read_csv(out / "collaboration_dangerous" / "exceedances.csv")
+    rows = table[table["indicator"] == "conformance"]
+    assert set(rows["safety_id"]) == {"outer_field", "tcp_speed_limits"}
+    timeline = pd.read_csv(out / "collaboration_dangerous" / "timeline.csv")
+    assert timeline["conformance_violation"].any()
