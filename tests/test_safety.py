@@ -561,7 +561,8 @@ def test_derive_prints_the_sizing(write_cell, capsys):
     path = write_cell(safety(zones=[OUTER], limits=None))
     assert main(["derive", str(path)]) == 0
     out = capsys.readouterr().out
-    assert "S(outer_field) = 2.100 m" in out and "FAIL" in out and "clearance: 0.256 m" in out
+    assert "S(outer_field) = 2.10 m" in out and "FAIL (short by 1.84 m)" in out
+    assert "clearance: 0.26 m beyond d_reach" in out
     assert main(["derive", str(path), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     (sizing,) = data["zone_sizing"]

@@ -197,13 +197,13 @@ def sizing_lines(sizings: Sequence[ZoneSizing]) -> list[str]:
     """Plain-text lines of the sizings with every term and its source (``derive``)."""
     lines = []
     for s in sizings:
-        lines.append(f"S({s.zone_id}) = {s.required_m:.3f} m  [{s.action}]")
+        lines.append(f"S({s.zone_id}) = {s.required_m:.2f} m  [{s.action}]")
         lines.append(f"    formula:   S = {s.formula}")
         for t in s.terms:
             lines.append(f"    term:      {t.symbol} = {t.value:.4g} {t.unit}  [{t.source}]")
-        verdict = "pass" if s.passed else f"FAIL (short by {s.shortfall_m:.3f} m)"
+        verdict = "pass" if s.passed else f"FAIL (short by {s.shortfall_m:.2f} m)"
         lines.append(
-            f"    clearance: {s.clearance_m:.3f} m beyond d_reach (smallest over the border) "
-            f"-> {verdict}"
+            f"    clearance: {s.clearance_m:.2f} m beyond d_reach (smallest over the border, "
+            f"{s.clearance_m:.4f} m) -> {verdict}"
         )
     return lines
