@@ -253,9 +253,12 @@ class ZoneSpec(StrictModel):
         from dra_report.safety.zones import polygon_problem
 
         if value is not None:
+            given = value
+            if len(value) > 3 and value[0] == value[-1]:
+                value = value[:-1]  # closed by repeating the first corner: the same polygon
             problem = polygon_problem(value)
             if problem is not None:
-                raise ValueError(f"{problem}: {[list(p) for p in value]}")
+                raise ValueError(f"{problem}, got {[list(p) for p in given]}")
         return value
 
     @model_validator(mode="after")

@@ -172,6 +172,12 @@ def test_replay_zones_needs_zones(write_cell):
 # --------------------------------------------------------------------------- zone geometry
 
 
+def test_polygon_closed_by_its_first_corner_is_the_same_polygon(write_cell):
+    closed = {**INNER, "polygon_m": [*INNER["polygon_m"], INNER["polygon_m"][0]]}
+    (zone,) = zones_of(load_cell(write_cell(safety(zones=[closed]))))
+    assert zone.polygon_m.shape == (4, 2)
+
+
 def test_polygon_problem_accepts_simple_polygons():
     assert polygon_problem(((0, 0), (2, 0), (2, 1), (1, 0.5), (0, 1))) is None  # concave
     assert polygon_problem(((0, 0), (1, 1), (1, 0), (0, 1))) is not None  # bow tie
