@@ -366,6 +366,10 @@ class SafetyFunction(StrictModel):
         evidence: where the PL comes from (certificate, SISTEMA file, validation report).
             Whether the function works as claimed on this cell is recorded in
             ``validation_results`` under its id.
+        implements: ids of the zones and limits of the cell's ``safety`` section that the
+            function implements (docs/method.md section 10); the recordings then show whether
+            it held. Checked against the cell where both are known
+            (:func:`context_problems` with ``safety_ids``).
     """
 
     id: str = Field(min_length=1, pattern=_ID)
@@ -375,8 +379,20 @@ class SafetyFunction(StrictModel):
     pl_achieved: PlLetter
     category: Category
     evidence: str = Field(min_length=1)
+    implements: tuple[str, ...] = ()
 
     _strip = field_validator("name", "evidence", mode="before")(_text)
+
+    @field_validator("implements")
+    @classmethod
+    def _implemented_ids(cls, value: tuple[str, ...]) -> tuple[str, ...]:
+        for ident in value:
+            if not re.match(_ID, ident):
+                raise ValueError(
+                    f"an id starts with a letter and has letters, digits, _ . - only, "
+                    f"got {shown_value(ident)}"
+                )
+        return _no_repeats(value, "implemented ids")
 
     @field_validator("pl_achieved", mode="before")
     @classmethod
@@ -1110,9 +1126,11 @@ def context_problems(
     register: Register,
     scene_names: Iterable[str],
     catalog: Catalog | None = None,
+    *,
     cell_ids: Sequence[str] = (),
+    safety_ids: Iterable[str] | None = None,
 ) -> list[Problem]:
-    """Problems of the register against a run: another cell, unknown scene names and hazards.
+    """Problems of the register against a run: another cell, unknown scenes, hazards, safety ids.
 
     Args:
         register: the validated register.
@@ -1121,11 +1139,14 @@ def context_problems(
         cell_ids: the ids (``cell.id``) of the run's cells; a register whose
             ``register.cell`` is none of them belongs to another cell (for ``compare``, the
             register names one of the compared configurations). Not checked when empty.
+        safety_ids: the ids of the zones and limits of the run's cell (``safety`` section);
+            ``None`` when the cell is not known (``implements`` is then not checked).
 
     Returns:
         One problem for a register of another cell, one per task scene that is not among
-        ``scene_names`` and per hazard id that is not in ``catalog``, each with its YAML
-        path; empty when the register fits the run.
+        ``scene_names``, per hazard id that is not in ``catalog`` and per ``implements`` id
+        that is not in ``safety_ids``, each with its YAML path; empty when the register fits
+        the run.
     """
     from dra_report.catalog import load_catalog
 
@@ -1171,6 +1192,18 @@ def context_problems(
                     )
                     msg = unknown_name_message("hazard id", hazard_id, hazard_ids)
                     problems.append(Problem(where, msg))
+    if safety_ids is not None:
+        known = list(dict.fromkeys(safety_ids))
+        what = "zone or limit id (safety.zones[].id, safety.limits.id of the cell)"
+        for i, function in enumerate(register.spec.safety_functions):
+            for j, ident in enumerate(function.implements):
+                if ident not in known:
+                    msg = (
+                        unknown_name_message(what, ident, known)
+                        if known
+                        else f"unknown {what} '{ident}': the cell has no safety section"
+                    )
+                    problems.append(Problem(f"safety_functions[{i}].implements[{j}]", msg))
     return problems
 
 
@@ -1178,14 +1211,18 @@ def check_register_against(
     register: Register,
     scene_names: Iterable[str],
     catalog: Catalog | None = None,
+    *,
     cell_ids: Sequence[str] = (),
+    safety_ids: Iterable[str] | None = None,
 ) -> None:
     """Raise when the register does not fit the run (see :func:`context_problems`).
 
     Raises:
         RegisterError: naming the register file, a register of another cell and every
-            unknown scene name or hazard id.
+            unknown scene name, hazard id or implemented zone or limit id.
     """
-    problems = context_problems(register, scene_names, catalog, cell_ids)
+    problems = context_problems(
+        register, scene_names, catalog, cell_ids=cell_ids, safety_ids=safety_ids
+    )
     if problems:
         raise RegisterError(register.path, problems)

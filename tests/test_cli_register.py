@@ -57,6 +57,10 @@ def _missing_phase(data: dict) -> None:
     data["tasks"] = [t for t in data["tasks"] if t["phase"] != "cleaning"]
 
 
+def _unknown_implements(data: dict) -> None:
+    data["safety_functions"][3]["implements"] = ["outer_feild"]
+
+
 @pytest.mark.parametrize(
     ("change", "expected"),
     [
@@ -65,8 +69,16 @@ def _missing_phase(data: dict) -> None:
         (_bad_pl, r"safety_functions\[0\]\.pl_achieved"),
         (_other_cell, r"register\.cell.*'CELL-PANDA-B'.*'CELL-UR10-A'"),
         (_missing_phase, r"tasks.*cleaning.*not_applicable_phases"),
+        (_unknown_implements, r"safety_functions\[3\]\.implements\[0\].*'outer_feild'"),
     ],
-    ids=["unknown hazard id", "unknown scene", "bad PL letter", "other cell", "missing phase"],
+    ids=[
+        "unknown hazard id",
+        "unknown scene",
+        "bad PL letter",
+        "other cell",
+        "missing phase",
+        "unknown implemented id",
+    ],
 )
 def test_hostile_register_is_exit_2_without_traceback_and_writes_nothing(
     capsys, tmp_path, change, expected

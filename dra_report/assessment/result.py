@@ -20,6 +20,7 @@ from dra_report.assessment.columns import INDICATORS, ISO_FLAGS, ISO_QUANTITIES
 if TYPE_CHECKING:
     from dra_report.cell import Cell
     from dra_report.parameters import Parameters
+    from dra_report.safety.conformance import ConformanceResult
     from dra_report.scene import GapInterval, Scene
     from dra_report.skeletons import Skeleton
 
@@ -212,6 +213,9 @@ class Assessment:
             approach speed, speed of the robot point, link index; ``persons``;
             ``regions``: the skeleton's region indices; ``link_names``); empty without the
             per-region evidence. Read by :attr:`regions`.
+        conformance: the scene's conformance with the cell's safety configuration, one
+            entry per zone (in the cell's order) and then the limits
+            (docs/method.md section 10); empty when the cell has no ``safety`` section.
     """
 
     cell: Cell
@@ -258,6 +262,8 @@ class Assessment:
     def has_regions(self) -> bool:
         """Whether the per-region evidence was computed (``assess(..., regions=True)``)."""
         return bool(self.region_frames)
+
+    conformance: tuple[ConformanceResult, ...] = ()
 
     def _frame_durations_s(self) -> np.ndarray:
         from dra_report.exceedances import frame_end_times

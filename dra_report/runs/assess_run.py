@@ -9,6 +9,7 @@ from pathlib import Path
 from dra_report.errors import DraError
 from dra_report.runs.output import Output, Progress, RunResult, as_output
 from dra_report.runs.steps import (
+    conformance_warnings,
     finish,
     load_checked_register,
     printed_meta,
@@ -57,7 +58,7 @@ def assess(
 
     # every input checked before writing; joints completed and checked against the URDF
     scenes = [scene_for_cell(cell, load_scene(Path(p))) for p in scene_paths]
-    register = load_checked_register(register_path, scenes, [cell.spec.cell.id])
+    register = load_checked_register(register_path, scenes, [cell])
     names = scene_output_names([s.meta.name for s in scenes])
     claim = claim_output_dir(
         output.folder,
@@ -75,6 +76,7 @@ def assess(
             on_frames = None if progress is None else _progress_of(progress, name)
             result = assessment.assess(cell, scene, parameters=params, progress=on_frames)
             warnings += recording_warning(result)
+            warnings += conformance_warnings(result)
             files += write_assessment(result, folder / name)
             if output.mcap:
                 from dra_report.export.mcap import HAZARD_MCAP, write_hazard_mcap

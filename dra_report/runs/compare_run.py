@@ -50,7 +50,7 @@ def compare(
     output = as_output(out)
     cells = [load_cell(Path(p)) for p in cell_paths]
     scenes = [load_scene(Path(p)) for p in scene_paths]
-    register = load_checked_register(register_path, scenes, [c.spec.cell.id for c in cells])
+    register = load_checked_register(register_path, scenes, cells)
     result = comparison.compare(cells, scenes)  # derivation errors surface before writing
     labels = list(result.labels)
     cell_dirs = scene_output_names(labels, "cell")

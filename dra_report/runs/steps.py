@@ -43,6 +43,19 @@ def recording_warning(assessment: Assessment, label: str = "") -> list[str]:
     return [f"{where}{assessment.scene.meta.name}: {check.message()}"]
 
 
+def conformance_warnings(assessment: Assessment, label: str = "") -> list[str]:
+    """One warning per zone or limit of the cell's safety configuration the recording violates.
+
+    docs/method.md section 10: the robot did not do what its safety functions promise.
+    """
+    where = f"{label}: " if label else ""
+    return [
+        f"{where}{assessment.scene.meta.name}: {c.text}"
+        for c in assessment.conformance
+        if c.status == "violated"
+    ]
+
+
 def enforces_speed_limit(cell: Cell) -> bool:
     """Whether the cell's replay enforces V_max (the replay then shows the configuration)."""
     spec = cell.spec.replay
@@ -50,21 +63,39 @@ def enforces_speed_limit(cell: Cell) -> bool:
 
 
 def load_checked_register(
-    path: str | os.PathLike[str] | None, scenes: Sequence[Scene], cell_ids: Sequence[str] = ()
+    path: str | os.PathLike[str] | None, scenes: Sequence[Scene], cells: Sequence[Cell] = ()
 ) -> Register | None:
     """Load the register and check it against the run, before anything is written.
 
+    With ``cells``, the safety functions' ``implements`` are checked against the ids of
+    their ``safety`` sections (an id any of the cells declares).
+
     Raises:
-        RegisterError: a problem in the file, a register of another cell (``cell_ids``: the
-            run's cells), or a task naming a scene the run does not have.
+        RegisterError: a problem in the file, a register of none of ``cells`` (its
+            ``register.cell``), a task naming a scene the run does not have, or a safety
+            function implementing a zone or limit no cell declares.
     """
     if path is None:
         return None
     from dra_report.register import check_register_against, load_register
 
     register = load_register(Path(path))
-    check_register_against(register, [s.meta.name for s in scenes], cell_ids=cell_ids)
+    check_register_against(
+        register,
+        [s.meta.name for s in scenes],
+        cell_ids=[c.spec.cell.id for c in cells],
+        safety_ids=cell_safety_ids(cells) if cells else None,
+    )
     return register
+
+
+def cell_safety_ids(cells: Sequence[Cell]) -> list[str]:
+    """The ids of the zones and limits of the cells' ``safety`` sections, in order, once."""
+    ids: list[str] = []
+    for cell in cells:
+        if cell.spec.safety is not None:
+            ids += [i for i in cell.spec.safety.ids if i not in ids]
+    return ids
 
 
 def write_risk(
