@@ -212,9 +212,16 @@ def check_joint_limits(
         first = int(beyond[0])
         value = float(q[first])
         side, limit = ("upper", upper) if value > upper else ("lower", lower)
-        degrees = not prismatic and bool(
-            np.all(
-                (q / DEGREES_PER_RADIAN >= lower - tol) & (q / DEGREES_PER_RADIAN <= upper + tol)
+        # Degrees, not a radian overshoot: every value fits once converted, and the largest
+        # is beyond twice the larger limit (a UR joint's 360 deg against its 2 pi rad).
+        degrees = (
+            not prismatic
+            and float(np.nanmax(np.abs(q))) > 2.0 * max(abs(lower), abs(upper))
+            and bool(
+                np.all(
+                    (q / DEGREES_PER_RADIAN >= lower - tol)
+                    & (q / DEGREES_PER_RADIAN <= upper + tol)
+                )
             )
         )
         hint = (

@@ -230,15 +230,13 @@ def assess(
         The timeline, the exceedances and what they were computed from.
 
     Raises:
-        SceneError: the scene's joints do not match the URDF (missing without
-            ``robot.fixed_joints``, or beyond the URDF's limits), or its skeleton is unknown.
+        SceneError: the scene's joints do not match the URDF, or its skeleton is unknown.
+            The run commands complete the joints and check them against the URDF's limits
+            before (:func:`dra_report.recording.scene_for_cell`); call it first for a
+            recording from elsewhere.
     """
-    from dra_report.recording import scene_for_cell
     from dra_report.scene import align_humans, human_tracks, merge_gaps
 
-    # Joints the cell fixes or the URDF mimics completed, values checked against the URDF's
-    # limits (docs/formats.md section 2); a no-op for a scene the caller completed already.
-    scene = scene_for_cell(cell, scene)
     cache = _cell_cache(cell)
     params = parameters if parameters is not None else cache.parameters
     robot = cell.robot
