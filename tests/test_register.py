@@ -257,7 +257,7 @@ def test_estimate_for_a_hazard_the_task_does_not_list(write_register):
         d["estimates"][0]["hazard"] = "HRC-IMPACT-LEG"
 
     message = problems_of(write_register(change))["estimates[0].hazard"]
-    assert "hazard of task T-TRANSPORT 'HRC-IMPACT-LEG'" in message
+    assert "hazard of task T-HANDOVER 'HRC-IMPACT-LEG'" in message
 
 
 def test_estimate_setting_nothing_and_twice(write_register):
