@@ -182,6 +182,59 @@ def _pair_motion(
     return ux, uy, uz, hpx, hpy, hpz, vpx, vpy, vpz, link
 
 
+@njit(cache=True, inline="always")
+def _region_motion(
+    kp: Any,
+    f: int,
+    to: int,
+    c: int,
+    s: float,
+    t: float,
+    axis: float,
+    c_radius: float,
+    fr: Any,
+    sc: Any,
+    lane: int,
+    slot: int,
+    s_ra: int,
+    s_rd: int,
+    s_org: int,
+    s_omega: int,
+    s_lin: int,
+) -> tuple[float, float]:
+    """Approach speed and speed of the robot point of a body region's closest pair.
+
+    The pair is limb ``kp[f] -> kp[to]`` at ``s`` and capsule ``c`` at ``t``, ``axis`` apart;
+    ``slot`` is the capsule's link slot. The robot point is on the capsule's surface towards
+    the limb, its velocity ``v_link + w_link x (p - o_link)`` (docs/method.md section 1);
+    ``v_app = v_p . u`` with ``u`` the unit vector robot -> human, ``|v_p|`` where the axes
+    meet (the worst case, as :func:`dra_report.iso15066.approach_speed_mps`). The person's
+    own pair keeps :func:`_pair_motion`'s arithmetic; this shorter form equals it to rounding.
+    """
+    ra, rd = s_ra + 3 * c, s_rd + 3 * c
+    prx = fr[ra] + t * fr[rd]
+    pry = fr[ra + 1] + t * fr[rd + 1]
+    prz = fr[ra + 2] + t * fr[rd + 2]
+    ux = uy = uz = 0.0
+    if axis > 0:
+        inv = 1.0 / axis
+        ux = (kp[f, 0] + s * (kp[to, 0] - kp[f, 0]) - prx) * inv
+        uy = (kp[f, 1] + s * (kp[to, 1] - kp[f, 1]) - pry) * inv
+        uz = (kp[f, 2] + s * (kp[to, 2] - kp[f, 2]) - prz) * inv
+    o, w, v = s_org + 3 * slot, s_omega + 3 * slot, s_lin + 3 * slot
+    lx = prx + c_radius * ux - sc[o, lane]
+    ly = pry + c_radius * uy - sc[o + 1, lane]
+    lz = prz + c_radius * uz - sc[o + 2, lane]
+    w0, w1, w2 = sc[w, lane], sc[w + 1, lane], sc[w + 2, lane]
+    vpx = sc[v, lane] + w1 * lz - w2 * ly
+    vpy = sc[v + 1, lane] + w2 * lx - w0 * lz
+    vpz = sc[v + 2, lane] + w0 * ly - w1 * lx
+    speed = math.sqrt(vpx * vpx + vpy * vpy + vpz * vpz)
+    if axis > 0:
+        return vpx * ux + vpy * uy + vpz * uz, speed
+    return speed, speed
+
+
 @njit(cache=True, error_model="numpy")
 def _frame_core(
     q: Any,
@@ -399,23 +452,20 @@ def _person_values(
             for r in range(n_r):
                 w = s_work + _REGION_WORK * r
                 h = int(wk[w + 1])
-                o = out_reg[p, r]
                 if h < 0 or wk[w + 6] == 0.0:
-                    o[0] = o[1] = o[2] = nan
-                    o[3] = -1.0
+                    out_reg[p, r, 0] = out_reg[p, r, 1] = out_reg[p, r, 2] = nan
+                    out_reg[p, r, 3] = -1.0
                     continue
-                m = _pair_motion(
-                    kp, h, int(wk[w + 2]), wk[w + 3], wk[w + 4], wk[w + 5],
-                    pf, pi, fr, sc, lane, i_from, i_to, i_cap_link, i_link_slot, f_hum_r,
-                    f_cap_r, s_ra, s_rd, s_org, s_omega, s_lin,
+                c = int(wk[w + 2])
+                v_app, v_speed = _region_motion(
+                    kp, pi[i_from + h], pi[i_to + h], c, wk[w + 3], wk[w + 4], wk[w + 5],
+                    pf[f_cap_r + c], fr, sc, lane, pi[i_link_slot + pi[i_cap_link + c]],
+                    s_ra, s_rd, s_org, s_omega, s_lin,
                 )  # fmt: skip
-                ux, uy, uz, vpx, vpy, vpz = m[0], m[1], m[2], m[6], m[7], m[8]
-                v_speed = math.sqrt(vpx * vpx + vpy * vpy + vpz * vpz)
-                u_len = math.sqrt(ux * ux + uy * uy + uz * uz)
-                o[0] = max(wk[w], 0.0)
-                o[1] = (vpx * ux + vpy * uy + vpz * uz) / u_len if u_len > 0 else v_speed
-                o[2] = v_speed
-                o[3] = m[9]
+                out_reg[p, r, 0] = max(wk[w], 0.0)
+                out_reg[p, r, 1] = v_app
+                out_reg[p, r, 2] = v_speed
+                out_reg[p, r, 3] = pi[i_cap_link + c]
         if bh < 0:
             distance = nan
             link = -1
