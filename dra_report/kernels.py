@@ -190,7 +190,6 @@ def _region_motion(
     c: int,
     s: float,
     t: float,
-    axis: float,
     c_radius: float,
     fr: Any,
     sc: Any,
@@ -204,8 +203,8 @@ def _region_motion(
 ) -> tuple[float, float]:
     """Approach speed and speed of the robot point of a body region's closest pair.
 
-    The pair is limb ``kp[f] -> kp[to]`` at ``s`` and capsule ``c`` at ``t``, ``axis`` apart;
-    ``slot`` is the capsule's link slot. The robot point is on the capsule's surface towards
+    The pair is limb ``kp[f] -> kp[to]`` at ``s`` and capsule ``c`` at ``t``; ``slot`` is
+    the capsule's link slot. The robot point is on the capsule's surface towards
     the limb, its velocity ``v_link + w_link x (p - o_link)`` (docs/method.md section 1);
     ``v_app = v_p . u`` with ``u`` the unit vector robot -> human, ``|v_p|`` where the axes
     meet (the worst case, as :func:`dra_report.iso15066.approach_speed_mps`). The person's
@@ -215,12 +214,14 @@ def _region_motion(
     prx = fr[ra] + t * fr[rd]
     pry = fr[ra + 1] + t * fr[rd + 1]
     prz = fr[ra + 2] + t * fr[rd + 2]
+    dx = kp[f, 0] + s * (kp[to, 0] - kp[f, 0]) - prx
+    dy = kp[f, 1] + s * (kp[to, 1] - kp[f, 1]) - pry
+    dz = kp[f, 2] + s * (kp[to, 2] - kp[f, 2]) - prz
+    length2 = dx * dx + dy * dy + dz * dz
     ux = uy = uz = 0.0
-    if axis > 0:
-        inv = 1.0 / axis
-        ux = (kp[f, 0] + s * (kp[to, 0] - kp[f, 0]) - prx) * inv
-        uy = (kp[f, 1] + s * (kp[to, 1] - kp[f, 1]) - pry) * inv
-        uz = (kp[f, 2] + s * (kp[to, 2] - kp[f, 2]) - prz) * inv
+    if length2 > 0:
+        inv = 1.0 / math.sqrt(length2)
+        ux, uy, uz = dx * inv, dy * inv, dz * inv
     o, w, v = s_org + 3 * slot, s_omega + 3 * slot, s_lin + 3 * slot
     lx = prx + c_radius * ux - sc[o, lane]
     ly = pry + c_radius * uy - sc[o + 1, lane]
@@ -230,7 +231,7 @@ def _region_motion(
     vpy = sc[v + 1, lane] + w2 * lx - w0 * lz
     vpz = sc[v + 2, lane] + w0 * ly - w1 * lx
     speed = math.sqrt(vpx * vpx + vpy * vpy + vpz * vpz)
-    if axis > 0:
+    if length2 > 0:
         return vpx * ux + vpy * uy + vpz * uz, speed
     return speed, speed
 
@@ -458,7 +459,7 @@ def _person_values(
                     continue
                 c = int(wk[w + 2])
                 v_app, v_speed = _region_motion(
-                    kp, pi[i_from + h], pi[i_to + h], c, wk[w + 3], wk[w + 4], wk[w + 5],
+                    kp, pi[i_from + h], pi[i_to + h], c, wk[w + 3], wk[w + 4],
                     pf[f_cap_r + c], fr, sc, lane, pi[i_link_slot + pi[i_cap_link + c]],
                     s_ra, s_rd, s_org, s_omega, s_lin,
                 )  # fmt: skip

@@ -266,7 +266,8 @@ def _assert_exhaustive_minimum(kernel, q, qd, kp, scratch):
         assert regions[0, r, 0] == max(own.min(), 0.0), BODY_REGIONS[r]
         assert regions[0, r, 3] == kernel.cap_link[rc]
         if limbs[rh] == h:  # the person's closest pair: the same approach speed
-            assert regions[0, r, 1] == out[0, OUT_COLUMNS.index("approach_speed_mps")]
+            v_app = out[0, OUT_COLUMNS.index("approach_speed_mps")]
+            assert regions[0, r, 1] == pytest.approx(v_app, rel=0, abs=1e-12)
     return out, out_int
 
 
