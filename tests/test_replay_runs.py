@@ -121,8 +121,10 @@ def test_the_manifest_lists_the_replay_and_verify_reruns_it(assessed):
     assert {f"{SCENE}/replay/{stem}.csv" for stem in REPLAY_TABLES} <= listed
     result = verify(out)
     assert result.ok, result.differences
-    # the recording's 6 tables and the replay's scene (3 files) and 12 tables
-    assert result.rerun_files_checked == 6 + 3 + 2 * len(REPLAY_TABLES)
+    # the recording's 6 tables and regions.parquet, the replay's scene (3 files), its 12
+    # tables and its regions.parquet
+    assert f"{SCENE}/regions.parquet" in listed and f"{SCENE}/replay/regions.parquet" in listed
+    assert result.rerun_files_checked == 6 + 1 + 3 + 2 * len(REPLAY_TABLES) + 1
 
 
 def test_verify_finds_a_changed_replay_table(assessed, tmp_path):
