@@ -126,7 +126,8 @@ def test_the_file_is_listed_in_the_manifest_and_verify_writes_it_again(written):
     assert manifest.command.options["mcap"] is True
     result = verify(written)
     assert result.ok, [str(d) for d in result.differences]
-    assert result.rerun_files_checked == 7  # timeline, exceedances, summary (x2) and the mcap
+    # timeline, exceedances, summary (x2), regions.parquet and the mcap
+    assert result.rerun_files_checked == 8
     (written / "handover_dangerous" / HAZARD_MCAP).write_bytes(b"")
     assert [d.kind for d in verify(written, rerun=False).differences] == ["output changed"]
 
