@@ -25,7 +25,7 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Literal, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -681,7 +681,7 @@ def region_evidence(
     terms: SeparationTerms,
     pfl_limit_mps: npt.ArrayLike,
     qs_limit_mps: npt.ArrayLike,
-) -> dict[str, npt.NDArray[np.generic]]:
+) -> dict[str, Any]:
     """The ISO/TS 15066 quantities of body regions' own closest pairs (docs/method.md 7, 8).
 
     Per frame and region, from the region's closest pair: ``S_p``, the SSM margin, the flags

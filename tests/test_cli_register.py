@@ -49,14 +49,24 @@ def _bad_pl(data: dict) -> None:
     data["safety_functions"][0]["pl_achieved"] = "f"
 
 
+def _other_cell(data: dict) -> None:
+    data["register"]["cell"] = "CELL-PANDA-B"
+
+
+def _missing_phase(data: dict) -> None:
+    data["tasks"] = [t for t in data["tasks"] if t["phase"] != "cleaning"]
+
+
 @pytest.mark.parametrize(
     ("change", "expected"),
     [
         (_unknown_hazard, r"tasks\[3\]\.hazards.*HRC-IMPACT-HANDS.*did you mean 'HRC-IMPACT-HAND'"),
         (_unknown_scene, r"tasks\[3\]\.scenes\[1\].*handover_elsewhere"),
         (_bad_pl, r"safety_functions\[0\]\.pl_achieved"),
+        (_other_cell, r"register\.cell.*'CELL-PANDA-B'.*'CELL-UR10-A'"),
+        (_missing_phase, r"tasks.*cleaning.*not_applicable_phases"),
     ],
-    ids=["unknown hazard id", "unknown scene", "bad PL letter"],
+    ids=["unknown hazard id", "unknown scene", "bad PL letter", "other cell", "missing phase"],
 )
 def test_hostile_register_is_exit_2_without_traceback_and_writes_nothing(
     capsys, tmp_path, change, expected
@@ -99,9 +109,18 @@ def test_risk_register_table_has_one_row_per_situation(registered):
     data = yaml.safe_load(register.read_text())
     assert len(csv) == sum(len(t["hazards"]) for t in data["tasks"]) == len(parquet)
     handover = csv[csv.task == "T-HANDOVER"]
-    assert set(handover.S_source) == {"recordings"} and set(handover.PLr) <= set("abcde")
-    unrecorded = csv[(csv.task == "T-FIXTURE")]
-    assert set(unrecorded.verdict) == {"not assessable from recordings"}
+    # S from the body model or the catalog, never from the recordings (method 8); F measured.
+    assert set(handover.S_source) <= {"body model", "catalog", "hand"}
+    by_hand = handover[handover.S_source == "hand"]
+    assert list(by_hand.hazard) == ["HRC-ERGONOMICS"]  # set by hand, with a justification
+    measured = handover[handover.hazard != "HRC-ERGONOMICS"]
+    assert set(measured.F_source) == {"recordings"} and set(handover.PLr) <= set("abcde")
+    unrecorded = csv[(csv.task == "T-FIXTURE")]  # exposure_s from the register, no scene
+    assert set(unrecorded.F_source) == {"register"}
+    assert "adequately reduced" not in set(unrecorded.verdict)
+    plan = pd.read_csv(out / "validation_plan.csv", keep_default_na=False)
+    record = plan[plan.id == "VP-RECORD-T-FIXTURE"]
+    assert len(record) == 1 and record.result.iloc[0] == "open"
 
 
 def test_manifest_lists_the_register_and_the_risk_register(registered):

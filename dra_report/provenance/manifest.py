@@ -2,8 +2,9 @@
 
 Every output folder of ``dra-report assess``, ``demo``, ``compare`` and ``sweep`` holds a
 ``manifest.json`` that says what produced it: the command, every input file with its size and
-SHA-256 and a path to find it again, the derived parameters, the capsule fit key, the software
-versions, and every output file with its size and SHA-256
+SHA-256 and a path to find it again, the derived parameters, the capsule fit key and the
+SHA-256 of the capsules used, the software versions, and every output file with its size and
+SHA-256
 (:func:`dra_report.provenance.verify.verify` checks them).
 
 :class:`Manifest` is the schema: :func:`build_manifest` builds it, :func:`write_manifest`
@@ -32,13 +33,16 @@ Manifest layout (schema version 1)::
                   "size_bytes": 166367, "sha256": "..."}],
       "software": {"dra_report": ..., "Python": ..., "numpy": ..., ...},
       "outputs": [{"path": "scene/timeline.csv", "size_bytes": ..., "sha256": "..."}],
-      "log": "../audit.jsonl"
+      "log": "../audit.jsonl",
+      "report_meta": {"project": ..., "date": "2025-05-17", "command_line": ..., ...}
     }
 
 ``cells[].key`` labels a cell within the run (the cell id for ``assess``); ``scenes[].output``
-is the folder of that scene's tables. ``outputs`` lists every file of the folder except
-``manifest.json`` (and the log, when kept there); ``log`` is where the run was logged (absent
-when the run was not logged).
+is the folder of that scene's tables. ``outputs`` lists the files the run wrote (not a scan of
+the folder: a file another process put there is not certified as this run's); ``log`` is where
+the run was logged (absent when the run was not logged); ``report_meta`` the report's cover
+fields as printed, the date resolved (absent without a report), so that ``dra-report verify``
+renders the report again and compares its text.
 """
 
 from __future__ import annotations
@@ -92,6 +96,7 @@ __all__ = [
     "output_entries",
     "read_manifest",
     "write_manifest",
+    "written_entries",
 ]
 
 FORMAT: Final = "dra_report manifest"
@@ -279,6 +284,7 @@ class Manifest(_Strict):
     software: dict[str, str]
     outputs: list[OutputEntry]
     log: str | None = None
+    report_meta: dict[str, str] | None = None
 
 
 # --------------------------------------------------------------------------- build and write
@@ -327,6 +333,17 @@ def default_scene_outputs(
     return out
 
 
+def _geometry_record(geometry: Mapping[str, Any]) -> dict[str, Any]:
+    """The geometry's provenance, with the SHA-256 of the capsules used (when fitted here)."""
+    from dra_report.geometry.robot_fit import used_capsules_sha256
+
+    record = json_safe(dict(geometry))
+    sha = used_capsules_sha256(str(geometry.get("capsule_fit_key", "")))
+    if sha is not None:
+        record["capsules_sha256"] = sha
+    return record
+
+
 def build_manifest(
     *,
     kind: str,
@@ -341,6 +358,7 @@ def build_manifest(
     cwd: Path | None = None,
     created_utc: str | None = None,
     register_path: Path | None = None,
+    report_meta: Mapping[str, str] | None = None,
 ) -> Manifest:
     """The manifest of one run, without its ``outputs`` (:func:`write_manifest` adds them).
 
@@ -364,6 +382,8 @@ def build_manifest(
         created_utc: the time of the run (default: now), ISO 8601 UTC.
         register_path: the run's risk register file, an input of role ``register`` (the
             rerun of ``dra-report verify`` evaluates it again).
+        report_meta: the report's cover fields as printed (the date resolved), recorded so
+            that ``dra-report verify`` renders the report again; None without a report.
 
     Returns:
         The manifest, with no outputs and no log yet.
@@ -418,7 +438,7 @@ def build_manifest(
                 revision=str(opts.get("revision") or cell.spec.cell.revision or ""),
                 path=path_ref(paths[key], output_dir),
                 parameters=json_safe(params_by_cell[key].to_dict()),
-                geometry=json_safe(assessments[0].geometry),
+                geometry=_geometry_record(assessments[0].geometry),
                 scenes=scenes,
             )
         )
@@ -435,6 +455,7 @@ def build_manifest(
         inputs=_input_entries(found, output_dir),
         software=software_versions(),
         outputs=[],
+        report_meta=None if report_meta is None else {k: str(v) for k, v in report_meta.items()},
     )
 
 
@@ -450,14 +471,38 @@ def output_entries(output_dir: Path, exclude: Sequence[Path] = ()) -> list[Outpu
 
 def _dumps_manifest(manifest: Manifest) -> str:
     """The manifest's JSON: sorted keys, two-space indentation, one trailing newline."""
-    data = manifest.model_dump(mode="json", exclude={"log"} if manifest.log is None else None)
+    exclude = {k for k in ("log", "report_meta") if getattr(manifest, k) is None}
+    data = manifest.model_dump(mode="json", exclude=exclude or None)
     return json.dumps(data, sort_keys=True, indent=2, ensure_ascii=False, allow_nan=False) + "\n"
 
 
-def write_manifest(output_dir: Path, manifest: Manifest, *, log_path: Path | None = None) -> Path:
-    """Hash every output file now in ``output_dir`` and write ``manifest.json`` there.
+def written_entries(output_dir: Path, written: Sequence[Path]) -> list[OutputEntry]:
+    """The entries of the files a run wrote into ``output_dir``, each once, sorted by path.
 
-    Call it after every output is written: the manifest itself is the only file not listed.
+    Raises:
+        ValueError: a file lies outside ``output_dir`` or does not exist (a programming error
+            of the run, not an input error).
+    """
+    folder = Path(output_dir).absolute()
+    seen: dict[str, Path] = {}
+    for p in written:
+        path = Path(p).absolute()
+        if not path.is_file():
+            raise ValueError(f"output {path} was not written")
+        seen[path.relative_to(folder).as_posix()] = path
+    return [OutputEntry.of(seen[rel], folder) for rel in sorted(seen)]
+
+
+def write_manifest(
+    output_dir: Path,
+    manifest: Manifest,
+    *,
+    log_path: Path | None = None,
+    written: Sequence[Path] | None = None,
+) -> Path:
+    """Hash the run's output files and write ``manifest.json`` into ``output_dir``.
+
+    Call it after every output is written.
 
     Args:
         output_dir: the output folder.
@@ -465,6 +510,8 @@ def write_manifest(output_dir: Path, manifest: Manifest, *, log_path: Path | Non
         log_path: the assessment log the run will be appended to; recorded as ``log`` so that
             :func:`~dra_report.provenance.verify.verify` finds the run's entry (and not listed
             as an output when it is kept in the folder).
+        written: the files the run wrote (:func:`written_entries`); None lists every file now
+            in the folder but the manifest and the log (:func:`output_entries`).
 
     Returns:
         The manifest's path.
@@ -475,19 +522,40 @@ def write_manifest(output_dir: Path, manifest: Manifest, *, log_path: Path | Non
     if log_path is not None:
         update["log"] = path_ref(Path(log_path), output_dir)
         exclude.append(Path(log_path))
-    update["outputs"] = output_entries(output_dir, exclude)
+    update["outputs"] = (
+        output_entries(output_dir, exclude)
+        if written is None
+        else written_entries(output_dir, written)
+    )
     text = _dumps_manifest(manifest.model_copy(update=update))
     path = output_dir / MANIFEST_NAME
-    fd, tmp = tempfile.mkstemp(dir=output_dir, prefix=".manifest-", suffix=".tmp")
+    write_atomically(path, text)
+    return path
+
+
+def file_mode() -> int:
+    """The mode a new file gets here (0666 less the umask), as the other outputs have."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file beside it, with :func:`file_mode`.
+
+    A reader never sees a half-written file; the temporary file (``.manifest-*.tmp``) is
+    removed on failure.
+    """
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".manifest-", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(text)
+        os.chmod(tmp, file_mode())  # mkstemp makes it 0600
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
-    return path
 
 
 def _validation_problems(exc: ValidationError) -> list[Problem]:
@@ -519,6 +587,8 @@ def load_manifest(path: Path) -> tuple[Path, Manifest, dict[str, Any]]:
         raise ManifestError(
             path, [Problem(f"line {exc.lineno}, column {exc.colno}", f"not JSON: {exc.msg}")]
         ) from None
+    except (ValueError, RecursionError, MemoryError) as exc:  # a huge number, deep nesting
+        raise ManifestError(path, [Problem("", f"cannot be read: {type(exc).__name__}")]) from None
     if not isinstance(data, dict):
         raise ManifestError(path, [Problem("", "must hold a JSON object")])
     try:

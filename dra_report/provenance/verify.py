@@ -8,8 +8,10 @@ replayed scene and its assessment and compares them (docs/method.md section 9).
 
 from __future__ import annotations
 
+import contextlib
+import os
 import tempfile
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Any, Literal, Protocol
@@ -33,6 +35,7 @@ __all__ = [
     "RecordedOutputs",
     "VerifyResult",
     "file_differences",
+    "fresh_capsules",
     "provenance_notes",
     "verify",
     "verify_recorded",
@@ -46,6 +49,8 @@ DifferenceKind = Literal[
     "output not in manifest",
     "rerun differs",
     "rerun failed",
+    "log entry missing",
+    "signature",
 ]
 
 
@@ -138,9 +143,14 @@ def _rerun(
     differences: list[Difference] = []
     compared = 0
     registers = [i for i in manifest.inputs if i.role == "register"]
-    with tempfile.TemporaryDirectory(prefix="dra-verify-") as tmp:
+    with (
+        tempfile.TemporaryDirectory(prefix="dra-verify-") as tmp,
+        fresh_capsules(Path(tmp)),
+    ):
         for index, entry in enumerate(manifest.cells):
             results = []
+            replays: list[Any] = []
+            risk = None
             try:
                 cell = load_cell(resolve_ref(entry.path, folder))
                 params = derive_parameters(cell)
@@ -167,6 +177,7 @@ def _rerun(
                     continue
                 results.append(result)
                 if i == 0:
+                    differences += _capsule_differences(entry.path, entry.geometry, result)
                     key = entry.geometry.get("capsule_fit_key")
                     if key != result.geometry.get("capsule_fit_key"):
                         differences.append(
@@ -185,7 +196,8 @@ def _rerun(
                 differences += recorded.compare(written, run.output)
                 if replay_active(cell):
                     try:
-                        _, replayed = write_replay(cell, result, target, parameters=params)
+                        replay, replayed = write_replay(cell, result, target, parameters=params)
+                        replays.append(replay)
                     except DraError as exc:
                         differences.append(Difference("rerun failed", run.path, str(exc)))
                         continue
@@ -195,23 +207,225 @@ def _rerun(
                 parent = PurePosixPath(entry.scenes[0].output).parent.as_posix()
                 target = Path(tmp) / str(index) / parent
                 try:
-                    written = _rerun_register(registers[0].path, folder, results, target)
+                    risk, written = _rerun_register(
+                        registers[0].path, folder, results, target, replays
+                    )
                 except DraError as exc:
                     differences.append(Difference("rerun failed", registers[0].path, str(exc)))
                     continue
                 compared += len(written)
                 differences += recorded.compare(written, parent)
+            rendered = _rerun_report(
+                manifest, folder, recorded, (cell, params, results, risk, replays), Path(tmp)
+            )
+            if rendered is not None:
+                compared += 1
+                differences += rendered
     return differences, compared
 
 
-def _rerun_register(ref: str, folder: Path, results: list[Any], target: Path) -> list[Path]:
-    """Evaluate the recorded risk register over the rerun's assessments; the files written."""
+#: The report an ``assess`` or ``demo`` folder holds, rendered again by the rerun.
+REPORT_HTML = "report.html"
+
+
+def report_text(html: str) -> list[str]:
+    """The report's visible text, one line per text node, spaces collapsed.
+
+    Styles and scripts are left out, and so are the figures (images): the numbers, tables,
+    verdicts and names of the report are compared, not the pixels of its plots.
+    """
+    from html.parser import HTMLParser
+
+    lines: list[str] = []
+
+    class _Text(HTMLParser):
+        skip = 0
+
+        def handle_starttag(self, tag: str, attrs: Any) -> None:
+            self.skip += tag in ("style", "script")
+
+        def handle_endtag(self, tag: str) -> None:
+            self.skip -= tag in ("style", "script") and self.skip > 0
+
+        def handle_data(self, data: str) -> None:
+            if not self.skip and data.strip():
+                lines.append(" ".join(data.split()))
+
+    _Text(convert_charrefs=True).feed(html)
+    return lines
+
+
+def _placeless(lines: list[str], inputs: Sequence[InputEntry]) -> list[str]:
+    """The lines naming an input file cut to the file's name.
+
+    The report names the input files as the run was given them (relative to where it was
+    started, or absolute); the rerun finds them through the manifest, maybe elsewhere (a
+    folder copied with its inputs). Their contents are checked by their SHA-256.
+    """
+    names = {PurePosixPath(i.name.replace("\\", "/")).name for i in inputs}
+    names |= {PurePosixPath(i.path.replace("\\", "/")).name for i in inputs}
+    out = []
+    for line in lines:
+        name = PurePosixPath(line.replace("\\", "/")).name
+        is_path = line == name or "/" in line or "\\" in line
+        out.append(f"<file {name}>" if name in names and is_path else line)
+    return out
+
+
+def _recorded_history(manifest: Manifest, folder: Path, cell_id: str) -> list[Any] | None:
+    """The cell's runs logged before this one (the report's revision history at the run).
+
+    None when the log or the run's entry in it cannot be found.
+    """
+    from dra_report.provenance.log import history
+
+    log_path = _log_of(manifest.log, folder)
+    if log_path is None or not log_path.is_file():
+        return None
+    sha = sha256_file(folder / MANIFEST_NAME)
+    try:
+        entries = log_entries(log_path)
+    except LogError:
+        return None
+    lines = [n for n, e in enumerate(entries, 1) if e and e.get("manifest_sha256") == sha]
+    if not lines:
+        return None
+    return [h for h in history(log_path, cell_id) if h.line < lines[0]]
+
+
+def recorded_meta(manifest: Manifest) -> Any:
+    """The report's cover fields as the run printed them (the manifest's ``report_meta``)."""
+    from dra_report.report.context.common import ReportMeta
+
+    fields = ("project", "assessor", "revision", "status", "date", "command_line")
+    meta = manifest.report_meta or {}
+    return ReportMeta(**{k: str(meta.get(k, "")) for k in fields})
+
+
+def _rerun_report(
+    manifest: Manifest,
+    folder: Path,
+    recorded: RecordedOutputs,
+    rerun: tuple[Any, Any, list[Any], Any, list[Any]],
+    tmp: Path,
+) -> list[Difference] | None:
+    """Render ``report.html`` again from the rerun and compare its text with the recorded one.
+
+    Only for ``assess`` and ``demo`` (one cell, the report at the top of the folder), when the
+    run wrote a report and every scene was rerun. None when the report is not compared (then
+    it is only re-hashed).
+    """
+    from dra_report.report import write_report
+
+    cell, params, results, risk, replays = rerun
+    entry = manifest.cells[0]
+    if (
+        manifest.command.kind not in ("assess", "demo")
+        or REPORT_HTML not in recorded.sha256
+        or len(results) != len(entry.scenes)
+        or not (folder / REPORT_HTML).is_file()
+    ):
+        return None
+    if manifest.report_meta is None:
+        recorded.unchecked.append(f"{REPORT_HTML}: the manifest does not record its cover fields")
+        return None
+    history = _recorded_history(manifest, folder, cell.id)
+    if history is None:
+        recorded.unchecked.append(f"{REPORT_HTML}: its revision history needs the run's log entry")
+        return None
+    target = tmp / "report"
+    target.mkdir(parents=True, exist_ok=True)
+    try:
+        rendered = write_report(
+            target,
+            cell,
+            params,
+            results,
+            meta=recorded_meta(manifest),
+            pdf=False,
+            history=history,
+            risk=risk,
+            replays=replays,
+        )
+        again = report_text(rendered.html_path.read_text(encoding="utf-8"))
+        then = report_text((folder / REPORT_HTML).read_text(encoding="utf-8"))
+        again, then = _placeless(again, manifest.inputs), _placeless(then, manifest.inputs)
+    except (DraError, OSError, UnicodeDecodeError) as exc:
+        return [Difference("rerun failed", REPORT_HTML, str(exc))]
+    if again == then:
+        return []
+    import difflib
+
+    changed = [
+        line
+        for line in difflib.unified_diff(then, again, lineterm="", n=0)
+        if line[:1] in "+-" and not line.startswith(("+++", "---"))
+    ]
+    shown = "; ".join(
+        f"recorded {line[1:]!r}" if line[0] == "-" else f"rerun {line[1:]!r}"
+        for line in changed[:4]
+    )
+    more = f"; and {len(changed) - 4} more line(s)" if len(changed) > 4 else ""
+    return [
+        Difference(
+            "rerun differs",
+            REPORT_HTML,
+            f"the report's text differs from the rerun's: {shown}{more}",
+        )
+    ]
+
+
+def _capsule_differences(
+    cell_ref: str, recorded: Mapping[str, Any], result: Any
+) -> list[Difference]:
+    """The capsules the run used against those fitted afresh by the rerun."""
+    from dra_report.geometry.robot_fit import used_capsules_sha256
+
+    sha = recorded.get("capsules_sha256")
+    now = used_capsules_sha256(str(result.geometry.get("capsule_fit_key", "")))
+    if sha is None or now is None or sha == now:
+        return []
+    return [
+        Difference(
+            "rerun differs",
+            cell_ref,
+            f"the run used capsules with SHA-256 {_short(str(sha))}..., a fresh fit of the URDF "
+            f"gives {_short(now)}... (an edited capsule cache?)",
+        )
+    ]
+
+
+@contextlib.contextmanager
+def fresh_capsules(tmp: Path) -> Iterator[None]:
+    """Fit the robot's capsules afresh: an empty capsule cache for the rerun."""
+    from dra_report.report.snapshot import _fitted
+
+    old = os.environ.get("DRA_REPORT_CACHE_DIR")
+    os.environ["DRA_REPORT_CACHE_DIR"] = str(tmp / "cache")
+    _fitted.cache_clear()
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop("DRA_REPORT_CACHE_DIR", None)
+        else:
+            os.environ["DRA_REPORT_CACHE_DIR"] = old
+        _fitted.cache_clear()
+
+
+def _rerun_register(
+    ref: str, folder: Path, results: list[Any], target: Path, replays: list[Any]
+) -> tuple[Any, list[Path]]:
+    """Evaluate the recorded risk register over the rerun's assessments; risk and files.
+
+    With a replay cell over the rerun's replays, as the run did (``write_risk``).
+    """
     from dra_report.register import check_register_against, load_register
     from dra_report.runs.steps import write_risk
 
     register = load_register(resolve_ref(ref, folder))
     check_register_against(register, [a.scene.meta.name for a in results])
-    return write_risk(register, results, target)[1]
+    return write_risk(register, results, target, replays)
 
 
 @dataclass
@@ -233,6 +447,7 @@ class RecordedOutputs:
     folder: Path
     sha256: dict[str, str]
     near: list[tuple[str, float]] = field(default_factory=list)
+    unchecked: list[str] = field(default_factory=list)
 
     def _table_changes(self, path: Path, rel: str) -> list[str] | None:
         """The recorded table's changes in the rerun; None when they cannot be compared."""
@@ -282,15 +497,17 @@ class RecordedOutputs:
 
     def note(self) -> list[str]:
         """The note on the tables equal to 1e-9 but not bit for bit (none when there are none)."""
+        notes = [f"not rerun, only re-hashed: {u}" for u in self.unchecked]
         if not self.near:
-            return []
+            return notes
         names = [rel for rel, _ in self.near]
         shown = ", ".join(names[:4]) + (f" and {len(names) - 4} more" if len(names) > 4 else "")
         largest = max(d for _, d in self.near)
         return [
+            *notes,
             f"{len(names)} rerun table(s) equal the recorded ones to 1e-9 but not bit for bit "
             f"(largest difference {largest:.2g}; another processor or numerical library, "
-            f"docs/architecture.md): {shown}"
+            f"docs/architecture.md): {shown}",
         ]
 
 
@@ -317,6 +534,15 @@ def _log_notes(log: str | None, manifest_path: Path, log_path: Path | None) -> l
     if any(e is not None and e.get("manifest_sha256") == sha for e in entries):
         return []
     return [f"assessment log {log} has no entry for this manifest (SHA-256 {_short(sha)}...)"]
+
+
+def _log_entry_differences(log: str | None, manifest_path: Path) -> list[Difference]:
+    """The run's entry missing from a log that is there (its last lines removed, say)."""
+    log_path = _log_of(log, manifest_path.parent)
+    if log is None or log_path is None or not log_path.is_file():
+        return []
+    notes = _log_notes(log, manifest_path, log_path)
+    return [Difference("log entry missing", log, note) for note in notes]
 
 
 def file_differences(
@@ -350,7 +576,9 @@ def file_differences(
         diff = _check_file(folder / out.path, out.size_bytes, out.sha256, out.path, "output")
         if diff is not None:
             differences.append(diff)
-    listed = {o.path for o in outputs} | {MANIFEST_NAME}
+    from dra_report.runs.folder import TOOL_FILES
+
+    listed = {o.path for o in outputs} | {MANIFEST_NAME, *TOOL_FILES}
     log_path = _log_of(log, folder)
     for path in sorted(folder.rglob("*")):
         rel = path.relative_to(folder).as_posix()
@@ -367,7 +595,12 @@ def provenance_notes(
     software: Mapping[str, str], log: str | None, manifest_path: Path
 ) -> list[str]:
     """Notes on the log entry of the manifest and on software that differs from the recorded."""
-    notes = _log_notes(log, manifest_path, _log_of(log, manifest_path.parent))
+    log_path = _log_of(log, manifest_path.parent)
+    notes = (
+        _log_notes(log, manifest_path, log_path)
+        if log is not None and (log_path is None or not log_path.is_file())
+        else []
+    )
     current = software_versions()
     changed = _dict_changes(software, current)
     if changed:
@@ -387,8 +620,12 @@ def verify(output_dir: Path, *, rerun: bool = True) -> VerifyResult:
     manifest does not list, and (with ``rerun``) assesses every recorded scene again from the
     recorded paths, writes its tables into a temporary folder and compares their SHA-256 with
     the recorded outputs; a table whose bytes differ matches when its values equal the
-    recorded file's to 1e-9 (:class:`RecordedOutputs`, named in a note). Reports (HTML, PDF)
-    hold the date: they are re-hashed, not rerun.
+    recorded file's to 1e-9 (:class:`RecordedOutputs`, named in a note). The rerun fits the
+    robot's capsules afresh (an empty capsule cache) and compares their SHA-256 with the
+    recorded one; for ``assess`` and ``demo`` it renders ``report.html`` again (with the
+    recorded cover fields and the revision history the log held before the run) and compares
+    its text (:func:`report_text`: the figures are not compared). Other reports and the PDF
+    are re-hashed only. A log that is there but lacks the run's entry is a difference.
 
     Args:
         output_dir: the output folder (or its ``manifest.json``).
@@ -439,6 +676,7 @@ def verify_recorded(
     """
     folder = manifest_path.parent
     differences = file_differences(manifest.inputs, manifest.outputs, folder, manifest.log)
+    differences += _log_entry_differences(manifest.log, manifest_path)
     differences += checks
     recorded = RecordedOutputs(folder, {o.path: o.sha256 for o in manifest.outputs})
     compared = 0

@@ -7,6 +7,8 @@ the assessment log.
 
 from __future__ import annotations
 
+import dataclasses
+import datetime as _dt
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -19,9 +21,17 @@ if TYPE_CHECKING:
     from dra_report.cell import Cell
     from dra_report.parameters import Parameters
     from dra_report.register import Register
+    from dra_report.report.context.common import ReportMeta
     from dra_report.report.render import RenderedReport
+    from dra_report.retiming.outputs import ReplayRun
     from dra_report.risk import RiskAssessment
     from dra_report.scene import Scene
+
+
+def printed_meta(output: Output) -> ReportMeta:
+    """The report's cover fields as the run prints them: the date resolved (today if none)."""
+    meta = output.meta
+    return dataclasses.replace(meta, date=meta.date or _dt.date.today().isoformat())
 
 
 def recording_warning(assessment: Assessment, label: str = "") -> list[str]:
@@ -40,26 +50,33 @@ def enforces_speed_limit(cell: Cell) -> bool:
 
 
 def load_checked_register(
-    path: str | os.PathLike[str] | None, scenes: Sequence[Scene]
+    path: str | os.PathLike[str] | None, scenes: Sequence[Scene], cell_ids: Sequence[str] = ()
 ) -> Register | None:
-    """Load the register and check it against the run's scenes, before anything is written.
+    """Load the register and check it against the run, before anything is written.
 
     Raises:
-        RegisterError: a problem in the file, or a task naming a scene the run does not have.
+        RegisterError: a problem in the file, a register of another cell (``cell_ids``: the
+            run's cells), or a task naming a scene the run does not have.
     """
     if path is None:
         return None
     from dra_report.register import check_register_against, load_register
 
     register = load_register(Path(path))
-    check_register_against(register, [s.meta.name for s in scenes])
+    check_register_against(register, [s.meta.name for s in scenes], cell_ids=cell_ids)
     return register
 
 
 def write_risk(
-    register: Register | None, assessments: Sequence[Assessment], folder: Path
+    register: Register | None,
+    assessments: Sequence[Assessment],
+    folder: Path,
+    replays: Sequence[ReplayRun] = (),
 ) -> tuple[RiskAssessment | None, list[Path]]:
     """Evaluate the register over one cell's assessments; write its tables there.
+
+    With ``replays`` (a cell with an active ``replay`` section) the verdicts rest on the
+    replayed scenes (:func:`dra_report.risk.assess_risk`).
 
     ``risk_register`` and ``validation_plan`` (CSV and Parquet each). The register is
     evaluated before anything is written: a register refused by the evaluation (an
@@ -71,7 +88,8 @@ def write_risk(
     from dra_report.outputs import write_table
     from dra_report.risk import assess_risk
 
-    risk = assess_risk(register, assessments)
+    replayed = {r.recording.scene.meta.name: r.assessment for r in replays}
+    risk = assess_risk(register, assessments, replayed=replayed or None)
     folder.mkdir(parents=True, exist_ok=True)
     return risk, [
         *write_table(risk.to_frame(), folder / RISK_REGISTER_STEM),
@@ -111,6 +129,7 @@ def finish(
     scene_folders: Mapping[str, Sequence[str]],
     warnings: Sequence[str],
     register: Register | None = None,
+    report_meta: ReportMeta | None = None,
     **extra: Any,
 ) -> RunResult:
     """Record the run (manifest and log) once every output is written; the run's result.
@@ -125,12 +144,16 @@ def finish(
         scene_folders: per cell, the folder of each assessment's tables.
         warnings: the run's warnings.
         register: the run's risk register (an input of the manifest), if any.
+        report_meta: the report's cover fields as printed (:func:`printed_meta`), recorded
+            so that ``dra-report verify`` renders the report again (None: no report).
         **extra: the kind's own fields of :class:`RunResult`.
     """
     from dra_report.provenance import record_run
 
     files, rendered = written
     cell_paths, scene_paths = inputs
+    report_files = [] if rendered is None else [rendered.html_path, rendered.pdf_path]
+    files = files + [p for p in report_files if p is not None]
     manifest = record_run(
         kind=kind,
         argv=list(output.argv),
@@ -143,16 +166,22 @@ def finish(
         log_path=output.log_path,
         scene_outputs_by_cell=None if kind in ("assess", "demo") else scene_folders,
         register_path=None if register is None else register.path,
+        written=files,
+        report_meta=None
+        if report_meta is None or rendered is None
+        else dataclasses.asdict(report_meta),
+        sign_key=output.sign_key,
     )
-    report_files = [] if rendered is None else [rendered.html_path, rendered.pdf_path]
+    from dra_report.geometry.robot_fit import take_cache_notes
+
     return RunResult(
         kind=kind,
         output_dir=Path(output.folder),
-        files=tuple(files + [p for p in report_files if p is not None]),
+        files=tuple(files),
         manifest_path=manifest,
         assessments={label: tuple(row) for label, row in rows.items()},
         scene_folders={label: tuple(f) for label, f in scene_folders.items()},
         report=rendered,
-        warnings=tuple(warnings),
+        warnings=tuple([*warnings, *take_cache_notes()]),
         **extra,
     )
