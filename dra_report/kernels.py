@@ -25,6 +25,12 @@ frames; :meth:`FrameKernel.__call__` is the one-off call with a scratch of its o
 seeds); the batch path of ``assess`` (:mod:`dra_report.assessment.compiled`) calls the two
 halves itself inside a ``prange`` block, 32 frames' robot at a time, one scratch per block.
 
+With a per-region output (``out_reg``, ``(P, R, len(REGION_COLUMNS))``) the closest-pair
+search keeps each ISO/TS 15066 body region's own best pair (docs/method.md section 8, the
+per-region evidence of :attr:`dra_report.assessment.Assessment.regions`): its distance, the
+approach speed and speed of its robot point and its link; the person's closest pair is the
+best of them, so the other outputs do not change. ``R = 0`` turns it off.
+
 The robot half and the layouts of the packed constants and of the scratch are in
 :mod:`dra_report.robot_frames`; :meth:`FrameKernel._pack` packs the constants as its
 :func:`~dra_report.robot_frames._offsets` reads them.
