@@ -237,6 +237,11 @@ def assess(
     max_gap = cell.spec.assessment.max_keypoint_gap_s
 
     compiled_path = compiled and surface.mode == "capsules"
+    # The floor keypoints of the safety zones, aligned before the frames are evaluated (the
+    # kernel's threads are then not competing with it).
+    floor = _floor_keypoints(
+        cell, skeleton, tracks, scene.robot.t_s + scene.meta.time_offset_s.robot
+    )
     frames = _Frames.empty(n_p, n, filled=not compiled_path)  # the kernel writes every entry
     gaps: list[GapInterval] = []
     if compiled_path:
@@ -267,6 +272,7 @@ def assess(
             frames,
             tuple(merge_gaps(gaps)),
             tracks=tracks,
+            floor_xy=floor,
         )
 
     step = max(1, int(chunk_frames))
@@ -317,6 +323,7 @@ def assess(
         frames,
         tuple(merge_gaps(gaps)),
         tracks=tracks,
+        floor_xy=floor,
     )
 
 
@@ -420,12 +427,15 @@ def _assessment(
     gaps: tuple[GapInterval, ...],
     *,
     tracks: HumanTracks | None = None,
+    floor_xy: np.ndarray | None = None,
 ) -> Assessment:
     """The timeline, exceedances and summaries of every person's values per frame.
 
     With a ``safety`` section in the cell and a scene, the conformance with it
     (docs/method.md section 10) adds its timeline columns and exceedances; ``tracks`` are
-    the scene's :func:`~dra_report.scene.human_tracks` when already split.
+    the scene's :func:`~dra_report.scene.human_tracks` when already split, ``floor_xy``
+    the persons' floor keypoints on the frames' times when already aligned
+    (:func:`_floor_keypoints`).
     """
     t, per, gated = frames.t, frames.per, frames.gated
     iso_q, iso_f = frames.iso_q, frames.iso_f
@@ -511,6 +521,30 @@ def _assessment(
     )
 
 
+def _floor_keypoints(
+    cell: Cell, skeleton: Skeleton, tracks: HumanTracks, t_s: np.ndarray
+) -> np.ndarray | None:
+    """``(P, N, F, 2)`` the persons' floor keypoints on the times ``t_s``; None without zones.
+
+    The keypoints a floor scanner sees (the skeleton's ``floor_keypoints``), x and y of the
+    base frame, NaN where not known (docs/method.md section 10).
+    """
+    from dra_report.scene import align_keypoints
+
+    if cell.spec.safety is None:
+        return None
+    t = np.asarray(t_s, dtype=np.float64)
+    if not tracks.persons:
+        return np.full((0, len(t), len(skeleton.floor_index), 2), np.nan)
+    return align_keypoints(
+        tracks,
+        t,
+        skeleton.floor_index,
+        max_gap_s=cell.spec.assessment.max_keypoint_gap_s,
+        axes=2,
+    )
+
+
 def _safety_conformance(
     cell: Cell,
     scene: Scene,
@@ -523,26 +557,20 @@ def _safety_conformance(
     tcp_speed: np.ndarray,
     tracks: HumanTracks | None,
     at_peak: dict[str, Any],
+    floor: np.ndarray | None = None,
 ) -> Conformance:
     """The scene's conformance with the cell's safety configuration (docs/method.md 10)."""
     from dra_report.safety import limits_of, zones_of
     from dra_report.safety.conformance import check_conformance
     from dra_report.safety.standstill import fastest_point_speed_mps
-    from dra_report.scene import align_keypoints, human_tracks
+    from dra_report.scene import human_tracks
 
     zones = zones_of(cell)
     limits = limits_of(cell)
-    if persons:
+    if floor is None or floor.shape[:2] != (len(persons), len(t)):
         tracks = tracks if tracks is not None else human_tracks(scene, skeleton)
-        floor = align_keypoints(
-            tracks,
-            t,
-            skeleton.floor_index,
-            max_gap_s=cell.spec.assessment.max_keypoint_gap_s,
-            axes=2,
-        )
-    else:
-        floor = np.full((0, len(t), len(skeleton.floor_index), 2), np.nan)
+        floor = _floor_keypoints(cell, skeleton, tracks, t)
+        assert floor is not None
 
     tcp = np.asarray(tcp_speed, dtype=np.float64)
 

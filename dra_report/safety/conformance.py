@@ -229,7 +229,18 @@ def _entry_times(t: np.ndarray, inside: np.ndarray) -> np.ndarray:
 
 def _inside(zone: Zone, floor_xy_m: np.ndarray) -> np.ndarray:
     """``(N,)`` whether one of a person's ``(N, F, 2)`` floor keypoints lies in ``zone``."""
-    return np.asarray(np.asarray(zone.contains(floor_xy_m)).any(axis=-1), dtype=bool)
+    return _any_last(np.asarray(zone.contains(floor_xy_m), dtype=bool))
+
+
+def _any_last(values: np.ndarray) -> np.ndarray:
+    """``values.any(axis=-1)`` for a short last axis, one column at a time.
+
+    numpy's own reduction over a short contiguous axis is several times slower.
+    """
+    out = values[..., 0].copy()
+    for f in range(1, values.shape[-1]):
+        out |= values[..., f]
+    return out
 
 
 _DTYPES: dict[tuple[str, ...], pd.CategoricalDtype] = {}
@@ -310,7 +321,8 @@ def check_conformance(
     dt = ends - t
     tolerance = 0.0 if limits is None else limits.tolerance_mps
     with np.errstate(invalid="ignore"):
-        present = ~np.isnan(floor_xy_m[..., 0]).all(axis=-1) if n_p else np.zeros((0, n), bool)
+        known = ~np.isnan(floor_xy_m[..., 0])
+        present = _any_last(known) if n_p and known.shape[-1] else np.zeros((n_p, n), bool)
     # inside[z][p], enforced[z][p]: (N,) per zone and person
     inside = [[_inside(z, floor_xy_m[p]) for p in range(n_p)] for z in zones]
     enforced = [
@@ -373,8 +385,8 @@ def check_conformance(
                 action=zone.action,
                 exercised=bool(occupied.any()),
                 entries=entries,
-                occupied_s=float(dt[occupied].sum()),
-                violation_s=float(dt[mask_zone].sum()),
+                occupied_s=float(dt @ occupied),
+                violation_s=float(dt @ mask_zone),
                 violations=tuple(sorted(violations, key=lambda v: (v.start_s, str(v.person)))),
             )
         )
@@ -392,8 +404,8 @@ def check_conformance(
                 action="limits",
                 exercised=bool(anyone.any()),
                 entries=0,
-                occupied_s=float(dt[anyone].sum()),
-                violation_s=float(dt[mask].sum()),
+                occupied_s=float(dt @ anyone),
+                violation_s=float(dt @ mask),
                 violations=tuple(violations),
             )
         )
