@@ -789,3 +789,22 @@ def test_assess_warns_of_every_violated_zone_and_limit(capsys, tmp_path):
     assert set(rows["safety_id"]) == {"outer_field", "tcp_speed_limits"}
     timeline = pd.read_csv(out / "collaboration_dangerous" / "timeline.csv")
     assert timeline["conformance_violation"].any()
+
+
+def test_assess_with_the_zone_replay_writes_its_figures_and_key_figures(
+    capsys, tmp_path, example_cell_data
+):
+    from dra_report.cli import main
+    from tests.conftest import EXAMPLE_SCENES
+
+    data = {**example_cell_data, "replay": {"zones": "enforce"}}
+    cell = tmp_path / "cell.yaml"
+    cell.write_text(yaml.safe_dump(data, sort_keys=False))
+    out = tmp_path / "out"
+    scene = EXAMPLE_SCENES / "collaboration_dangerous"
+    assert main(["assess", str(cell), str(scene), "--out", str(out), "--no-pdf"]) == 0
+    key = pd.read_csv(out / "collaboration_dangerous" / "replay" / "key_figures.csv")
+    assert key["time_zone_reduced_s"].iloc[0] > 0
+    assert key["critical_time_replay_s"].iloc[0] < key["critical_time_recording_s"].iloc[0]
+    html = (out / "report.html").read_text()
+    assert "reduced zone (replay.zones)" in html and "replay.zones: enforce" in html

@@ -49,6 +49,8 @@ REASON_TITLES = {
     "ssm_stop": "SSM stop",
     "restart_delay": "restart delay",
     "path_complete": "path complete, standing",
+    "zone_reduced": "reduced zone (replay.zones)",
+    "zone_stop": "stop zone (replay.zones)",
 }
 
 #: Titles of the indicators and violations of the change table.

@@ -43,6 +43,8 @@ REASON_STYLE = {
     "ssm_stop": ("#F8D3C0", "SSM stop"),
     "restart_delay": ("#E3D0EC", "restart delay"),
     "path_complete": ("#E6E6E6", "path complete"),
+    "zone_reduced": ("#D5EDD9", "reduced zone"),
+    "zone_stop": ("#F2C4C4", "stop zone"),
 }
 
 
