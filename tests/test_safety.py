@@ -808,3 +808,43 @@ def test_assess_with_the_zone_replay_writes_its_figures_and_key_figures(
     assert key["critical_time_replay_s"].iloc[0] < key["critical_time_recording_s"].iloc[0]
     html = (out / "report.html").read_text()
     assert "reduced zone (replay.zones)" in html and "replay.zones: enforce" in html
+
+
+def test_check_conformance_on_arrays_two_persons_two_zones(write_cell):
+    from dra_report.exceedances import frame_end_times
+    from dra_report.safety.conformance import check_conformance
+
+    small = {**OUTER, "id": "inner_circle", "circle": {"center_m": [0, 0], "radius_m": 1.0}}
+    cell = load_cell(write_cell(safety(zones=[OUTER, small])))
+    zones, limits = zones_of(cell), limits_of(cell)
+    t = np.arange(0.0, 4.0, 0.01)
+    ends = frame_end_times(t)
+    floor = np.full((2, len(t), 1, 2), np.nan)
+    floor[0, :, 0] = [3.0, 0.0]  # person a stays outside
+    floor[1, :, 0, 0] = np.where(t < 1.0, 3.0, np.where(t < 2.0, 1.4, 0.5))  # b walks in
+    floor[1, :, 0, 1] = 0.0
+    tcp = np.full(len(t), 0.5)
+    out = check_conformance(
+        t,
+        ends,
+        tcp,
+        floor,
+        ("a", "b"),
+        zones,
+        limits,
+        standstill_speed_mps=0.01,
+        fastest_point_speed=lambda frames: tcp[frames],
+        merge_gap_s=0.2,
+    )
+    occupied = np.asarray(out.columns["zones_occupied"]).astype(str)
+    assert occupied[50] == "" and occupied[150] == "outer_field"
+    assert occupied[250] == "outer_field;inner_circle"
+    allowed = np.asarray(out.columns["allowed_speed_mps"])
+    assert allowed[50] == 1.0 and allowed[160] == 0.25  # from 1.0 + 0.5 s: reduced
+    assert allowed[140] == 1.0  # within the switch time: the normal limit
+    outer, inner, lim = out.results
+    assert outer.violations[0].person == "b"
+    assert outer.violations[0].start_s == pytest.approx(1.5)
+    assert inner.violations[0].start_s == pytest.approx(2.5)
+    assert lim.violations[0].person == "b" and lim.violations[0].start_s == pytest.approx(1.5)
+    assert sorted(out.exceedances["safety_id"]) == ["inner_circle", "outer_field", "tcp_speed"]
