@@ -848,3 +848,15 @@ def test_check_conformance_on_arrays_two_persons_two_zones(write_cell):
     assert inner.violations[0].start_s == pytest.approx(2.5)
     assert lim.violations[0].person == "b" and lim.violations[0].start_s == pytest.approx(1.5)
     assert sorted(out.exceedances["safety_id"]) == ["inner_circle", "outer_field", "tcp_speed"]
+
+
+def test_numpy_and_compiled_paths_give_the_same_conformance(safety_cell):
+    from dra_report.assessment import assess
+
+    path, _, _ = walk_in_and_out()
+    scene = walking_scene(safety_cell.robot, lambda t: 0.8, path, t_end=4.0)
+    fast = assess(safety_cell, scene)
+    slow = assess(safety_cell, scene, compiled=False)
+    assert [c.text for c in fast.conformance] == [c.text for c in slow.conformance]
+    for name in ("zones_occupied", "allowed_speed_mps", "conformance_violation"):
+        assert fast.timeline[name].astype(str).tolist() == slow.timeline[name].astype(str).tolist()

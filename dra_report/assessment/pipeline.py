@@ -462,6 +462,7 @@ def _assessment(
             frames.tcp_speed,
             tracks,
             at_peak,
+            floor_xy,
         )
     extra = {} if safety is None else safety.columns
     timeline = frame_of({**columns, **iso_columns, **extra})
