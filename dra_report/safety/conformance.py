@@ -385,8 +385,8 @@ def check_conformance(
                 action=zone.action,
                 exercised=bool(occupied.any()),
                 entries=entries,
-                occupied_s=float(dt @ occupied),
-                violation_s=float(dt @ mask_zone),
+                occupied_s=float(dt[occupied].sum()),
+                violation_s=float(dt[mask_zone].sum()),
                 violations=tuple(sorted(violations, key=lambda v: (v.start_s, str(v.person)))),
             )
         )
@@ -404,8 +404,8 @@ def check_conformance(
                 action="limits",
                 exercised=bool(anyone.any()),
                 entries=0,
-                occupied_s=float(dt @ anyone),
-                violation_s=float(dt @ mask),
+                occupied_s=float(dt[anyone].sum()),
+                violation_s=float(dt[mask].sum()),
                 violations=tuple(violations),
             )
         )
