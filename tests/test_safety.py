@@ -860,3 +860,20 @@ def test_numpy_and_compiled_paths_give_the_same_conformance(safety_cell):
     assert [c.text for c in fast.conformance] == [c.text for c in slow.conformance]
     for name in ("zones_occupied", "allowed_speed_mps", "conformance_violation"):
         assert fast.timeline[name].astype(str).tolist() == slow.timeline[name].astype(str).tolist()
+
+
+def test_align_keypoints_matches_align_humans(safety_cell):
+    from dra_report.scene import align_humans, align_keypoints, human_tracks, load_scene
+    from tests.conftest import EXAMPLE_SCENES
+
+    scene = load_scene(EXAMPLE_SCENES / "handover_dangerous")
+    from dra_report.scene import load_scene_skeleton
+
+    skeleton = load_scene_skeleton(scene)
+    tracks = human_tracks(scene, skeleton)
+    full = align_humans(scene, skeleton, max_gap_s=0.25, tracks=tracks)
+    t = scene.robot.t_s + scene.meta.time_offset_s.robot
+    few = align_keypoints(tracks, t, skeleton.floor_index, max_gap_s=0.25, axes=2)
+    expected = np.asarray(full.keypoints_m)[:, :, skeleton.floor_index, :2]
+    assert few.shape == expected.shape
+    np.testing.assert_allclose(few, expected, rtol=0, atol=1e-12, equal_nan=True)

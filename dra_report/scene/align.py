@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from dra_report._arrays import ReadOnlyArrays
 from dra_report.scene.model import Scene
@@ -299,20 +300,67 @@ def align_keypoints(
             pairs = [(f, place[k]) for f, k in enumerate(wanted) if k in place]
             if not pairs:
                 continue
-            slots = np.asarray([f for f, _ in pairs], dtype=np.intp)
-            columns = track.column[np.asarray([g for _, g in pairs], dtype=np.intp)]
-            for lo in range(0, len(t), _BLOCK_FRAMES):
-                hi = min(lo + _BLOCK_FRAMES, len(t))
-                lc, rc, weight, covered = _bracket(track.t_s, t[lo:hi], max_gap_s)
-                rows0 = track.start + lc[:, None] * track.stride + columns[None, :]
-                rows1 = track.start + rc[:, None] * track.stride + columns[None, :]
-                for d in range(axes):
-                    source = np.asarray(track.source[d], dtype=np.float64)
-                    v0 = source[rows0]
-                    value = v0 + weight[:, None] * (source[rows1] - v0)
-                    value[~covered] = np.nan
-                    out[p, lo:hi][:, slots, d] = value
+            slots = np.asarray([f for f, _ in pairs], dtype=np.int64)
+            columns = np.asarray(
+                track.column[np.asarray([g for _, g in pairs], dtype=np.intp)], dtype=np.int64
+            )
+            times = np.ascontiguousarray(track.t_s, dtype=np.float64)
+            right = np.searchsorted(times, t, side="right").astype(np.int64)
+            for d in range(axes):
+                _interpolate_into(
+                    times,
+                    t,
+                    right,
+                    float(max_gap_s),
+                    np.asarray(track.source[d], dtype=np.float64),
+                    int(track.start),
+                    int(track.stride),
+                    columns,
+                    slots,
+                    out[p, :, :, d],
+                )
     return out
+
+
+@njit(cache=True)
+def _interpolate_into(
+    times: Any,
+    t: Any,
+    right: Any,
+    max_gap_s: float,
+    source: Any,
+    start: int,
+    stride: int,
+    columns: Any,
+    slots: Any,
+    out: Any,
+) -> None:
+    """One coordinate of a track's keypoints at the times ``t``, by :func:`_bracket`'s rule.
+
+    ``out[i, slots[f]]`` gets keypoint ``columns[f]`` at ``t[i]``; uncovered times are left
+    as they are (NaN).
+    """
+    m = times.shape[0]
+    slack = max_gap_s * (1 + 1e-9) + 1e-12
+    for i in range(t.shape[0]):
+        r = right[i]
+        left = r - 1
+        if left < 0:
+            continue
+        tl = times[left]
+        rc = min(r, m - 1)
+        span = times[rc] - tl
+        if tl == t[i]:
+            w = 0.0
+        elif r < m and span <= slack:
+            w = (t[i] - tl) / span if span > 0 else 0.0
+        else:
+            continue
+        row0 = start + left * stride
+        row1 = start + rc * stride
+        for f in range(columns.shape[0]):
+            v0 = source[row0 + columns[f]]
+            out[i, slots[f]] = v0 + w * (source[row1 + columns[f]] - v0)
 
 
 def _gap_channel(gap: GapInterval, skeleton: Skeleton) -> int:
