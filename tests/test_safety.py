@@ -789,3 +789,91 @@ def test_assess_warns_of_every_violated_zone_and_limit(capsys, tmp_path):
     assert set(rows["safety_id"]) == {"outer_field", "tcp_speed_limits"}
     timeline = pd.read_csv(out / "collaboration_dangerous" / "timeline.csv")
     assert timeline["conformance_violation"].any()
+
+
+def test_assess_with_the_zone_replay_writes_its_figures_and_key_figures(
+    capsys, tmp_path, example_cell_data
+):
+    from dra_report.cli import main
+    from tests.conftest import EXAMPLE_SCENES
+
+    data = {**example_cell_data, "replay": {"zones": "enforce"}}
+    cell = tmp_path / "cell.yaml"
+    cell.write_text(yaml.safe_dump(data, sort_keys=False))
+    out = tmp_path / "out"
+    scene = EXAMPLE_SCENES / "collaboration_dangerous"
+    assert main(["assess", str(cell), str(scene), "--out", str(out), "--no-pdf"]) == 0
+    key = pd.read_csv(out / "collaboration_dangerous" / "replay" / "key_figures.csv")
+    assert key["time_zone_reduced_s"].iloc[0] > 0
+    assert key["critical_time_replay_s"].iloc[0] < key["critical_time_recording_s"].iloc[0]
+    html = (out / "report.html").read_text()
+    assert "reduced zone (replay.zones)" in html and "replay.zones: enforce" in html
+
+
+def test_check_conformance_on_arrays_two_persons_two_zones(write_cell):
+    from dra_report.exceedances import frame_end_times
+    from dra_report.safety.conformance import check_conformance
+
+    small = {**OUTER, "id": "inner_circle", "circle": {"center_m": [0, 0], "radius_m": 1.0}}
+    cell = load_cell(write_cell(safety(zones=[OUTER, small])))
+    zones, limits = zones_of(cell), limits_of(cell)
+    t = np.arange(0.0, 4.0, 0.01)
+    ends = frame_end_times(t)
+    floor = np.full((2, len(t), 1, 2), np.nan)
+    floor[0, :, 0] = [3.0, 0.0]  # person a stays outside
+    floor[1, :, 0, 0] = np.where(t < 1.0, 3.0, np.where(t < 2.0, 1.4, 0.5))  # b walks in
+    floor[1, :, 0, 1] = 0.0
+    tcp = np.full(len(t), 0.5)
+    out = check_conformance(
+        t,
+        ends,
+        tcp,
+        floor,
+        ("a", "b"),
+        zones,
+        limits,
+        standstill_speed_mps=0.01,
+        fastest_point_speed=lambda frames: tcp[frames],
+        merge_gap_s=0.2,
+    )
+    occupied = np.asarray(out.columns["zones_occupied"]).astype(str)
+    assert occupied[50] == "" and occupied[150] == "outer_field"
+    assert occupied[250] == "outer_field;inner_circle"
+    allowed = np.asarray(out.columns["allowed_speed_mps"])
+    assert allowed[50] == 1.0 and allowed[160] == 0.25  # from 1.0 + 0.5 s: reduced
+    assert allowed[140] == 1.0  # within the switch time: the normal limit
+    outer, inner, lim = out.results
+    assert outer.violations[0].person == "b"
+    assert outer.violations[0].start_s == pytest.approx(1.5)
+    assert inner.violations[0].start_s == pytest.approx(2.5)
+    assert lim.violations[0].person == "b" and lim.violations[0].start_s == pytest.approx(1.5)
+    assert sorted(out.exceedances["safety_id"]) == ["inner_circle", "outer_field", "tcp_speed"]
+
+
+def test_numpy_and_compiled_paths_give_the_same_conformance(safety_cell):
+    from dra_report.assessment import assess
+
+    path, _, _ = walk_in_and_out()
+    scene = walking_scene(safety_cell.robot, lambda t: 0.8, path, t_end=4.0)
+    fast = assess(safety_cell, scene)
+    slow = assess(safety_cell, scene, compiled=False)
+    assert [c.text for c in fast.conformance] == [c.text for c in slow.conformance]
+    for name in ("zones_occupied", "allowed_speed_mps", "conformance_violation"):
+        assert fast.timeline[name].astype(str).tolist() == slow.timeline[name].astype(str).tolist()
+
+
+def test_align_keypoints_matches_align_humans(safety_cell):
+    from dra_report.scene import align_humans, align_keypoints, human_tracks, load_scene
+    from tests.conftest import EXAMPLE_SCENES
+
+    scene = load_scene(EXAMPLE_SCENES / "handover_dangerous")
+    from dra_report.scene import load_scene_skeleton
+
+    skeleton = load_scene_skeleton(scene)
+    tracks = human_tracks(scene, skeleton)
+    full = align_humans(scene, skeleton, max_gap_s=0.25, tracks=tracks)
+    t = scene.robot.t_s + scene.meta.time_offset_s.robot
+    few = align_keypoints(tracks, t, skeleton.floor_index, max_gap_s=0.25, axes=2)
+    expected = np.asarray(full.keypoints_m)[:, :, skeleton.floor_index, :2]
+    assert few.shape == expected.shape
+    np.testing.assert_allclose(few, expected, rtol=0, atol=1e-12, equal_nan=True)
