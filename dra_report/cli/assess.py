@@ -52,11 +52,27 @@ def _print_assessed(result: Any) -> int:
                 len(assessment.exceedances),
             )
         )
+        if assessment.conformance:
+            print(conformance_line(assessment.conformance))
     for runs_of in result.replays.values():
         for run in runs_of:
             print(replay_line(run))
     common.print_run(result)
     return common.EXIT_OK
+
+
+def conformance_line(conformance: Any) -> str:
+    """The scene's conformance with the cell's safety configuration, one item per zone and limit.
+
+    A result of the assessment, not a warning about the input (docs/method.md section 10);
+    the times and speeds of each violation are in the report's limits section and the
+    exceedances of indicator ``conformance``.
+    """
+    items = [
+        f"{c.id} {c.status}" + (f" {fixed(c.violation_s, 2)} s" if c.status == "violated" else "")
+        for c in conformance
+    ]
+    return "  safety configuration: " + "; ".join(items)
 
 
 def replay_line(run: Any) -> str:

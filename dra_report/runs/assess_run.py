@@ -9,7 +9,6 @@ from pathlib import Path
 from dra_report.errors import DraError
 from dra_report.runs.output import Output, Progress, RunResult, as_output
 from dra_report.runs.steps import (
-    conformance_warnings,
     finish,
     load_checked_register,
     printed_meta,
@@ -76,7 +75,6 @@ def assess(
             on_frames = None if progress is None else _progress_of(progress, name)
             result = assessment.assess(cell, scene, parameters=params, progress=on_frames)
             warnings += recording_warning(result)
-            warnings += conformance_warnings(result)
             files += write_assessment(result, folder / name)
             if output.mcap:
                 from dra_report.export.mcap import HAZARD_MCAP, write_hazard_mcap

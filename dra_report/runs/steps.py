@@ -43,19 +43,6 @@ def recording_warning(assessment: Assessment, label: str = "") -> list[str]:
     return [f"{where}{assessment.scene.meta.name}: {check.message()}"]
 
 
-def conformance_warnings(assessment: Assessment, label: str = "") -> list[str]:
-    """One warning per zone or limit of the cell's safety configuration the recording violates.
-
-    docs/method.md section 10: the robot did not do what its safety functions promise.
-    """
-    where = f"{label}: " if label else ""
-    return [
-        f"{where}{assessment.scene.meta.name}: {c.text}"
-        for c in assessment.conformance
-        if c.status == "violated"
-    ]
-
-
 def enforces_speed_limit(cell: Cell) -> bool:
     """Whether the cell's replay enforces V_max (the replay then shows the configuration)."""
     spec = cell.spec.replay
