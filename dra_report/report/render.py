@@ -121,15 +121,24 @@ def safe_url_fetcher() -> Any:
     return _SafeURLFetcher(allowed_protocols=("data", "file"), allow_redirects=False)
 
 
-def write_pdf(html: str, path: Path) -> None:
-    """Render ``html`` to a PDF file with WeasyPrint, through :func:`safe_url_fetcher`."""
+def render_pdf_document(html: str) -> Any:
+    """Lay ``html`` out for print with WeasyPrint, through :func:`safe_url_fetcher`.
+
+    Returns the laid-out ``weasyprint.Document`` (its pages and boxes, e.g. to check that
+    no table runs off the page); its ``write_pdf(path)`` writes the PDF.
+    """
     import logging
 
     import weasyprint
 
     logging.getLogger("weasyprint").setLevel(logging.ERROR)
     base = data_dir("templates").resolve().as_uri() + "/"
-    weasyprint.HTML(string=html, base_url=base, url_fetcher=safe_url_fetcher()).write_pdf(path)
+    return weasyprint.HTML(string=html, base_url=base, url_fetcher=safe_url_fetcher()).render()
+
+
+def write_pdf(html: str, path: Path) -> None:
+    """Render ``html`` to a PDF file with WeasyPrint (:func:`render_pdf_document`)."""
+    render_pdf_document(html).write_pdf(path)
 
 
 # --------------------------------------------------------------------------- writing
