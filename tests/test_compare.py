@@ -131,7 +131,7 @@ def test_compare_cli_writes_report_and_tables(tmp_path, write_cell, capsys):
     )
     captured = capsys.readouterr()
     assert code == 0, captured.err
-    html = (out / "comparison.html").read_text()
+    html = (out / "comparison.html").read_text().replace("<wbr>", "")  # keys break at dots
     assert "limits.v_max_mps" in html and "CELL-B" in html
     assert "assessed on the same recorded motion" in html
     assert "what-if replay is compared" not in html  # neither cell replays

@@ -248,3 +248,21 @@ def test_comparison_with_replay_tables_fit_the_pdf(tmp_path):
         assert header in html
     assert "Hidden by the gate (s)" in html
     assert check_tables_in_pdf(html, tmp_path / "comparison.pdf") >= 5
+
+
+@pytest.mark.slow
+def test_sweep_report_tables_fit_the_pdf(tmp_path):
+    """A two-key sweep with replays: keys and variant file names break, no column is cut."""
+    from dra_report import runs
+    from dra_report.runs.output import Output
+
+    out = tmp_path / "sweep"
+    runs.sweep(
+        REPO / "examples" / "ur10_cell_replay.yaml",
+        ["robot.stopping_time_s=0.3,0.45", "limits.v_max_mps=1.0,1.5"],
+        [EXAMPLE_SCENES / "handover_dangerous"],
+        Output(out, pdf=False, log_path=tmp_path / "audit.jsonl"),
+    )
+    html = (out / "sweep.html").read_text(encoding="utf-8")
+    assert "Largest rho at contact" in html and "Path completed" in html
+    assert check_tables_in_pdf(html, tmp_path / "sweep.pdf") >= 5

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import jinja2
+import markupsafe
 import pandas as pd
 
 from dra_report.numbers import fixed, significant
@@ -61,6 +62,23 @@ class RenderedReport:
 # --------------------------------------------------------------------------- HTML
 
 
+#: Characters after which :func:`breakable` lets a line break (ids, keys and file names).
+BREAK_AFTER = "._/="
+
+
+def breakable(value: object) -> markupsafe.Markup:
+    """``value`` escaped, with a line-break opportunity (``<wbr>``) after ``. _ / =``.
+
+    Cell keys (``robot.stopping_time_s``), scene and file names have no spaces: in a narrow
+    table column they would run out of the page. The HTML reads the same; the PDF breaks
+    them at these characters only when a line cannot hold them.
+    """
+    text = str(markupsafe.escape(value))
+    for ch in BREAK_AFTER:
+        text = text.replace(ch, ch + "<wbr>")
+    return markupsafe.Markup(text)
+
+
 def template_environment(folder: Path | None = None) -> jinja2.Environment:
     """The jinja2 environment of the report templates: autoescape on, strict undefined."""
     env = jinja2.Environment(
@@ -72,6 +90,7 @@ def template_environment(folder: Path | None = None) -> jinja2.Environment:
     )
     env.filters["num"] = significant
     env.filters["fixed"] = fixed
+    env.filters["breakable"] = breakable
     return env
 
 
