@@ -86,6 +86,14 @@ class Saturation:
             )
         return "the operator looking straight at the TCP"
 
+    def headline(self) -> str:
+        """One line: ``r_D at 1 in 66.4 % of the frames in which the robot moved: ...``."""
+        a, b = (sym for _, sym, _ in _INDICATORS if sym != self.symbol)
+        return (
+            f"{self.symbol} at {self.level:g} in {fixed(100 * self.share, 1)} % of the frames in "
+            f"which the robot moved: R_total there reflects only {a} and {b}"
+        )
+
     def message(self, params: Parameters) -> str:
         """The warning: how often, why, and what R_total then reflects (without a final period)."""
         a, b = (sym for _, sym, _ in _INDICATORS if sym != self.symbol)

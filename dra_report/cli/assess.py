@@ -40,6 +40,8 @@ def format_summary(name: str, summary: Any, coverage: float, n_exceedances: int)
 
 
 def _print_assessed(result: Any) -> int:
+    from dra_report.saturation import scene_saturations
+
     for warning in result.warnings:
         common.print_warning(warning)
     ((row, folders),) = zip(result.assessments.values(), result.scene_folders.values(), strict=True)
@@ -52,6 +54,8 @@ def _print_assessed(result: Any) -> int:
                 len(assessment.exceedances),
             )
         )
+        for sat in scene_saturations(assessment):
+            print(f"  warning: {sat.message(assessment.parameters)}.")
     for runs_of in result.replays.values():
         for run in runs_of:
             print(replay_line(run))

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dra_report.report.context.common import INDICATOR_TITLES
+from dra_report.saturation import scene_saturations
 
 if TYPE_CHECKING:
     from dra_report.assessment import Assessment
@@ -71,6 +72,10 @@ def scene_context(a: Assessment, figures: list[Any]) -> dict[str, Any]:
         "warnings": [str(w) for w in a.scene.warnings],
         "figures": figures,
         "gated": gated_context(a),
+        "saturated": [
+            {"symbol": sat.symbol, "level": sat.level, "message": sat.message(a.parameters)}
+            for sat in scene_saturations(a)
+        ],
         "speed": speed_context(a),
         "total": next(r for r in summary if r["indicator"] == "total"),
     }

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from dra_report.numbers import fixed, significant
+from dra_report.saturation import scene_saturations
 
 if TYPE_CHECKING:
     from dra_report.assessment import Assessment
@@ -53,7 +54,9 @@ def _extreme(
 def worst_values(assessments: Sequence[Assessment]) -> list[dict[str, Any]]:
     """The worst recorded values over every scene, each with its scene, time and anchor.
 
-    Rows: highest total hazard, smallest separation distance, largest approach speed of the
+    Rows: highest total hazard, every indicator saturated in a scene (at 1 or 0 in more than
+    half of its moving frames, :mod:`dra_report.saturation`: R_total there reflects only the
+    other two), smallest separation distance, largest approach speed of the
     closest robot point and smallest SSM margin, each while the robot moved (``robot_moving``:
     a hand resting on the standing gripper is no hazard and would otherwise be the smallest
     d_H), largest PFL ratio in a PFL violation, and the longest time at or above the critical
@@ -78,6 +81,17 @@ def worst_values(assessments: Sequence[Assessment]) -> list[dict[str, Any]]:
 
     total = _extreme(assessments, "r_total", largest=True)
     add("Highest total hazard R_total", total, "{v:.3f}")
+    for a in assessments:  # what R_total says nothing about (dra_report.saturation)
+        for sat in scene_saturations(a):
+            rows.append(
+                {
+                    "what": f"Saturated indicator: {sat.headline()}",
+                    "value": f"{fixed(100 * sat.share, 1)} %",
+                    "scene": a.scene.meta.name,
+                    "anchor": f"scene-{a.scene.meta.name}",
+                    "t": "",
+                }
+            )
     add(
         "Smallest separation distance d_H while the robot moved",
         _extreme(assessments, "distance_m", largest=False, where="robot_moving"),
