@@ -65,3 +65,44 @@ def test_message_says_what_r_total_reflects(example_cell):
     slow = Saturation("velocity", "r_V", 0.0, 6, 10, 0.25).message(params)
     assert "slower than V_min = 0.25 m/s" in slow and "only r_D and r_PHH" in slow
     assert "the gate sets it to 0" in slow  # the example cell uses the paper's gate
+
+
+@pytest.fixture(scope="module")
+def handover(example_cell):
+    from dra_report.assessment import assess
+    from dra_report.scene import load_scene
+    from tests.conftest import EXAMPLE_SCENES
+
+    return assess(example_cell, load_scene(EXAMPLE_SCENES / "handover_dangerous"))
+
+
+def test_the_report_says_so_in_the_scene_and_the_summary(handover):
+    from dra_report.report.context.estimation import scene_context
+    from dra_report.report.context.summary import worst_values
+    from dra_report.saturation import scene_saturations
+
+    found = scene_saturations(handover)
+    assert [(s.symbol, s.level) for s in found] == [("r_D", 1.0), ("r_PHH", 1.0)]
+    scene = scene_context(handover, [])
+    assert [s["message"] for s in scene["saturated"]] == [
+        s.message(handover.parameters) for s in found
+    ]
+    rows = [r for r in worst_values([handover]) if r["what"].startswith("Saturated indicator")]
+    assert [r["what"] for r in rows] == [f"Saturated indicator: {s.headline()}" for s in found]
+    assert rows[0]["anchor"] == "scene-handover_dangerous"
+    assert rows[0]["value"] == f"{100 * found[0].share:.1f} %"
+
+
+def test_the_terminal_says_so(tmp_path, capsys):
+    from dra_report.cli import main
+    from tests.conftest import EXAMPLE_CELL, EXAMPLE_SCENES
+
+    scene = EXAMPLE_SCENES / "handover_dangerous"
+    code = main(
+        ["assess", str(EXAMPLE_CELL), str(scene), "--out", str(tmp_path / "o"), "--no-report"]
+    )
+    out = capsys.readouterr().out
+    assert code == 0
+    lines = [line for line in out.splitlines() if line.startswith("  warning: ")]
+    assert len(lines) == 2 and lines[0].startswith("  warning: r_D is 1 in ")
+    assert "R_total then reflects only r_V and r_PHH" in lines[0]
