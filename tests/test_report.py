@@ -304,7 +304,10 @@ def test_summary_worst_distance_is_taken_while_the_robot_moved():
         }
     )
     scene = SimpleNamespace(meta=SimpleNamespace(name="s"))
-    a = SimpleNamespace(timeline=timeline, scene=scene, summary=lambda: pd.DataFrame())
+    params = SimpleNamespace(weights=(1.0, 1.0, 2.0))
+    a = SimpleNamespace(
+        timeline=timeline, scene=scene, summary=lambda: pd.DataFrame(), parameters=params
+    )
     rows = {r["what"]: r for r in worst_values([a])}
     d = rows["Smallest separation distance d_H while the robot moved"]
     assert (d["value"], d["t"]) == ("0.300 m", "0.10 s")
