@@ -5,7 +5,9 @@ what was found and what is allowed; unknown keys get the nearest valid key sugge
 
 Every YAML file dra_report reads goes through :func:`load_yaml` (safe loading only): a mapping
 that gives the same key twice is refused, naming the key and both lines, because YAML would
-silently keep the last value while a reviewer reading the file sees the first.
+silently keep the last value while a reviewer reading the file sees the first; and a
+``{...}`` mapping with an entry without a value (``{description: a, b}``: a comma inside a text)
+is refused with the advice to quote the text, instead of an unknown key ``b``.
 """
 
 from __future__ import annotations
@@ -199,6 +201,68 @@ class DuplicateKeyError(yaml.constructor.ConstructorError):
         )
 
 
+class FlowCommaError(yaml.constructor.ConstructorError):
+    """A flow mapping (``{...}``) has an entry without a value: a comma inside a text.
+
+    ``{description: a, b}`` is the mapping ``{description: "a", b: null}`` in YAML: the comma
+    ends the text, and the validation would then report an unknown key ``b``.
+
+    Attributes:
+        key: the entry without a value, as written.
+        line: line (1-based) of that entry.
+        suggestion: the entry as it should read (``description: "a, b"``), or empty when the
+            entry before it holds no text.
+    """
+
+    def __init__(self, key: str, mark: yaml.Mark, suggestion: str):
+        self.key = key
+        self.line = mark.line + 1
+        self.suggestion = suggestion
+        fix = f", e.g. {suggestion}" if suggestion else ""
+        super().__init__(
+            None,
+            None,
+            f"'{key}' in a {{...}} mapping has no value (column {mark.column + 1}): a comma "
+            f"inside a {{...}} mapping ends the text before it, so a text with a comma needs "
+            f"quotes{fix}",
+            mark,
+        )
+
+
+def _is_bare(key_node: yaml.Node, value_node: yaml.Node) -> bool:
+    """True for a flow-mapping entry written without a colon (its value empty, right after it)."""
+    return (
+        isinstance(key_node, yaml.ScalarNode)
+        and isinstance(value_node, yaml.ScalarNode)
+        and value_node.tag == "tag:yaml.org,2002:null"
+        and value_node.value == ""
+        and (value_node.start_mark.line, value_node.start_mark.column)
+        == (key_node.end_mark.line, key_node.end_mark.column)
+    )
+
+
+def _bare_entries(node: yaml.MappingNode) -> None:
+    """Raise :class:`FlowCommaError` for an entry of a flow mapping written without a colon."""
+    if not node.flow_style:
+        return
+    entries = node.value
+    for i, (key_node, value_node) in enumerate(entries):
+        if not _is_bare(key_node, value_node):
+            continue
+        words = []
+        for k, v in entries[i:]:
+            if not _is_bare(k, v):
+                break
+            words.append(str(k.value))
+        suggestion = ""
+        if i > 0:
+            text_key, text_value = entries[i - 1]
+            if isinstance(text_value, yaml.ScalarNode) and text_value.tag.endswith(":str"):
+                joined = ", ".join([str(text_value.value), *words]).replace('"', '\\"')
+                suggestion = f'{text_key.value}: "{joined}"'
+        raise FlowCommaError(str(key_node.value), key_node.start_mark, suggestion)
+
+
 #: The safe loader to build on: libyaml's parser where PyYAML has it (several times faster on
 #: the skeleton and register files), else the pure-Python one. Both construct with
 #: ``SafeConstructor`` only.
@@ -215,6 +279,7 @@ class UniqueKeyLoader(_SAFE_LOADER):  # type: ignore[valid-type,misc]
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
         """Construct a mapping; raise :class:`DuplicateKeyError` for a repeated key."""
         if isinstance(node, yaml.MappingNode):
+            _bare_entries(node)
             seen: dict[Any, yaml.Mark] = {}
             for key_node, _ in node.value:
                 if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(
@@ -245,7 +310,7 @@ def yaml_error_problem(exc: yaml.YAMLError) -> Problem:
     """The problem to report for a YAML error: its line and column, and what is wrong."""
     mark = getattr(exc, "problem_mark", None)
     where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-    if isinstance(exc, DuplicateKeyError):
+    if isinstance(exc, (DuplicateKeyError, FlowCommaError)):
         return Problem(f"line {exc.line}", str(exc.problem))
     problem = getattr(exc, "problem", None) or str(exc)
     return Problem(where, f"not valid YAML: {problem}")
