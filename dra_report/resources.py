@@ -79,33 +79,58 @@ def package_dirs() -> tuple[Path, ...]:
     return tuple(dirs)
 
 
+def _nearest_files(folder: Path, missing: str, limit: int = 3) -> list[str]:
+    """Files of ``folder`` named like ``missing`` (same suffix, closest paths), relative to it."""
+    import difflib
+
+    suffix = Path(missing).suffix
+    found = sorted(str(p.relative_to(folder)) for p in folder.rglob(f"*{suffix}") if p.is_file())
+    return difflib.get_close_matches(missing, found, n=limit, cutoff=0.3)
+
+
+def _package_problem(uri: str) -> str:
+    """Why a ``package://`` URI is not found: the package missing, or its file."""
+    rest = uri[len("package://") :]
+    pkg, _, inner = rest.partition("/")
+    dirs = package_dirs()
+    installed = [d / pkg for d in dirs if (d / pkg).is_dir()]
+    if installed:
+        near = _nearest_files(installed[0], inner) if inner else []
+        hint = f" (did you mean '{near[0]}'?)" if near else ""
+        return (
+            f"file '{uri}' not found: the package '{pkg}' is installed "
+            f"({', '.join(str(d) for d in installed)}) but holds no file '{inner}'{hint}; "
+            "correct the path inside the package or give a path relative to the cell file"
+        )
+    where = ", ".join(str(d) for d in dirs) or "no package folders found"
+    return (
+        f"file '{uri}' not found: no package '{pkg}' in the ROS package folders ({where}); "
+        f"install the package '{pkg}' or give a path relative to the cell file"
+    )
+
+
 def resolve_uri(uri: str, base_dir: Path, *, source: str | Path | None, location: str) -> Path:
     """Resolve a ``package://`` URI or a path relative to ``base_dir`` to an existing file.
 
     Raises:
-        InputError: the file does not exist (the message names the places searched).
+        InputError: the file does not exist. The message names the path as written and the
+            file looked at (absolute); for a ``package://`` URI whether the package is missing
+            or only the file in it (with the package's nearest file names).
     """
     if uri.startswith("package://"):
         rest = uri[len("package://") :]
-        searched = [d / rest for d in package_dirs()]
-        for path in searched:
+        for path in (d / rest for d in package_dirs()):
             if path.is_file():
                 return path
-        where = ", ".join(str(d) for d in package_dirs()) or "no package folders found"
-        pkg = rest.split("/", 1)[0]
-        raise InputError(
-            source,
-            [
-                Problem(
-                    location,
-                    f"file '{uri}' not found in the ROS package folders ({where}); install the "
-                    f"package '{pkg}' or give a path relative to the cell file",
-                )
-            ],
-        )
+        raise InputError(source, [Problem(location, _package_problem(uri))])
     path = Path(uri).expanduser()
-    if not path.is_absolute():
+    relative = not path.is_absolute()
+    if relative:
         path = base_dir / path
     if not path.is_file():
-        raise InputError(source, [Problem(location, f"file not found: '{uri}' (looked at {path})")])
+        text = f"file not found: '{uri}', looked at {path.absolute()}"
+        if relative:
+            folder = base_dir.absolute()
+            text += f" (the path is relative to the folder of the file that names it, {folder})"
+        raise InputError(source, [Problem(location, text)])
     return path.resolve()

@@ -162,9 +162,44 @@ def test_missing_urdf(write_cell):
     )
 
 
+def test_missing_relative_urdf_says_where_it_looked(write_cell, tmp_path, monkeypatch):
+    path = write_cell({"robot": {"urdf": "robots/missing.urdf"}})
+    monkeypatch.chdir(tmp_path.parent)  # a cell file named by a relative path
+    _, probs = problems_of(path.relative_to(tmp_path.parent))
+    looked = tmp_path / "robots" / "missing.urdf"
+    assert probs == [
+        f"robot.urdf: file not found: 'robots/missing.urdf', looked at {looked} (the path is "
+        f"relative to the folder of the file that names it, {tmp_path})"
+    ]
+
+
 def test_missing_package(write_cell):
     _, probs = problems_of(write_cell({"robot": {"urdf": "package://no_such_pkg/robot.urdf"}}))
+    assert "no package 'no_such_pkg'" in probs[0]
     assert "install the package 'no_such_pkg'" in probs[0]
+
+
+def test_installed_package_without_the_file_names_the_file(write_cell):
+    from dra_report.resources import package_dirs
+
+    uri = "package://example-robot-data/robots/ur_description/urdf/ur10_robt.urdf"
+    _, probs = problems_of(write_cell({"robot": {"urdf": uri}}))
+    (problem,) = probs
+    installed = package_dirs()[0] / "example-robot-data"
+    assert f"the package 'example-robot-data' is installed ({installed})" in problem
+    assert "holds no file 'robots/ur_description/urdf/ur10_robt.urdf'" in problem
+    assert "(did you mean 'robots/ur_description/urdf/ur10_robot.urdf'?)" in problem
+    assert "install the package" not in problem
+
+
+def test_comma_in_a_flow_mapping_text_of_a_cell_asks_for_quotes(write_cell, capsys):
+    from dra_report.cli import main
+
+    text = "schema_version: 1\ncell: {name: UR10 cell, line 3, id: X}\n"
+    code = main(["validate", str(write_cell(raw=text))])
+    err = capsys.readouterr().err
+    assert code == 2 and "line 2:" in err and "unknown key" not in err
+    assert 'a text with a comma needs quotes, e.g. name: "UR10 cell, line 3"' in err
 
 
 def test_unknown_frame_lists_valid_frames(write_cell):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 
 import pytest
@@ -10,6 +11,7 @@ import yaml
 from dra_report.errors import InputError, SkeletonError
 from dra_report.validation import (
     DuplicateKeyError,
+    FlowCommaError,
     load_yaml,
     not_utf8_problem,
     read_yaml_mapping,
@@ -42,6 +44,34 @@ def test_duplicate_key_names_key_and_both_lines():
 )
 def test_duplicate_keys_everywhere(text):
     assert duplicate(text).line >= 1
+
+
+def test_comma_inside_a_text_of_a_flow_mapping_asks_for_quotes():
+    with pytest.raises(FlowCommaError) as info:
+        load_yaml('hazards:\n  - {id: H1, description: Pinch "x", hand, arm}\n')
+    err = info.value
+    assert (err.key, err.line) == ("hand", 2)
+    assert err.suggestion == 'description: "Pinch \\"x\\", hand, arm"'
+    problem = yaml_error_problem(err)
+    assert problem.location == "line 2"
+    assert "a text with a comma needs quotes" in problem.message
+    assert problem.message.endswith(f"e.g. {err.suggestion}")
+    with pytest.raises(FlowCommaError, match=re.escape("'b' in a {...} mapping has no value")):
+        load_yaml("{a: 1, b}\n")  # no text before it: no suggestion
+    assert "e.g." not in str(FlowCommaError("b", yaml.Mark("", 0, 0, 6, None, None), ""))
+
+
+@pytest.mark.parametrize(
+    "text, data",
+    [
+        ("{a: 1, b: }\n", {"a": 1, "b": None}),  # an empty value after a colon is a value
+        ('{description: "a, b"}\n', {"description": "a, b"}),
+        ("description: a, b\n", {"description": "a, b"}),  # a block mapping keeps the comma
+        ("[a, b]\n", ["a", "b"]),
+    ],
+)
+def test_flow_mappings_with_values_load(text, data):
+    assert load_yaml(text) == data
 
 
 def test_merge_keys_may_be_overridden():
