@@ -216,22 +216,34 @@ def write_report(
     Returns:
         The files written and the seconds spent plotting, rendering HTML and writing the PDF.
     """
+    from functools import partial
+
     from dra_report.report import figures
+    from dra_report.report.figures.pool import draw_all
 
     start = time.perf_counter()
-    method_figs = figures.method_figures(params, cell.spec.thresholds)
-    scene_figs = {a.scene.meta.name: figures.scene_figures(a) for a in assessments}
-    iso_figs = {a.scene.meta.name: figures.ssm_figure(a) for a in assessments}
+    pairs = comparison_pairs(assessments)
+    # Every figure in one list of jobs, drawn in parallel processes (figures.pool); the
+    # scenes' figures first, the largest jobs.
+    jobs: list[Callable[[], Any]] = [partial(figures.scene_figures, a) for a in assessments]
+    jobs += [partial(figures.ssm_figure, a) for a in assessments]
+    jobs += [partial(figures.comparison_figures, d, s) for _, d, s in pairs]
+    jobs += [partial(figures.replay_figures, run) for run in replays]
+    jobs.append(partial(figures.method_figures, params, cell.spec.thresholds))
+    drawn = iter(draw_all(jobs))
+    scene_figs = {a.scene.meta.name: next(drawn) for a in assessments}
+    iso_figs = {a.scene.meta.name: next(drawn) for a in assessments}
     comparisons = [
         {
             "scenario": scenario,
             "dangerous": d.scene.meta.name,
             "safe": s.scene.meta.name,
-            "figures": figures.comparison_figures(d, s),
+            "figures": next(drawn),
         }
-        for scenario, d, s in comparison_pairs(assessments)
+        for scenario, d, s in pairs
     ]
-    replay_figs = {run.recording.scene.meta.name: figures.replay_figures(run) for run in replays}
+    replay_figs = {run.recording.scene.meta.name: next(drawn) for run in replays}
+    method_figs = next(drawn)
     plotting = time.perf_counter() - start
     if progress:
         progress(f"figures drawn in {fixed(plotting, 1)} s")
