@@ -12,6 +12,8 @@ def fails() -> None:
 
 
 def test_plot_workers_from_the_environment(monkeypatch):
+    monkeypatch.delenv(PLOT_WORKERS_ENV, raising=False)
+    assert plot_workers(10) == 1  # one process unless asked for more
     monkeypatch.setenv(PLOT_WORKERS_ENV, "3")
     assert plot_workers(10) == 3 and plot_workers(2) == 2 and plot_workers(0) == 1
     monkeypatch.setenv(PLOT_WORKERS_ENV, "1")
@@ -29,6 +31,7 @@ def test_draw_all_keeps_the_order_and_raises_a_failed_job(monkeypatch):
         draw_all([partial(pow, 2, 1), fails])
 
 
+@pytest.mark.slow
 def test_figures_drawn_in_two_processes_are_the_same_bytes(monkeypatch, example_cell):
     from dra_report.report import figures
     from tests.test_report import short_assessment

@@ -140,6 +140,20 @@ def safe_url_fetcher() -> Any:
     return _SafeURLFetcher(allowed_protocols=("data", "file"), allow_redirects=False)
 
 
+def _cache_language_fallback() -> None:
+    """Cache ``pyphen.language_fallback``, which WeasyPrint calls for every line it breaks.
+
+    It rebuilds a dictionary of every hyphenation language on each call (about a second of
+    the demo's PDF); its result depends on its argument only.
+    """
+    import functools
+
+    import pyphen
+
+    if not hasattr(pyphen.language_fallback, "cache_info"):
+        pyphen.language_fallback = functools.lru_cache(maxsize=64)(pyphen.language_fallback)
+
+
 def render_pdf_document(html: str) -> Any:
     """Lay ``html`` out for print with WeasyPrint, through :func:`safe_url_fetcher`.
 
@@ -151,6 +165,7 @@ def render_pdf_document(html: str) -> Any:
     import weasyprint
 
     logging.getLogger("weasyprint").setLevel(logging.ERROR)
+    _cache_language_fallback()
     base = data_dir("templates").resolve().as_uri() + "/"
     return weasyprint.HTML(string=html, base_url=base, url_fetcher=safe_url_fetcher()).render()
 

@@ -2,16 +2,19 @@
 
 A figure is drawn by Agg in pure Python and C, one core each; the demo's 30-odd figures take
 most of a core for several seconds. :func:`draw_all` runs the drawing jobs in worker
-processes started by a fork server (``forkserver``: the workers fork from a fresh process that
-has imported the figure modules, never from this one, whose OpenMP runtime must not be
-forked); each job (a function and its arguments, e.g. an assessment) is pickled on the way in
-and its :class:`~dra_report.report.figures.style.Figure` objects (PNG bytes) on the way out.
-The bytes are those of drawing in one process: every figure depends on its own inputs only.
+processes started by a fork server (``forkserver``: the workers fork from a fresh process,
+never from this one, whose OpenMP runtime must not be forked); each job (a function and its
+arguments, e.g. an assessment) is pickled on the way in and its figures (PNG bytes) on the
+way out. The bytes are those of drawing in one process: every figure depends on its own
+inputs only.
 
-Parallel only where it is safe and pays: a platform with ``forkserver``, the main thread of
-the main process, no other Python thread running (a Dask worker draws in one process), more
-than one core and more than one job. The environment variable ``DRA_REPORT_PLOT_WORKERS`` sets
-the number of processes (``1``: draw in this process).
+Opt-in: the environment variable ``DRA_REPORT_PLOT_WORKERS`` sets the number of processes;
+unset or ``1``, the figures are drawn in this process. On the 2-core machine of the
+benchmark, shared by other jobs, two processes drew the demo's scene figures in 19 s against
+12 to 14 s in one (each worker imports matplotlib and the robot model again), so one process
+is the default. Parallel only where it is safe: a platform with ``forkserver``, the main
+thread of the main process, no other Python thread running (a Dask worker draws in one
+process) and more than one job.
 """
 
 from __future__ import annotations
@@ -30,19 +33,6 @@ T = TypeVar("T")
 #: Environment variable with the number of drawing processes.
 PLOT_WORKERS_ENV = "DRA_REPORT_PLOT_WORKERS"
 
-#: At most this many processes by default (the figures of a report are a few dozen).
-MAX_DEFAULT_WORKERS = 4
-
-#: Modules the fork server imports once, before it forks the workers.
-PRELOAD = ["dra_report.report.figures"]
-
-
-def _cores() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
-
 
 def plot_workers(n_jobs: int) -> int:
     """How many processes :func:`draw_all` uses for ``n_jobs`` jobs (1: this process only).
@@ -56,7 +46,7 @@ def plot_workers(n_jobs: int) -> int:
             raise ValueError(f"{PLOT_WORKERS_ENV} must be a whole number >= 1, got {given!r}")
         wanted = int(given)
     else:
-        wanted = min(_cores(), MAX_DEFAULT_WORKERS)
+        wanted = 1
     safe = (
         "forkserver" in multiprocessing.get_all_start_methods()
         and threading.current_thread() is threading.main_thread()
@@ -82,6 +72,5 @@ def draw_all(jobs: Sequence[Callable[[], T]]) -> list[T]:
     if workers <= 1:
         return [job() for job in jobs]
     context = multiprocessing.get_context("forkserver")
-    context.set_forkserver_preload(PRELOAD)
     with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
         return list(pool.map(_run, jobs))
