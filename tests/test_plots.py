@@ -51,6 +51,10 @@ def check_png(figure: plots.Figure) -> None:
     """A real PNG of the report's width that is not a single colour."""
     assert figure.png.startswith(PNG_SIGNATURE), figure.name
     assert len(figure.png) > 10_000, figure.name
+    from PIL import Image
+
+    # opaque RGB: WeasyPrint embeds the image once, without an alpha mask
+    assert Image.open(io.BytesIO(figure.png)).mode == "RGB", figure.name
     image = matplotlib.image.imread(io.BytesIO(figure.png), format="png")
     assert abs(image.shape[1] - WIDTH_PX) <= 1, (figure.name, image.shape)
     assert image.shape[0] > 200

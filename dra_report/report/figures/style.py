@@ -174,10 +174,18 @@ def set_margins(
 
 def render_png(fig: MplFigure, name: str, title: str, caption: str) -> Figure:
     """The drawn ``fig`` as a :class:`Figure` (PNG bytes that depend on the figure only)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
+    # Called inside new_figure's style context. Drawn by Agg and written as an RGB PNG: the
+    # figures are opaque, and without an alpha channel WeasyPrint embeds each image once
+    # instead of splitting off and compressing a mask (a second of the demo's PDF). No text
+    # chunks, no date: the bytes depend on the figure only.
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    rgba = np.asarray(canvas.buffer_rgba())
     buffer = io.BytesIO()
-    # Called inside new_figure's style context. No "Software" entry (and Agg writes no date):
-    # the bytes depend on the figure only.
-    fig.savefig(buffer, format="png", dpi=DPI, metadata={"Software": None})
+    Image.fromarray(np.ascontiguousarray(rgba[..., :3])).save(buffer, format="PNG", dpi=(DPI, DPI))
     return Figure(name=name, title=title, caption=caption, png=buffer.getvalue())
 
 
