@@ -1,8 +1,10 @@
 """Benchmark of ``dra-report demo``: six example scenes to a report in HTML and PDF.
 
-Target (issue: hazard reports): at most 30 s end to end on this 2-core machine. Prints the
-time split into loading, assessment, plotting, HTML and PDF, and the end-to-end time of the
-command itself (a fresh process, as a user runs it).
+Target (issue 25): at most 12 s for the demo on the 2-core machine (it was 30 s before). Prints
+the time split into loading, assessment, plotting, HTML and PDF, and the end-to-end time of
+the command itself (a fresh process, as a user runs it). The figures are drawn in
+``DRA_REPORT_PLOT_WORKERS`` processes (default 1). On a machine shared with other jobs the
+times vary by a factor of two: compare runs made one after the other.
 
 Usage::
 
@@ -60,7 +62,7 @@ def main() -> None:
         )
         print(
             f"dra-report demo end to end (new process): {time.perf_counter() - start:.2f} s "
-            "(target <= 30 s)"
+            "(target <= 12 s)"
         )
 
 
