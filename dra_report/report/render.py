@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import jinja2
+import markupsafe
 import pandas as pd
 
 from dra_report.numbers import fixed, significant
@@ -61,6 +62,23 @@ class RenderedReport:
 # --------------------------------------------------------------------------- HTML
 
 
+#: Characters after which :func:`breakable` lets a line break (ids, keys and file names).
+BREAK_AFTER = "._/="
+
+
+def breakable(value: object) -> markupsafe.Markup:
+    """``value`` escaped, with a line-break opportunity (``<wbr>``) after ``. _ / =``.
+
+    Cell keys (``robot.stopping_time_s``), scene and file names have no spaces: in a narrow
+    table column they would run out of the page. The HTML reads the same; the PDF breaks
+    them at these characters only when a line cannot hold them.
+    """
+    text = str(markupsafe.escape(value))
+    for ch in BREAK_AFTER:
+        text = text.replace(ch, ch + "<wbr>")
+    return markupsafe.Markup(text)
+
+
 def template_environment(folder: Path | None = None) -> jinja2.Environment:
     """The jinja2 environment of the report templates: autoescape on, strict undefined."""
     env = jinja2.Environment(
@@ -72,6 +90,7 @@ def template_environment(folder: Path | None = None) -> jinja2.Environment:
     )
     env.filters["num"] = significant
     env.filters["fixed"] = fixed
+    env.filters["breakable"] = breakable
     return env
 
 
@@ -121,15 +140,39 @@ def safe_url_fetcher() -> Any:
     return _SafeURLFetcher(allowed_protocols=("data", "file"), allow_redirects=False)
 
 
-def write_pdf(html: str, path: Path) -> None:
-    """Render ``html`` to a PDF file with WeasyPrint, through :func:`safe_url_fetcher`."""
+def _cache_language_fallback() -> None:
+    """Cache ``pyphen.language_fallback``, which WeasyPrint calls for every line it breaks.
+
+    It rebuilds a dictionary of every hyphenation language on each call (about a second of
+    the demo's PDF); its result depends on its argument only.
+    """
+    import functools
+
+    import pyphen
+
+    if not hasattr(pyphen.language_fallback, "cache_info"):
+        pyphen.language_fallback = functools.lru_cache(maxsize=64)(pyphen.language_fallback)
+
+
+def render_pdf_document(html: str) -> Any:
+    """Lay ``html`` out for print with WeasyPrint, through :func:`safe_url_fetcher`.
+
+    Returns the laid-out ``weasyprint.Document`` (its pages and boxes, e.g. to check that
+    no table runs off the page); its ``write_pdf(path)`` writes the PDF.
+    """
     import logging
 
     import weasyprint
 
     logging.getLogger("weasyprint").setLevel(logging.ERROR)
+    _cache_language_fallback()
     base = data_dir("templates").resolve().as_uri() + "/"
-    weasyprint.HTML(string=html, base_url=base, url_fetcher=safe_url_fetcher()).write_pdf(path)
+    return weasyprint.HTML(string=html, base_url=base, url_fetcher=safe_url_fetcher()).render()
+
+
+def write_pdf(html: str, path: Path) -> None:
+    """Render ``html`` to a PDF file with WeasyPrint (:func:`render_pdf_document`)."""
+    render_pdf_document(html).write_pdf(path)
 
 
 # --------------------------------------------------------------------------- writing
@@ -188,22 +231,34 @@ def write_report(
     Returns:
         The files written and the seconds spent plotting, rendering HTML and writing the PDF.
     """
+    from functools import partial
+
     from dra_report.report import figures
+    from dra_report.report.figures.pool import draw_all
 
     start = time.perf_counter()
-    method_figs = figures.method_figures(params, cell.spec.thresholds)
-    scene_figs = {a.scene.meta.name: figures.scene_figures(a) for a in assessments}
-    iso_figs = {a.scene.meta.name: figures.ssm_figure(a) for a in assessments}
+    pairs = comparison_pairs(assessments)
+    # Every figure in one list of jobs, drawn in parallel processes (figures.pool); the
+    # scenes' figures first, the largest jobs.
+    jobs: list[Callable[[], Any]] = [partial(figures.scene_figures, a) for a in assessments]
+    jobs += [partial(figures.ssm_figure, a) for a in assessments]
+    jobs += [partial(figures.comparison_figures, d, s) for _, d, s in pairs]
+    jobs += [partial(figures.replay_figures, run) for run in replays]
+    jobs.append(partial(figures.method_figures, params, cell.spec.thresholds))
+    drawn = iter(draw_all(jobs))
+    scene_figs = {a.scene.meta.name: next(drawn) for a in assessments}
+    iso_figs = {a.scene.meta.name: next(drawn) for a in assessments}
     comparisons = [
         {
             "scenario": scenario,
             "dangerous": d.scene.meta.name,
             "safe": s.scene.meta.name,
-            "figures": figures.comparison_figures(d, s),
+            "figures": next(drawn),
         }
-        for scenario, d, s in comparison_pairs(assessments)
+        for scenario, d, s in pairs
     ]
-    replay_figs = {run.recording.scene.meta.name: figures.replay_figures(run) for run in replays}
+    replay_figs = {run.recording.scene.meta.name: next(drawn) for run in replays}
+    method_figs = next(drawn)
     plotting = time.perf_counter() - start
     if progress:
         progress(f"figures drawn in {fixed(plotting, 1)} s")
