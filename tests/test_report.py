@@ -362,7 +362,11 @@ def test_summary_worst_pfl_and_ssm_come_from_every_regions_own_pair():
     )
     scene = SimpleNamespace(meta=SimpleNamespace(name="s"))
     a = SimpleNamespace(
-        timeline=timeline, regions=regions, scene=scene, summary=lambda: pd.DataFrame()
+        timeline=timeline,
+        regions=regions,
+        scene=scene,
+        summary=lambda: pd.DataFrame(),
+        parameters=SimpleNamespace(weights=(1.0, 1.0, 2.0)),
     )
     rows = {r["what"]: r for r in worst_values([a])}
     pfl = rows["Largest PFL ratio rho of any body region in a PFL violation"]
