@@ -771,19 +771,26 @@ def test_written_report_has_the_floor_plan(safety_cell, tmp_path):
         tmp_path, safety_cell, derive_parameters(safety_cell), [a], meta=ReportMeta(), pdf=False
     )
     html = (tmp_path / "report.html").read_text()
-    assert "Floor plan: the workspace hazard map" in html and "Figure L1." in html
+    summary = html.split('id="summary"')[1].split('<h2 class="section"')[0]
+    assert 'id="floor-plan"' in summary and "Figure S1." in summary  # every scene
+    annex = html.split('id="annex-figures"')[1]
+    name = a.scene.meta.name
+    assert f"Floor plan: the workspace hazard map (scene {name})" in annex  # one per scene
+    assert 'href="#floor-plan"' in html.split('id="limits"')[1].split('id="method"')[0]
 
 
-def test_assess_warns_of_every_violated_zone_and_limit(capsys, tmp_path):
+def test_assess_states_every_zone_and_limit_of_the_scene(capsys, tmp_path):
     from dra_report.cli import main
     from tests.conftest import EXAMPLE_CELL, EXAMPLE_SCENES
 
     out = tmp_path / "out"
     scene = EXAMPLE_SCENES / "collaboration_dangerous"
     assert main(["assess", str(EXAMPLE_CELL), str(scene), "--out", str(out), "--no-report"]) == 0
-    err = capsys.readouterr().err
-    assert "collaboration_dangerous: zone outer_field (reduced) violated for" in err
-    assert "limit tcp_speed_limits violated" in err
+    captured = capsys.readouterr()
+    line = next(x for x in captured.out.splitlines() if "safety configuration:" in x)
+    assert "outer_field violated 6.27 s" in line and "tcp_speed_limits violated 6.27 s" in line
+    assert "protective_field not exercised" in line
+    assert "outer_field" not in captured.err  # a result of the assessment, not a warning
     table = pd.read_csv(out / "collaboration_dangerous" / "exceedances.csv")
     rows = table[table["indicator"] == "conformance"]
     assert set(rows["safety_id"]) == {"outer_field", "tcp_speed_limits"}

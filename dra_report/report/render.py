@@ -262,6 +262,14 @@ def write_report(
     plotting = time.perf_counter() - start
     if progress:
         progress(f"figures drawn in {fixed(plotting, 1)} s")
+    # The floor plan: every scene's tracks for the summary, one per scene in Annex A.
+    floor_plan = figures.floor_plan_figure(cell, params, assessments)
+    if floor_plan is not None:
+        for a in assessments:
+            name = a.scene.meta.name
+            plan = figures.floor_plan_figure(cell, params, [a], name=f"floor-plan-{name}")
+            if plan is not None and name in scene_figs:
+                scene_figs[name] = [*scene_figs[name], plan]
     start = time.perf_counter()
     context = build_context(
         cell,
@@ -275,7 +283,6 @@ def write_report(
         comparisons=comparisons,
     )
     context["history"] = list(history)
-    floor_plan = figures.floor_plan_figure(cell, params, assessments)
     context["floor_plan"] = [] if floor_plan is None else [floor_plan]
     if replays:
         from dra_report.report.context.replay import add_replay_context

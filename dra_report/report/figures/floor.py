@@ -67,9 +67,17 @@ def floor_track(a: Assessment) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]
 
 
 def floor_plan_figure(
-    cell: Cell, params: Parameters, assessments: Sequence[Assessment]
+    cell: Cell,
+    params: Parameters,
+    assessments: Sequence[Assessment],
+    *,
+    name: str = "floor-plan",
 ) -> style.Figure | None:
-    """``floor-plan``: zones, reach and every scene's floor tracks; None without zones."""
+    """``floor-plan``: zones, reach and the scenes' floor tracks; None without zones.
+
+    With every scene of the report for the summary, with one scene (``name``
+    ``floor-plan-<scene>``) for that scene's figures in Annex A.
+    """
     from dra_report.safety import zones_of
 
     zones = zones_of(cell)
@@ -146,11 +154,19 @@ def floor_plan_figure(
         if dots is not None:
             bar = fig.colorbar(dots, ax=ax, fraction=0.04, pad=0.02)
             bar.set_label("R_total")
+        which = (
+            f"scene {assessments[0].scene.meta.name}"
+            if len(assessments) == 1
+            else f"{len(assessments)} scenes"
+        )
         caption = (
             f"The cell's {len(zones)} safety zones on the floor, the robot's reach "
             f"(d_reach = {fixed(params.d_reach_m, 2)} m) around its base, and the floor track "
-            f"of every person in {len(assessments)} scene(s) (the mean of the skeleton's floor "
+            f"of every person in {which} (the mean of the skeleton's floor "
             "keypoints), coloured by R_total; crosses mark frames with a conformance violation"
             f" ({marked} drawn)."
         )
-        return style.render_png(fig, "floor-plan", "Floor plan: the workspace hazard map", caption)
+        title = "Floor plan: the workspace hazard map" + (
+            f" ({which})" if len(assessments) == 1 else ""
+        )
+        return style.render_png(fig, name, title, caption)
