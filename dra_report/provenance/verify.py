@@ -240,16 +240,28 @@ def report_text(html: str) -> list[str]:
 
     class _Text(HTMLParser):
         skip = 0
+        glued = False  # a <wbr> (a break opportunity) keeps its text on the line before
 
         def handle_starttag(self, tag: str, attrs: Any) -> None:
             self.skip += tag in ("style", "script")
+            self.glued = tag == "wbr"
+
+        def handle_startendtag(self, tag: str, attrs: Any) -> None:
+            self.glued = tag == "wbr"
 
         def handle_endtag(self, tag: str) -> None:
             self.skip -= tag in ("style", "script") and self.skip > 0
+            self.glued = False
 
         def handle_data(self, data: str) -> None:
-            if not self.skip and data.strip():
-                lines.append(" ".join(data.split()))
+            if self.skip or not data.strip():
+                return
+            text = " ".join(data.split())
+            if self.glued and lines and data[:1].strip():
+                lines[-1] += text
+            else:
+                lines.append(text)
+            self.glued = False
 
     _Text(convert_charrefs=True).feed(html)
     return lines
