@@ -11,7 +11,15 @@ def fails() -> None:
     raise RuntimeError("job failed")
 
 
-def test_plot_workers_from_the_environment(monkeypatch):
+@pytest.fixture
+def one_thread(monkeypatch):
+    """As in the command line's process: other tests of the suite leave threads running."""
+    from dra_report.report.figures import pool
+
+    monkeypatch.setattr(pool.threading, "active_count", lambda: 1)
+
+
+def test_plot_workers_from_the_environment(monkeypatch, one_thread):
     monkeypatch.delenv(PLOT_WORKERS_ENV, raising=False)
     assert plot_workers(10) == 1  # one process unless asked for more
     monkeypatch.setenv(PLOT_WORKERS_ENV, "3")
@@ -24,7 +32,7 @@ def test_plot_workers_from_the_environment(monkeypatch):
             plot_workers(4)
 
 
-def test_draw_all_keeps_the_order_and_raises_a_failed_job(monkeypatch):
+def test_draw_all_keeps_the_order_and_raises_a_failed_job(monkeypatch, one_thread):
     monkeypatch.setenv(PLOT_WORKERS_ENV, "2")
     assert draw_all([partial(pow, 2, k) for k in range(7)]) == [2**k for k in range(7)]
     with pytest.raises(RuntimeError, match="job failed"):
@@ -32,7 +40,7 @@ def test_draw_all_keeps_the_order_and_raises_a_failed_job(monkeypatch):
 
 
 @pytest.mark.slow
-def test_figures_drawn_in_two_processes_are_the_same_bytes(monkeypatch, example_cell):
+def test_figures_drawn_in_two_processes_are_the_same_bytes(monkeypatch, example_cell, one_thread):
     from dra_report.report import figures
     from tests.test_report import short_assessment
 
