@@ -108,9 +108,12 @@ def _read_errors() -> tuple[type[BaseException], ...]:
     # length makes rosbags ask for that many bytes at once: MemoryError, or OverflowError
     # beyond an index-sized integer; a metadata.yaml value of the wrong type (a list for a
     # number) is a TypeError or AttributeError inside rosbags; a corrupted .db3 is an error of
-    # apsw, the SQLite binding rosbags reads it with (all found by the mutation fuzz of bags).
+    # apsw, the SQLite binding rosbags reads it with; a corrupted offset makes rosbags seek
+    # before the start of the file, an OSError (EINVAL) (all found by the mutation fuzz of
+    # bags; the bag's existence and readability are checked before it is opened).
     return (
         apsw.Error,
+        OSError,
         MemoryError,
         OverflowError,
         TypeError,
