@@ -132,11 +132,18 @@ def cell_labels(cells: Sequence[Cell]) -> list[str]:
 
 
 def flatten(mapping: Any, prefix: str = "") -> dict[str, Any]:
-    """``{"a": {"b": 1}}`` -> ``{"a.b": 1}``."""
+    """``{"a": {"b": 1}}`` -> ``{"a.b": 1}``; a list of mappings by index.
+
+    ``{"z": [{"id": "f"}]}`` -> ``{"z[0].id": "f"}``, so that one changed value of a list
+    entry (a zone's radius) is one difference; a list of plain values stays one value.
+    """
     out: dict[str, Any] = {}
     if isinstance(mapping, dict):
         for key, value in mapping.items():
             out.update(flatten(value, f"{prefix}{key}."))
+    elif isinstance(mapping, list) and any(isinstance(v, dict) for v in mapping):
+        for i, value in enumerate(mapping):
+            out.update(flatten(value, f"{prefix[:-1]}[{i}]."))
     else:
         out[prefix[:-1]] = mapping
     return out

@@ -60,6 +60,28 @@ thresholds:
 geometry:
   robot: capsules
 
+# The same safety configuration as examples/ur10_cell.yaml, with the TCP speed limit of this
+# what-if (V_max 0.75 m/s) in normal mode: the replayed robot is checked against the zones too.
+safety:
+  zones:
+    - id: outer_field               # a person within 1.6 m of the base: reduced mode
+      circle: {center_m: [0.0, 0.0], radius_m: 1.6}
+      detection_height_m: 0.15      # scan plane of the pedestal scanner
+      response_time_s: 0.1          # scanner response time (data sheet)
+      action: reduced
+      speed_mps: 0.25               # the UR reduced-mode TCP speed limit
+      switch_time_s: 0.5            # UR CB3: both limit sets accepted up to 0.5 s
+    - id: protective_field          # side and rear of the robot: safeguard stop
+      polygon_m: [[-0.3, 1.6], [1.6, 1.6], [1.6, -1.6], [-0.3, -1.6]]
+      detection_height_m: 0.15
+      response_time_s: 0.1
+      action: stop                  # stopping time: robot.stopping_time_s
+  limits:
+    id: tcp_speed_limits            # UR safety system, normal and reduced mode
+    normal_mps: 0.75
+    reduced_mps: 0.25
+    tolerance_mps: 0.05             # UR CB3 worst-case trueness of the TCP speed
+
 replay:
   speed_limit: enforce      # slow the recorded path wherever its TCP speed exceeds V_max
   ssm:
